@@ -27,6 +27,11 @@ const CONNECT_RETRY_NS: u64 = 100_000_000;
 /// Reopen backoff: first wait and cap.
 const BACKOFF_START_NS: u64 = 100_000_000;
 const BACKOFF_MAX_NS: u64 = 2_000_000_000;
+/// Shortest time between two device cycles, however fast commands come (500 Hz): a runaway
+/// publisher cannot flood the serial bus.
+pub const MIN_CYCLE_NS: u64 = 2_000_000;
+/// Longest single wait for a command, so a stop request is seen promptly.
+const MAX_WAIT_NS: u64 = 50_000_000;
 
 /// The bus side: one subscriber, two publishers, and the node they live on (declared last so
 /// it drops last).
@@ -165,56 +170,88 @@ impl<'s> Loop<'s> {
         health::counters(&self.counters, &self.driver.stats())
     }
 
+    /// Runs a device cycle as soon as a new command arrives, so its bytes go out within
+    /// microseconds of the daemon's publish (no more often than every [`MIN_CYCLE_NS`]), and
+    /// at least once per `period_ns` without commands, for the watchdog, the heartbeat and
+    /// the readback.
     fn serve(&mut self, bus: &BusPorts, shutdown: &Shutdown, systemd: &mut Systemd) -> Exit {
         let period_ns = self.settings.period_ns;
-        let mut deadline_ns = monotonic_ns();
+        let mut next_cycle_ns = monotonic_ns();
+        let mut last_cycle_ns: Option<u64> = None;
+        let mut pending = false;
+        // Events the last wait drained, applied after the next receive.
+        let mut waited = lightseek_bus::EventSummary::default();
         loop {
             if shutdown.requested() {
                 info!("stop requested");
                 return Exit::Ok;
             }
             let now_ns = monotonic_ns();
-            if let Err(e) = self.take_commands(bus, now_ns) {
-                error!("command subscription failed, stopping: {e}");
-                return Exit::Bus;
-            }
-            let decision = self.decide(now_ns);
-            let healthy = match self.connection {
-                Connection::Up => self.cycle(&decision, now_ns),
-                Connection::Down { .. } => {
-                    self.try_reconnect(now_ns);
-                    false
+            match self.take_commands(bus, now_ns, std::mem::take(&mut waited)) {
+                Ok(fresh) => pending |= fresh,
+                Err(e) => {
+                    error!("command subscription failed, stopping: {e}");
+                    return Exit::Bus;
                 }
-            };
-            if let Err(e) = self.publish(bus, &decision, healthy) {
-                error!("cannot publish, stopping: {e}");
-                return Exit::Bus;
             }
-            if healthy {
-                systemd.keep_alive();
+            let earliest_ns = last_cycle_ns.map_or(0, |t| t.saturating_add(MIN_CYCLE_NS));
+            if (pending && now_ns >= earliest_ns) || now_ns >= next_cycle_ns {
+                pending = false;
+                last_cycle_ns = Some(now_ns);
+                next_cycle_ns = now_ns.saturating_add(period_ns);
+                let decision = self.decide(now_ns);
+                let healthy = match self.connection {
+                    Connection::Up => self.cycle(&decision, now_ns),
+                    Connection::Down { .. } => {
+                        self.try_reconnect(now_ns);
+                        false
+                    }
+                };
+                if let Err(e) = self.publish(bus, &decision, healthy) {
+                    error!("cannot publish, stopping: {e}");
+                    return Exit::Bus;
+                }
+                if healthy {
+                    systemd.keep_alive();
+                }
+                continue;
             }
-            deadline_ns = deadline_ns.saturating_add(period_ns);
-            let after_ns = monotonic_ns();
-            if deadline_ns <= after_ns {
-                // Overran (device timeouts): skip the missed slots, keep the phase.
-                let missed = (after_ns - deadline_ns) / period_ns + 1;
-                deadline_ns = deadline_ns.saturating_add(missed.saturating_mul(period_ns));
+            if pending {
+                // A command came in too soon after the last cycle: hold it until allowed.
+                sleep_until_ns(earliest_ns.min(next_cycle_ns));
+                continue;
             }
-            sleep_until_ns(deadline_ns);
+            let wait = Duration::from_nanos(next_cycle_ns.saturating_sub(now_ns).min(MAX_WAIT_NS));
+            match bus.commands.wait_events(wait) {
+                Ok(events) => waited = events,
+                Err(e) => {
+                    error!("command subscription failed, stopping: {e}");
+                    return Exit::Bus;
+                }
+            }
         }
     }
 
-    fn take_commands(&mut self, bus: &BusPorts, now_ns: u64) -> Result<(), lightseek_bus::ReceiveError> {
+    /// Takes the newest command, then the events (`waited`: those a wait already drained);
+    /// true if there is something new to write (a new command, or the publisher left).
+    fn take_commands(
+        &mut self,
+        bus: &BusPorts,
+        now_ns: u64,
+        waited: lightseek_bus::EventSummary,
+    ) -> Result<bool, lightseek_bus::ReceiveError> {
         // Receive first, then honour a departure, so a last command sent just before the
         // publisher left does not keep the wheels turning.
+        let mut fresh = false;
         if let Some(latest) = bus.commands.receive_latest()? {
-            self.watchdog.receive(latest.value, now_ns);
+            fresh = self.watchdog.receive(latest.value, now_ns);
         }
         let events = bus.commands.take_events()?;
-        if events.publisher_gone() {
+        if waited.publisher_gone() || events.publisher_gone() {
             self.watchdog.publisher_gone();
+            return Ok(true);
         }
-        Ok(())
+        Ok(fresh)
     }
 
     fn decide(&mut self, now_ns: u64) -> Decision {
@@ -247,8 +284,12 @@ impl<'s> Loop<'s> {
         let device_absent = matches!(write, Err(LinkError::Timeout { .. } | LinkError::Io(_)));
         match write {
             Ok(()) => {
-                self.t_cmd_written_ns = written_ns;
-                self.cmd_seq_applied = decision.seq;
+                // A re-send of the same command keeps its first write time: that is when the
+                // command reached the wheels.
+                if decision.seq != self.cmd_seq_applied || self.t_cmd_written_ns == 0 {
+                    self.t_cmd_written_ns = written_ns;
+                    self.cmd_seq_applied = decision.seq;
+                }
                 if decision.seq != 0 && decision.seq != self.last_counted_seq {
                     self.counters.commands_applied += 1;
                     self.last_counted_seq = decision.seq;

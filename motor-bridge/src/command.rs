@@ -82,10 +82,13 @@ impl CommandWatchdog {
         self.gone = true;
     }
 
-    /// Records a command received at `now_ns`.
-    pub fn receive(&mut self, command: WheelCommand, now_ns: u64) {
+    /// Records a command received at `now_ns`; true unless it is the command already held
+    /// (same `seq`), i.e. true when there is something new to write.
+    pub fn receive(&mut self, command: WheelCommand, now_ns: u64) -> bool {
+        let new = self.newest.is_none_or(|r| r.command.seq != command.seq);
         self.newest = Some(Received { command, at_ns: now_ns });
         self.gone = false;
+        new
     }
 
     /// The command for the cycle at `now_ns`.

@@ -88,7 +88,8 @@ impl Default for LimitsConfig {
 pub struct Config {
     pub serial: SerialConfig,
     pub mode: Mode,
-    /// The bridge's own cycle.
+    /// Longest time between device cycles when no command arrives (a new command starts a
+    /// cycle at once).
     pub period_ms: u64,
     /// A command older than this is replaced by zero (the bridge's safety watchdog).
     pub cmd_timeout_ms: u64,
@@ -192,7 +193,11 @@ impl Config {
         };
         let limits = DriveLimits {
             max_linear_mps: limit("limits.max_linear_mps", self.limits.max_linear_mps, robot.max_linear_mps)?,
-            max_angular_radps: limit("limits.max_angular_radps", self.limits.max_angular_radps, robot.max_angular_radps)?,
+            max_angular_radps: limit(
+                "limits.max_angular_radps",
+                self.limits.max_angular_radps,
+                robot.max_angular_radps,
+            )?,
             max_wheel_radps: limit("limits.max_wheel_radps", self.limits.max_wheel_radps, robot.max_wheel_radps)?,
         };
         if tracing_subscriber::EnvFilter::try_new(&self.log_level).is_err() || self.log_level.trim().is_empty() {

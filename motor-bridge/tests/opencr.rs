@@ -84,6 +84,44 @@ fn connects_then_writes_commands_as_int32_x100_and_beats_the_heart() {
 }
 
 #[test]
+fn each_new_command_is_written_at_once_and_reported_with_its_first_write_time() {
+    let device = FakeDevice::opencr(opencr::MODEL);
+    let bus = Bus::new();
+    let mut bridge = started(&device, &bus);
+    // Commands every 15 ms: off the bridge's 20 ms fallback period, so a periodic bridge
+    // would sit on each for 0-20 ms (10 ms on average).
+    let mut sent = Vec::new();
+    let mut states = Vec::new();
+    for i in 0..40 {
+        let (l, r) = wheels(0.001 * f64::from(i), 0.0);
+        let t_ns = monotonic_ns();
+        sent.push((bus.send(l, r), t_ns));
+        std::thread::sleep(Duration::from_millis(15));
+        states.extend(bus.drain_states());
+    }
+    std::thread::sleep(Duration::from_millis(100));
+    states.extend(bus.drain_states());
+    let mut delays_ms: Vec<f64> = sent
+        .iter()
+        .filter_map(|(seq, t_ns)| {
+            let s = states.iter().find(|s| s.cmd_seq_applied == *seq)?;
+            Some(s.t_cmd_written_ns.saturating_sub(*t_ns) as f64 / 1e6)
+        })
+        .collect();
+    delays_ms.sort_by(f64::total_cmp);
+    eprintln!("publish-to-write delays (ms): {delays_ms:?}");
+    assert!(delays_ms.len() >= 30, "only {} of 40 commands reported as applied", delays_ms.len());
+    let median_ms = delays_ms[delays_ms.len() / 2];
+    assert!(median_ms < 3.0, "median publish-to-write {median_ms} ms: the bridge waits for its cycle");
+    // The last command is re-sent every period without new ones: its write time stays.
+    let (last_seq, _) = sent[sent.len() - 1];
+    let last: Vec<u64> = states.iter().filter(|s| s.cmd_seq_applied == last_seq).map(|s| s.t_cmd_written_ns).collect();
+    assert!(last.len() >= 3, "{} states for the last command", last.len());
+    assert!(last.iter().all(|t| *t == last[0]), "re-sends moved the first write time: {last:?}");
+    assert_eq!(bridge.stop().map(|s| s.code()), Some(Some(0)));
+}
+
+#[test]
 fn the_watchdog_zeroes_the_wheels_when_commands_stop() {
     let device = FakeDevice::opencr(opencr::MODEL);
     let bus = Bus::new();

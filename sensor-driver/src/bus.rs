@@ -42,7 +42,8 @@ impl BusPorts {
 impl Sink for BusPorts {
     type Error = SendError;
 
-    fn sample(&mut self, sample: LightSample) -> Result<(), SendError> {
+    fn sample(&mut self, mut sample: LightSample) -> Result<(), SendError> {
+        sample.t_publish_ns = lightseek_bus::monotonic_ns();
         self.light.send(sample).map(|_| ())
     }
 

@@ -49,7 +49,16 @@ impl SampleStream {
                 }
                 let flags = self.pending;
                 self.pending = LightFlags::NONE;
-                Some(LightSample { seq: 0, t_read_ns, device_seq: seq, device_ms, value, flags, _pad: 0 })
+                Some(LightSample {
+                    seq: 0,
+                    t_read_ns,
+                    device_seq: seq,
+                    device_ms,
+                    value,
+                    flags,
+                    _pad: 0,
+                    t_publish_ns: 0,
+                })
             }
             Event::Line(Record::DeviceError { .. }) | Event::Gap { .. } => {
                 self.pending.insert(LightFlags::AFTER_GAP);

@@ -224,7 +224,7 @@ fn wake_entries(entries: &mut Map<String, Value>, result: Result<wake::WakeResul
             );
             entries.insert(
                 "ipc.wake.uds".into(),
-                with(r.uds, "the same 40 bytes over a Unix stream socket to a peer process blocked in read"),
+                with(r.uds, "the same 48 bytes over a Unix stream socket to a peer process blocked in read"),
             );
             let value = ratio(r.iceoryx2.p99_us, r.uds.p99_us);
             entries.insert(

@@ -1,4 +1,4 @@
-//! The 40 bytes of a [`LightSample`] as the socket baseline carries them, and the marks that
+//! The 48 bytes of a [`LightSample`] as the socket baseline carries them, and the marks that
 //! tell a wake-up peer what a message is for.
 
 use lightseek_bus::{LightFlags, LightSample};
@@ -52,6 +52,7 @@ pub fn encode(s: &LightSample) -> [u8; MESSAGE_BYTES] {
     b[24..32].copy_from_slice(&s.value.to_le_bytes());
     b[32..36].copy_from_slice(&s.flags.bits().to_le_bytes());
     b[36..40].copy_from_slice(&s._pad.to_le_bytes());
+    b[40..48].copy_from_slice(&s.t_publish_ns.to_le_bytes());
     b
 }
 
@@ -75,6 +76,7 @@ pub fn decode(b: &[u8; MESSAGE_BYTES]) -> LightSample {
         value: f64::from_bits(u64_at(24)),
         flags: LightFlags::from_bits(u32_at(32)),
         _pad: u32_at(36),
+        t_publish_ns: u64_at(40),
     }
 }
 

@@ -191,13 +191,14 @@ impl<T: Topic> TopicSubscriber<T> {
     }
 
     /// Blocks until an event arrives or `timeout` passes, then drains all pending events.
-    /// An empty summary means the timeout passed.
+    /// An empty summary means the timeout passed, or a signal (e.g. SIGTERM) ended the wait
+    /// early: the caller's own stop flag decides what a signal means.
     pub fn wait_events(&self, timeout: Duration) -> Result<EventSummary, ReceiveError> {
         let mut summary = EventSummary::default();
-        self.listener
-            .timed_wait(|a| summary.record(a), timeout)
-            .map_err(|source| ReceiveError::Wait { service: Arc::clone(&self.event_service), source })?;
-        Ok(summary)
+        match self.listener.timed_wait(|a| summary.record(a), timeout) {
+            Ok(_) | Err(ListenerWaitError::InterruptSignal) => Ok(summary),
+            Err(source) => Err(ReceiveError::Wait { service: Arc::clone(&self.event_service), source }),
+        }
     }
 
     /// The raw iceoryx2 subscriber (e.g. to borrow samples without copying).

@@ -24,6 +24,7 @@ fn light(device_seq: u32) -> LightSample {
         value: 2.5,
         flags: LightFlags::AFTER_GAP,
         _pad: 0,
+        t_publish_ns: 0,
     }
 }
 

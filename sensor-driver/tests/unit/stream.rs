@@ -27,6 +27,7 @@ fn sample_maps_every_field() {
             value: 412.5,
             flags: LightFlags::FIRST_AFTER_RESET,
             _pad: 0,
+            t_publish_ns: 0,
         })
     );
     // Flags are used up by the sample that carried them.

@@ -38,9 +38,12 @@ pub struct LightSample {
     pub flags: LightFlags,
     /// Explicit padding to the 8-byte alignment; always 0.
     pub _pad: u32,
+    /// CLOCK_MONOTONIC just before the driver handed the sample to the bus; with `t_read_ns`
+    /// it splits sensor-to-wheel latency into its hops. 0 if the publisher does not stamp it.
+    pub t_publish_ns: u64,
 }
 
-const _: () = assert!(core::mem::size_of::<LightSample>() == 40);
+const _: () = assert!(core::mem::size_of::<LightSample>() == 48);
 const _: () = assert!(core::mem::align_of::<LightSample>() == 8);
 const _: () = assert!(LightSample::LAYOUT.is_dense());
 const _: () = assert!(LightSample::LAYOUT.size == core::mem::size_of::<LightSample>());
@@ -52,7 +55,7 @@ impl LightSample {
     /// Byte layout contract, mirrored by docs/bus.md.
     pub const LAYOUT: PayloadLayout = PayloadLayout {
         type_name: Self::TYPE_NAME,
-        size: 40,
+        size: 48,
         align: 8,
         fields: &[
             FieldLayout::new("seq", 0, 8, "uint64_t", "-"),
@@ -62,12 +65,22 @@ impl LightSample {
             FieldLayout::new("value", 24, 8, "double", "raw"),
             FieldLayout::new("flags", 32, 4, "uint32_t", "bits"),
             FieldLayout::new("_pad", 36, 4, "uint32_t", "-"),
+            FieldLayout::new("t_publish_ns", 40, 8, "uint64_t", "ns"),
         ],
     };
 
     /// All fields zero.
     pub const fn zeroed() -> Self {
-        Self { seq: 0, t_read_ns: 0, device_seq: 0, device_ms: 0, value: 0.0, flags: LightFlags::NONE, _pad: 0 }
+        Self {
+            seq: 0,
+            t_read_ns: 0,
+            device_seq: 0,
+            device_ms: 0,
+            value: 0.0,
+            flags: LightFlags::NONE,
+            _pad: 0,
+            t_publish_ns: 0,
+        }
     }
 }
 

@@ -50,7 +50,11 @@ mod tests {
 
     #[test]
     fn light_sample_matches_its_table() {
-        assert_layout!(LightSample, LightSample::zeroed(), [seq, t_read_ns, device_seq, device_ms, value, flags, _pad]);
+        assert_layout!(
+            LightSample,
+            LightSample::zeroed(),
+            [seq, t_read_ns, device_seq, device_ms, value, flags, _pad, t_publish_ns]
+        );
     }
 
     #[test]

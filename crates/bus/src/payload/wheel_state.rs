@@ -39,8 +39,8 @@ pub struct WheelState {
     pub flags: WheelStateFlags,
     /// Explicit padding to the 8-byte alignment; always 0.
     pub _pad: u32,
-    /// CLOCK_MONOTONIC when the bytes of the last applied command were written to the device;
-    /// 0 if none yet. With the command's `t_sample_ns` this gives sensor-to-wheel latency.
+    /// CLOCK_MONOTONIC when the bytes of command `cmd_seq_applied` were first written to the
+    /// device (re-sends keep it); 0 if none yet. With the command's `t_sample_ns` this gives sensor-to-wheel latency.
     pub t_cmd_written_ns: u64,
     /// `seq` of the last [`WheelCommand`](crate::payload::WheelCommand) applied; 0 if none.
     pub cmd_seq_applied: u64,

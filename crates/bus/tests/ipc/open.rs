@@ -92,6 +92,7 @@ struct Impostor {
     value: f64,
     flags: u32,
     _pad: u32,
+    t_publish_ns: u64,
 }
 
 /// What a C/C++/Python peer declares: same layout, same type name, its own struct.
@@ -106,6 +107,7 @@ struct ForeignLightSample {
     value: f64,
     flags: u32,
     _pad: u32,
+    t_publish_ns: u64,
 }
 
 #[test]
@@ -126,6 +128,7 @@ fn the_type_name_not_the_rust_type_decides_compatibility() {
         device_ms: 7,
         value: 8.5,
         flags: lightseek_bus::LightFlags::AFTER_GAP,
+        t_publish_ns: 9,
         ..LightSample::zeroed()
     }));
     let got = ok(sub.receive()).map(|s| *s.payload());
@@ -133,8 +136,8 @@ fn the_type_name_not_the_rust_type_decides_compatibility() {
         panic!("foreign peer received nothing");
     };
     assert_eq!(
-        (got.seq, got.t_read_ns, got.device_seq, got.device_ms, got.value, got.flags, got._pad),
-        (1, 5, 6, 7, 8.5, 2, 0)
+        (got.seq, got.t_read_ns, got.device_seq, got.device_ms, got.value, got.flags, got._pad, got.t_publish_ns),
+        (1, 5, 6, 7, 8.5, 2, 0, 9)
     );
 }
 

@@ -43,6 +43,7 @@ fn light_sample_round_trip() {
         value: 512.25,
         flags: LightFlags::FIRST_AFTER_RESET | LightFlags::AFTER_GAP,
         _pad: 0,
+        t_publish_ns: 123_456_800_000,
     };
     let got = round_trip(n.light(), sent);
     assert_eq!(got, LightSample { seq: 1, ..sent });
