@@ -50,6 +50,10 @@ pub struct Cli {
     /// Write ground-truth rows (100 Hz) to this CSV file.
     #[arg(long, value_name = "FILE")]
     pub truth_csv: Option<PathBuf>,
+    /// Write when each light line went into its pty and each wheel command came out of the
+    /// motor pty to this CSV file (for `lightseek bench`).
+    #[arg(long, value_name = "FILE")]
+    pub timing_log: Option<PathBuf>,
     /// Seed of the sensor noise (default: the preset's).
     #[arg(long, value_name = "N")]
     pub seed: Option<u64>,
@@ -76,6 +80,7 @@ pub struct FileConfig {
     pub preset: Option<String>,
     pub prefix: Option<String>,
     pub truth_csv: Option<PathBuf>,
+    pub timing_log: Option<PathBuf>,
     pub seed: Option<u64>,
     pub start_heading: Option<f64>,
     pub faults: Option<String>,
@@ -91,6 +96,7 @@ pub struct Config {
     pub preset: String,
     pub prefix: String,
     pub truth_csv: Option<PathBuf>,
+    pub timing_log: Option<PathBuf>,
     pub seed: Option<u64>,
     pub start_heading_rad: Option<f64>,
     pub faults: FaultPlan,
@@ -151,6 +157,7 @@ pub fn merge(file: FileConfig, cli: &Cli) -> Result<Config, SetupError> {
         preset: cli.preset.clone().or(file.preset).unwrap_or_else(|| "tb3".to_owned()),
         prefix,
         truth_csv: cli.truth_csv.clone().or(file.truth_csv),
+        timing_log: cli.timing_log.clone().or(file.timing_log),
         seed: cli.seed.or(file.seed),
         start_heading_rad,
         faults,

@@ -9,6 +9,7 @@
 //! - [`fake_opencr`], [`fake_xl430`], [`motor`]: the Dynamixel motor devices and their port;
 //! - [`scenario`]: the world a preset describes;
 //! - [`truth`], [`health`]: ground truth CSV and Health record;
+//! - [`timing`]: when lines went in and wheel commands came out, for `lightseek bench`;
 //! - [`world_loop`]: the 1 kHz loop tying it together.
 
 pub mod config;
@@ -22,5 +23,6 @@ pub mod motor;
 pub mod outbox;
 pub mod pty;
 pub mod scenario;
+pub mod timing;
 pub mod truth;
 pub mod world_loop;

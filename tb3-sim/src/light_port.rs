@@ -1,9 +1,16 @@
 //! The light port: the fake sensor's lines through a send queue onto its pty, dropped (and
 //! counted) while nobody has the port open, plus the unplug/replug fault.
 
+use std::collections::VecDeque;
+
+use lightseek_runtime::monotonic_ns;
+
 use crate::fake_sensor::{Emitted, FakeSensor, LightFaults, MAX_OUTPUT_LEN};
 use crate::outbox::Outbox;
 use crate::pty::{PortLink, PtyError, ReaderChange};
+
+/// Lines whose write time is tracked at once.
+const MAX_TRACKED: usize = 64;
 
 /// Counters of the light port.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -23,12 +30,23 @@ pub struct LightPort {
     outbox: Outbox,
     sensor: FakeSensor,
     stats: LightStats,
+    /// `device_seq` of lines queued and not yet fully written, oldest first.
+    unwritten: VecDeque<u32>,
+    /// `(device_seq, t_ns)` of lines fully written, until [`LightPort::take_written`].
+    written: Vec<(u32, u64)>,
 }
 
 impl LightPort {
     /// Wraps a created port; the device boots now and its banner is queued.
     pub fn new(link: PortLink, sensor: FakeSensor) -> Self {
-        let mut port = Self { link, outbox: Outbox::new(4096), sensor, stats: LightStats::default() };
+        let mut port = Self {
+            link,
+            outbox: Outbox::new(4096),
+            sensor,
+            stats: LightStats::default(),
+            unwritten: VecDeque::with_capacity(MAX_TRACKED),
+            written: Vec::with_capacity(MAX_TRACKED),
+        };
         port.queue_banner();
         port
     }
@@ -62,9 +80,17 @@ impl LightPort {
     /// One reading of the world's sensor.
     pub fn on_reading(&mut self, t_s: f64, value: f64, faults: LightFaults) {
         let mut buf = [0u8; MAX_OUTPUT_LEN];
+        let seq = self.sensor.next_seq();
         let Emitted::Bytes(n) = self.sensor.emit(t_s, value, faults, &mut buf) else { return };
         if self.link.reader() && self.outbox.push(&buf[..n]) {
             self.stats.lines_sent += 1;
+            // A line (not garbage) took the seq: remember it until its bytes are out.
+            if self.sensor.next_seq() != seq {
+                if self.unwritten.len() == MAX_TRACKED {
+                    self.unwritten.pop_front();
+                }
+                self.unwritten.push_back(seq);
+            }
         } else {
             self.stats.lines_dropped += 1;
         }
@@ -73,12 +99,30 @@ impl LightPort {
     /// Writes what is queued; tracks the reader coming and going.
     pub fn service(&mut self) -> std::io::Result<()> {
         if self.link.poll_reader() == ReaderChange::Disconnected {
-            self.outbox.clear();
+            self.clear_queue();
         }
         if let Some(pty) = self.link.pty() {
             self.outbox.flush(pty)?;
+            if self.outbox.is_empty() && !self.unwritten.is_empty() {
+                let t_ns = monotonic_ns();
+                for seq in self.unwritten.drain(..) {
+                    if self.written.len() < MAX_TRACKED {
+                        self.written.push((seq, t_ns));
+                    }
+                }
+            }
         }
         Ok(())
+    }
+
+    /// `(device_seq, t_ns)` of each line fully written since the last call, oldest first.
+    pub fn take_written(&mut self) -> std::vec::Drain<'_, (u32, u64)> {
+        self.written.drain(..)
+    }
+
+    fn clear_queue(&mut self) {
+        self.outbox.clear();
+        self.unwritten.clear();
     }
 
     pub fn plugged(&self) -> bool {
@@ -88,7 +132,7 @@ impl LightPort {
     /// Closes the pty and removes the symlink.
     pub fn unplug(&mut self) {
         self.link.unplug();
-        self.outbox.clear();
+        self.clear_queue();
     }
 
     /// A new pty behind the symlink; the board powers up again (banner, seq 0).

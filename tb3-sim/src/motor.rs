@@ -2,8 +2,11 @@
 //! its status replies back, with the motor faults applied to the replies.
 
 use lightseek_dxl::crc::crc16;
+use lightseek_dxl::device::WrittenRange;
 use lightseek_dxl::packet::{MAX_ID, Packet};
+use lightseek_dxl::table::{opencr, xl430};
 use lightseek_dxl::{Handled, Parser};
+use lightseek_runtime::{monotonic_ns, sleep_until_ns};
 use lightseek_world::Tb3Plant;
 
 use crate::fake_opencr::FakeOpencr;
@@ -83,6 +86,17 @@ impl MotorDevice {
         }
     }
 
+    /// True if a host write of `range` sets the wheel command (OpenCR cmd_velocity, XL430
+    /// goal velocity).
+    pub fn is_command(&self, range: WrittenRange) -> bool {
+        let item = match self {
+            MotorDevice::Opencr(_) => opencr::CMD_VELOCITY_LINEAR_X,
+            MotorDevice::Xl430(_) => xl430::GOAL_VELOCITY,
+        };
+        let end = usize::from(range.address) + usize::from(range.len);
+        usize::from(item.address) < end && usize::from(item.end()) > usize::from(range.address)
+    }
+
     /// Watchdog zeroings so far (OpenCR heartbeat or XL430 bus watchdog trips).
     pub fn watchdog_events(&self) -> u64 {
         match self {
@@ -104,6 +118,8 @@ pub struct MotorFaults {
 const REPLY_BUF_LEN: usize = 1024;
 /// Bytes read from the pty per call.
 const READ_CHUNK_LEN: usize = 512;
+/// Command arrivals kept between two [`MotorPort::take_command_arrivals`].
+const MAX_ARRIVALS: usize = 64;
 
 /// Counters of the motor port.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -122,11 +138,20 @@ pub struct MotorPort {
     outbox: Outbox,
     device: MotorDevice,
     stats: MotorStats,
+    /// When each wheel-command write was read, until [`Self::take_command_arrivals`].
+    command_arrivals: Vec<u64>,
 }
 
 impl MotorPort {
     pub fn new(link: PortLink, device: MotorDevice) -> Self {
-        Self { link, parser: Parser::new(), outbox: Outbox::new(8192), device, stats: MotorStats::default() }
+        Self {
+            link,
+            parser: Parser::new(),
+            outbox: Outbox::new(8192),
+            device,
+            stats: MotorStats::default(),
+            command_arrivals: Vec::with_capacity(MAX_ARRIVALS),
+        }
     }
 
     pub fn device(&self) -> &MotorDevice {
@@ -146,25 +171,32 @@ impl MotorPort {
         self.parser.stats().bad_crc
     }
 
-    /// Reads whatever the host sent, answers every instruction, writes the replies.
-    pub fn service(&mut self, now_ns: u64, faults: MotorFaults) -> std::io::Result<()> {
+    /// Reads whatever the host sent, answers every instruction, writes the replies; returns
+    /// the bytes read.
+    pub fn service(&mut self, now_ns: u64, faults: MotorFaults) -> std::io::Result<usize> {
         if self.link.poll_reader() == ReaderChange::Disconnected {
             self.parser.reset();
             self.outbox.clear();
         }
-        let Some(pty) = self.link.pty() else { return Ok(()) };
+        let Some(pty) = self.link.pty() else { return Ok(0) };
         let mut input = [0u8; READ_CHUNK_LEN];
         let mut reply = [0u8; REPLY_BUF_LEN];
+        let mut total = 0;
         for _ in 0..4 {
             let n = pty.read_now(&mut input)?;
             if n == 0 {
                 break;
             }
-            let Self { parser, outbox, device, stats, .. } = self;
+            total += n;
+            let rx_ns = monotonic_ns();
+            let Self { parser, outbox, device, stats, command_arrivals, .. } = self;
             parser.push_slice(&input[..n], |packet| {
                 let Packet::Instruction(packet) = packet else { return };
                 stats.packets += 1;
                 let Ok(handled) = device.handle(&packet, now_ns, &mut reply) else { return };
+                if handled.written.is_some_and(|w| device.is_command(w)) && command_arrivals.len() < MAX_ARRIVALS {
+                    command_arrivals.push(rx_ns);
+                }
                 if handled.reply_len == 0 || faults.silent {
                     return;
                 }
@@ -176,7 +208,27 @@ impl MotorPort {
             });
         }
         self.outbox.flush(pty)?;
-        Ok(())
+        Ok(total)
+    }
+
+    /// Waits until bytes arrive or `deadline_ns` passes; true if there are bytes.
+    pub fn wait_readable_until(&self, deadline_ns: u64) -> std::io::Result<bool> {
+        let now_ns = monotonic_ns();
+        if now_ns >= deadline_ns {
+            return Ok(false);
+        }
+        match self.link.pty() {
+            Some(pty) => pty.wait_readable(deadline_ns - now_ns),
+            None => {
+                sleep_until_ns(deadline_ns);
+                Ok(false)
+            }
+        }
+    }
+
+    /// CLOCK_MONOTONIC of each wheel-command write read since the last call, oldest first.
+    pub fn take_command_arrivals(&mut self) -> std::vec::Drain<'_, u64> {
+        self.command_arrivals.drain(..)
     }
 }
 

@@ -12,8 +12,9 @@ use std::path::{Path, PathBuf};
 
 use nix::errno::Errno;
 use nix::fcntl::{FcntlArg, OFlag, fcntl};
-use nix::poll::{PollFd, PollFlags, PollTimeout, poll};
+use nix::poll::{PollFd, PollFlags, PollTimeout, poll, ppoll};
 use nix::sys::termios::{FlushArg, SetArg, cfmakeraw, tcflush, tcgetattr, tcsetattr};
+use nix::sys::time::TimeSpec;
 
 /// Why a port could not be set up.
 #[derive(Debug, thiserror::Error)]
@@ -72,6 +73,24 @@ impl Pty {
         match nix::unistd::write(&self.master, bytes) {
             Ok(n) => Ok(n),
             Err(Errno::EAGAIN) => Ok(0),
+            Err(e) => Err(io::Error::from(e)),
+        }
+    }
+
+    /// Waits up to `timeout_ns` for bytes to read; false on timeout or a signal. Without a
+    /// reader the master reports a hang-up at once, so it then sleeps out the timeout.
+    pub fn wait_readable(&self, timeout_ns: u64) -> io::Result<bool> {
+        let timeout = TimeSpec::from_duration(std::time::Duration::from_nanos(timeout_ns));
+        let mut fds = [PollFd::new(self.master.as_fd(), PollFlags::POLLIN)];
+        match ppoll(&mut fds, Some(timeout), None) {
+            Ok(0) | Err(Errno::EINTR) => Ok(false),
+            Ok(_) => {
+                if fds[0].revents().is_some_and(|r| r.contains(PollFlags::POLLIN)) {
+                    return Ok(true);
+                }
+                std::thread::sleep(std::time::Duration::from_nanos(timeout_ns));
+                Ok(false)
+            }
             Err(e) => Err(io::Error::from(e)),
         }
     }

@@ -2,9 +2,9 @@
 //! the fake sensor and motor device talk over their ptys, applies faults, records ground
 //! truth at 100 Hz and publishes Health every second. Nothing in it blocks.
 
+use lightseek_bus::iceoryx2::prelude::{Node, SignalHandlingMode};
 use lightseek_bus::payload::GroundTruth;
 use lightseek_bus::{Health, HealthState, Ipc, ProcessKind, ServiceNames, TopicPublisher, create_node};
-use lightseek_bus::iceoryx2::prelude::{Node, SignalHandlingMode};
 use lightseek_runtime::{Exit, Shutdown, Systemd, monotonic_ns, sleep_until_ns};
 use lightseek_world::{Plant, PlantCommand, World};
 use tracing::{info, warn};
@@ -19,6 +19,7 @@ use crate::light_port::LightPort;
 use crate::motor::{MotorDevice, MotorFaults, MotorPort};
 use crate::pty::{PortLink, PtyError, check_replaceable};
 use crate::scenario::{self, ScenarioError};
+use crate::timing::{TimingLog, TimingLogError};
 use crate::truth::{CsvError, TruthCsv};
 
 /// Loop period (also the physics step).
@@ -38,6 +39,8 @@ pub enum RunError {
     Port(#[from] PtyError),
     #[error(transparent)]
     Csv(#[from] CsvError),
+    #[error(transparent)]
+    Timing(#[from] TimingLogError),
     #[error("bus: {0}")]
     Bus(String),
     #[error("pty I/O on {port}: {source}")]
@@ -48,7 +51,10 @@ impl RunError {
     /// The process exit code for this error.
     pub fn exit(&self) -> Exit {
         match self {
-            RunError::Scenario(_) | RunError::Csv(_) | RunError::Port(PtyError::NotASymlink { .. }) => Exit::Config,
+            RunError::Scenario(_)
+            | RunError::Csv(_)
+            | RunError::Timing(_)
+            | RunError::Port(PtyError::NotASymlink { .. }) => Exit::Config,
             RunError::Port(_) | RunError::Io { .. } => Exit::Device,
             RunError::Bus(_) => Exit::Bus,
         }
@@ -96,6 +102,7 @@ pub fn run(config: &Config, shutdown: &Shutdown) -> Result<RunSummary, RunError>
     check_replaceable(&config.light_port)?;
     check_replaceable(&config.motor_port)?;
     let mut csv = config.truth_csv.as_deref().map(TruthCsv::create).transpose()?;
+    let mut timing = config.timing_log.as_deref().map(TimingLog::create).transpose()?;
     let mut bus = Bus::open(&config.prefix)?;
 
     let start_ns = monotonic_ns();
@@ -134,7 +141,9 @@ pub fn run(config: &Config, shutdown: &Shutdown) -> Result<RunSummary, RunError>
     let mut next_health_ns = start_ns + NS_PER_SEC;
     loop {
         let now_ns = monotonic_ns();
-        motor.service(now_ns, motor_faults(&faults, world.time_s())).map_err(|source| RunError::Io { port: "motor", source })?;
+        motor
+            .service(now_ns, motor_faults(&faults, world.time_s()))
+            .map_err(|source| RunError::Io { port: "motor", source })?;
         let target_steps = now_ns.saturating_sub(start_ns) / PERIOD_NS;
         let mut taken = 0;
         while world.steps() < target_steps && taken < MAX_CATCH_UP_STEPS {
@@ -149,6 +158,7 @@ pub fn run(config: &Config, shutdown: &Shutdown) -> Result<RunSummary, RunError>
             }
         }
         light.service().map_err(|source| RunError::Io { port: "light", source })?;
+        log_timing(timing.as_mut(), &mut light, &mut motor)?;
 
         counters.world_steps = world.steps();
         counters.sensor_lines_sent = light.stats().lines_sent;
@@ -161,6 +171,9 @@ pub fn run(config: &Config, shutdown: &Shutdown) -> Result<RunSummary, RunError>
             if let Some(csv) = csv.as_mut() {
                 csv.flush()?;
             }
+            if let Some(t) = timing.as_mut() {
+                t.flush()?;
+            }
             systemd.keep_alive();
         }
         let done = duration_steps.is_some_and(|n| world.steps() >= n);
@@ -171,7 +184,18 @@ pub fn run(config: &Config, shutdown: &Shutdown) -> Result<RunSummary, RunError>
             overruns += 1;
             next_deadline_ns = monotonic_ns() + PERIOD_NS;
         }
-        sleep_until_ns(next_deadline_ns);
+        // Until the next step, answer the motor host as soon as it writes (a real device
+        // answers within microseconds, not at the next millisecond).
+        // Readable with nothing to read (the host just closed the port): sleep instead.
+        let motor_io = |source| RunError::Io { port: "motor", source };
+        while motor.wait_readable_until(next_deadline_ns).map_err(motor_io)? {
+            let read = motor.service(monotonic_ns(), motor_faults(&faults, world.time_s())).map_err(motor_io)?;
+            log_timing(timing.as_mut(), &mut light, &mut motor)?;
+            if read == 0 {
+                sleep_until_ns(next_deadline_ns);
+                break;
+            }
+        }
         next_deadline_ns += PERIOD_NS;
     }
 
@@ -179,6 +203,9 @@ pub fn run(config: &Config, shutdown: &Shutdown) -> Result<RunSummary, RunError>
     bus.note(bus.health.send(record(HealthState::Stopping, light.plugged(), monotonic_ns(), &counters)));
     if let Some(csv) = csv.as_mut() {
         csv.flush()?;
+    }
+    if let Some(t) = timing.as_mut() {
+        t.flush()?;
     }
     let summary = RunSummary { counters, lines_dropped: light.stats().lines_dropped, overruns };
     info!(
@@ -193,6 +220,23 @@ pub fn run(config: &Config, shutdown: &Shutdown) -> Result<RunSummary, RunError>
         "tb3-sim stopped"
     );
     Ok(summary)
+}
+
+/// Moves the ports' line-written and command-received times to the timing log (or drops
+/// them without one).
+fn log_timing(timing: Option<&mut TimingLog>, light: &mut LightPort, motor: &mut MotorPort) -> Result<(), RunError> {
+    let Some(log) = timing else {
+        drop(light.take_written());
+        drop(motor.take_command_arrivals());
+        return Ok(());
+    };
+    for (seq, t_ns) in light.take_written() {
+        log.line_written(seq, t_ns)?;
+    }
+    for t_ns in motor.take_command_arrivals() {
+        log.command_received(t_ns)?;
+    }
+    Ok(())
 }
 
 fn motor_faults(faults: &FaultClock, t_s: f64) -> MotorFaults {
