@@ -99,6 +99,7 @@ pub fn run(args: &Args) -> Result<()> {
         start_heading_rad: args.heading,
         faults: None,
         log_level: "info".to_owned(),
+        timing: false,
     };
     let node = create_node("lightseek-demo", SignalHandlingMode::Disabled)?;
     let telemetry_sub = TopicSubscriber::open(&node, names.telemetry())?;

@@ -100,6 +100,7 @@ pub fn run(args: &Args) -> Result<()> {
         start_heading_rad: None,
         faults: None,
         log_level: "info".to_owned(),
+        timing: false,
     };
     let _ = std::fs::remove_dir_all(&cfg.run_dir);
     // What iceoryx2 state exists before: anything new after the run is a leak (run the soak

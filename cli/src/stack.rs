@@ -64,6 +64,8 @@ pub struct StackConfig {
     /// tb3-sim fault schedule, `T:kind:DUR,...`.
     pub faults: Option<String>,
     pub log_level: String,
+    /// Have tb3-sim write its device-side timing log ([`StackConfig::timing_log`]).
+    pub timing: bool,
 }
 
 impl StackConfig {
@@ -77,6 +79,11 @@ impl StackConfig {
 
     pub fn truth_csv(&self) -> PathBuf {
         self.run_dir.join("truth.csv")
+    }
+
+    /// tb3-sim's timing log (written when `timing` is set).
+    pub fn timing_log(&self) -> PathBuf {
+        self.run_dir.join("timing.csv")
     }
 
     pub fn log(&self, p: Proc) -> PathBuf {
@@ -101,6 +108,9 @@ impl StackConfig {
                 }
                 if let Some(f) = &self.faults {
                     c.arg("--faults").arg(f);
+                }
+                if self.timing {
+                    c.arg("--timing-log").arg(self.timing_log());
                 }
             }
             Proc::MotorBridge => {

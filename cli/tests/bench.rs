@@ -40,6 +40,9 @@ const LATENCY_KEYS: [&str; 14] = [
     "jitter.1khz.loaded.reference",
 ];
 
+const E2E_HOPS: [&str; 6] =
+    ["line_to_read", "read_to_publish", "publish_to_use", "tick_to_publish", "command_to_written", "written_to_device"];
+
 fn skip_reason(v: &Value) -> Option<&str> {
     v.get("skipped").and_then(Value::as_str)
 }
@@ -68,7 +71,7 @@ fn check_cost(key: &str, v: &Value) {
     }
     let rows = v.as_array().unwrap_or_else(|| panic!("{key} is neither a list nor skipped: {v}"));
     let sizes: Vec<u64> = rows.iter().map(|r| r["payload_bytes"].as_u64().unwrap_or(0)).collect();
-    assert_eq!(sizes, [40, 64, 72, 1024, 16384, 65536], "{key}");
+    assert_eq!(sizes, [48, 64, 72, 1024, 16384, 65536], "{key}");
     for r in rows {
         let ns = r["ns_per_msg"].as_f64().unwrap_or(f64::NAN);
         assert!(ns.is_finite() && ns > 0.0, "{key}: {r}");
@@ -121,8 +124,23 @@ fn quick_run_writes_every_entry_with_consistent_figures() {
         }
     }
     let e2e = doc.get("e2e").expect("latency.json lacks e2e");
-    if skip_reason(e2e).is_none() {
-        check_latency("e2e", e2e);
+    if skip_reason(procs).is_none() {
+        // The stack ran, so every sample path must have been followed.
+        assert_eq!(skip_reason(e2e), None, "e2e skipped although the stack ran");
+        let keys = ["e2e", "e2e.tick_to_written", "e2e.sample_age"]
+            .into_iter()
+            .map(str::to_owned)
+            .chain(E2E_HOPS.iter().map(|h| format!("e2e.hops.{h}")));
+        for key in keys {
+            let v = doc.get(&key).unwrap_or_else(|| panic!("latency.json lacks {key}"));
+            check_latency(&key, v);
+            // Each part lies within the whole path's range.
+            assert!(v["p50_us"].as_f64() <= e2e["max_us"].as_f64(), "{key}: {v} vs e2e {e2e}");
+        }
+        // 5 s at the tb3 preset's 50 Hz sensor: about 250 samples, most followed end to end.
+        assert!(e2e["n"].as_u64().unwrap_or(0) >= 100, "{e2e}");
+        let age_max = doc["e2e.sample_age"]["max_us"].as_f64().unwrap_or(f64::NAN);
+        assert!(age_max < 1e6, "a sample was used {age_max} us after it was read");
     }
 
     let md = std::fs::read_to_string(dir.0.join("latency.md")).expect("latency.md written");

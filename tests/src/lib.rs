@@ -27,6 +27,7 @@ pub fn stack_config(name: &str, preset: &str, motor: MotorMode) -> StackConfig {
         start_heading_rad: Some(0.7),
         faults: None,
         log_level: "info".to_owned(),
+        timing: false,
     }
 }
 

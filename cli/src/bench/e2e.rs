@@ -1,87 +1,219 @@
-//! Sensor-to-wheel latency through the real processes, observed on the bus during the stack
-//! run: from a light sample's `t_read_ns` (the sensor driver read its line from the fake
-//! sensor's pty) to the motor bridge's `t_cmd_written_ns` (the bytes of the first wheel
-//! command reflecting that sample went out to the fake motor's pty). It includes the waits
-//! for the daemon's next tick and the bridge's next device cycle; it leaves out the two pty
-//! transits (tens of microseconds).
+//! Sensor-to-wheel latency through the real processes, from a `$LUX` line written into the
+//! fake sensor's pty to the wheel command's bytes read out of the fake motor's pty, with each
+//! hop on the way (docs/benchmarks.md has the picture).
+//!
+//! The two device ends come from tb3-sim's timing log; everything between from the stamps
+//! the processes put on the bus: the driver's `t_read_ns`/`t_publish_ns`, the daemon's
+//! `t_tick_ns`/`t_ns` on the first command computed from the sample, and the bridge's
+//! `t_cmd_written_ns` for that command. All are CLOCK_MONOTONIC on one machine.
 
-use std::collections::VecDeque;
+use std::collections::{BTreeMap, HashMap};
 use std::time::Duration;
 
 use anyhow::Result;
 use hdrhistogram::Histogram;
 use lightseek_bus::iceoryx2::node::Node;
 use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
-use lightseek_bus::{Ipc, ServiceNames, TopicSubscriber, WheelCommand, WheelState, create_node};
+use lightseek_bus::{Ipc, LightSample, ServiceNames, TopicSubscriber, WheelCommand, WheelState, create_node};
+use serde_json::{Value, json};
+use tb3_sim::timing::Timing;
 
 use super::stats::{self, Summary};
 
-/// What the `e2e` entry measures, for the report.
-pub const WHAT: &str = "sensor-driver's read of a light line (LightSample.t_read_ns) to motor-bridge's first write \
-                        of a wheel command reflecting it (WheelState.t_cmd_written_ns), tb3-sim stack, daemon at the \
-                        preset's rate; excludes the two pty transits";
+/// A device arrival is matched to the bridge's write if it lies within this window around it
+/// (the two stamps race by microseconds; consecutive writes are at least 2 ms apart).
+const ARRIVAL_BEFORE_NS: u64 = 1_000_000;
+const ARRIVAL_AFTER_NS: u64 = 10_000_000;
 
-/// Commands remembered for matching against the bridge's reports.
-const REMEMBERED: usize = 512;
+/// Target: tick start to command bytes written, p99.
+pub const TICK_TO_WRITTEN_P99_TARGET_US: f64 = 100.0;
 
-/// Matches each light sample to the first wheel bytes that reflect it: the daemon marks only
-/// the first command after a fresh sample with its `t_sample_ns`, and every later command
-/// carries its effect too, so the sample has reached the wheels with the first write of any
-/// command from that one on (the bridge may skip commands between its device cycles).
-#[derive(Debug)]
-pub struct Matcher {
-    /// `seq` of the last command seen.
-    last_seq: u64,
-    /// `(first command seq, t_sample_ns)` of samples not yet seen applied, oldest first.
-    pending: VecDeque<(u64, u64)>,
-    hist: Histogram<u64>,
+/// The hops, in path order: key suffix and what it spans.
+pub const HOPS: [(&str, &str); 6] = [
+    ("line_to_read", "tb3-sim wrote the $LUX line into the pty -> sensor-driver's read returned it (t_read_ns)"),
+    ("read_to_publish", "t_read_ns -> sensor-driver hands the sample to iceoryx2 (t_publish_ns)"),
+    ("publish_to_use", "t_publish_ns -> start of the daemon tick that used the sample (t_tick_ns)"),
+    ("tick_to_publish", "t_tick_ns -> the daemon publishes the command (WheelCommand.t_ns)"),
+    ("command_to_written", "WheelCommand.t_ns -> motor-bridge's write of its bytes returned (t_cmd_written_ns)"),
+    ("written_to_device", "t_cmd_written_ns -> tb3-sim read the command write from the motor pty"),
+];
+
+#[derive(Debug, Clone, Copy)]
+struct Sample {
+    device_seq: u32,
+    t_read_ns: u64,
+    t_publish_ns: u64,
 }
 
-impl Matcher {
-    pub fn new() -> Result<Self> {
-        Ok(Self { last_seq: 0, pending: VecDeque::with_capacity(REMEMBERED), hist: stats::new_histogram()? })
+#[derive(Debug, Clone, Copy)]
+struct Command {
+    seq: u64,
+    t_sample_ns: u64,
+    t_tick_ns: u64,
+    t_ns: u64,
+}
+
+/// What the bus showed during the run.
+#[derive(Debug, Default)]
+pub struct Records {
+    /// Light samples by `t_read_ns` (the key the daemon's commands carry); a later sample
+    /// from the same read wins, as it does in the daemon.
+    samples: HashMap<u64, Sample>,
+    /// Commands that used a fresh sample, in publication order.
+    commands: Vec<Command>,
+    /// First write time per applied command seq.
+    written: BTreeMap<u64, u64>,
+    last_command_seq: u64,
+    /// Commands the observer missed (seq gaps): their samples are not matched.
+    pub missed_commands: u64,
+}
+
+impl Records {
+    fn sample(&mut self, s: &LightSample) {
+        self.samples.insert(
+            s.t_read_ns,
+            Sample { device_seq: s.device_seq, t_read_ns: s.t_read_ns, t_publish_ns: s.t_publish_ns },
+        );
     }
 
-    /// A command seen on the bus (in publication order). After a gap in `seq` the missed
-    /// commands may have carried a sample, so what is pending is no longer trusted.
-    pub fn command(&mut self, seq: u64, t_sample_ns: u64) {
-        if self.last_seq != 0 && seq != self.last_seq + 1 {
-            self.pending.clear();
+    fn command(&mut self, c: &WheelCommand) {
+        if self.last_command_seq != 0 && c.seq > self.last_command_seq + 1 {
+            self.missed_commands += c.seq - self.last_command_seq - 1;
         }
-        let known = self.last_seq != 0;
-        self.last_seq = seq;
-        if known && t_sample_ns != 0 {
-            if self.pending.len() == REMEMBERED {
-                self.pending.pop_front();
-            }
-            self.pending.push_back((seq, t_sample_ns));
-        }
-    }
-
-    /// A bridge report: command `applied_seq` went out at `written_ns`. Every pending sample
-    /// whose first command is at or before it has now reached the wheels.
-    pub fn applied(&mut self, applied_seq: u64, written_ns: u64) {
-        while let Some(&(first_seq, t_sample_ns)) = self.pending.front() {
-            if first_seq > applied_seq {
-                break;
-            }
-            self.pending.pop_front();
-            if written_ns > t_sample_ns {
-                self.hist.saturating_record(written_ns - t_sample_ns);
-            }
+        self.last_command_seq = c.seq;
+        if c.t_sample_ns != 0 {
+            self.commands.push(Command {
+                seq: c.seq,
+                t_sample_ns: c.t_sample_ns,
+                t_tick_ns: c.t_tick_ns,
+                t_ns: c.t_ns,
+            });
         }
     }
 
-    pub fn summary(&self) -> Summary {
-        Summary::of(&self.hist)
+    fn state(&mut self, s: &WheelState) {
+        if s.cmd_seq_applied != 0 && s.t_cmd_written_ns != 0 {
+            self.written.entry(s.cmd_seq_applied).or_insert(s.t_cmd_written_ns);
+        }
+    }
+}
+
+/// One histogram per measured span.
+pub struct Joined {
+    /// `line_to_read` .. `written_to_device`, in [`HOPS`] order.
+    pub hops: [Histogram<u64>; 6],
+    /// Line written -> command bytes read by the device.
+    pub total: Histogram<u64>,
+    /// Daemon tick start -> command bytes written (the target's span).
+    pub tick_to_written: Histogram<u64>,
+    /// The sample's age when the daemon used it: t_tick_ns - t_read_ns.
+    pub sample_age: Histogram<u64>,
+    /// Samples used by the daemon that could not be followed end to end.
+    pub unmatched: u64,
+}
+
+/// Follows every sample the daemon used from its line to its command's bytes at the device.
+pub fn join(records: &Records, timing: &Timing) -> Result<Joined> {
+    let lines: HashMap<u32, u64> = timing.lines.iter().copied().collect();
+    let mut arrivals = timing.commands.clone();
+    arrivals.sort_unstable();
+    let mut j = Joined {
+        hops: [
+            stats::new_histogram()?,
+            stats::new_histogram()?,
+            stats::new_histogram()?,
+            stats::new_histogram()?,
+            stats::new_histogram()?,
+            stats::new_histogram()?,
+        ],
+        total: stats::new_histogram()?,
+        tick_to_written: stats::new_histogram()?,
+        sample_age: stats::new_histogram()?,
+        unmatched: 0,
+    };
+    for c in &records.commands {
+        let Some(path) = follow(c, records, &lines, &arrivals) else {
+            j.unmatched += 1;
+            continue;
+        };
+        let [w, r, p, t, cmd, b, a] = path;
+        for (h, (from, to)) in j.hops.iter_mut().zip([(w, r), (r, p), (p, t), (t, cmd), (cmd, b), (b, a)]) {
+            h.saturating_record(to.saturating_sub(from));
+        }
+        j.total.saturating_record(a.saturating_sub(w));
+        j.tick_to_written.saturating_record(b.saturating_sub(t));
+        j.sample_age.saturating_record(t.saturating_sub(r));
+    }
+    Ok(j)
+}
+
+/// The seven stamps of one sample's path, or None where a link is missing.
+fn follow(c: &Command, records: &Records, lines: &HashMap<u32, u64>, arrivals: &[u64]) -> Option<[u64; 7]> {
+    let s = records.samples.get(&c.t_sample_ns)?;
+    let w = *lines.get(&s.device_seq)?;
+    // The first write of this command, or of a later one that superseded it.
+    let (_, &b) = records.written.range(c.seq..).next()?;
+    let from = b.saturating_sub(ARRIVAL_BEFORE_NS);
+    let i = arrivals.partition_point(|t| *t < from);
+    let a = *arrivals.get(i).filter(|a| **a <= b + ARRIVAL_AFTER_NS)?;
+    if s.t_publish_ns == 0 || w > s.t_read_ns {
+        return None;
+    }
+    Some([w, s.t_read_ns, s.t_publish_ns, c.t_tick_ns, c.t_ns, b, a])
+}
+
+impl Joined {
+    /// The `e2e*` entries of latency.json; `loop_period_ns + sensor_period_ns` bounds the age.
+    pub fn entries(&self, what: &str, age_bound_ns: u64, missed_commands: u64) -> Vec<(String, Value)> {
+        let with = |h: &Histogram<u64>, extra: Value| {
+            let mut v = Summary::of(h).to_json();
+            if let (Value::Object(m), Value::Object(e)) = (&mut v, extra) {
+                m.extend(e);
+            }
+            v
+        };
+        let tick = Summary::of(&self.tick_to_written);
+        let age_max_us = Summary::of(&self.sample_age).max_us;
+        let bound_us = age_bound_ns as f64 / 1e3;
+        let mut out = vec![
+            (
+                "e2e".to_owned(),
+                with(
+                    &self.total,
+                    json!({ "what": what, "unmatched_samples": self.unmatched, "missed_commands": missed_commands }),
+                ),
+            ),
+            (
+                "e2e.tick_to_written".to_owned(),
+                with(
+                    &self.tick_to_written,
+                    json!({ "what": "daemon tick start (t_tick_ns) -> motor-bridge wrote the command's bytes (t_cmd_written_ns)",
+                            "target_p99_us": TICK_TO_WRITTEN_P99_TARGET_US,
+                            "met": tick.n > 0 && tick.p99_us <= TICK_TO_WRITTEN_P99_TARGET_US }),
+                ),
+            ),
+            (
+                "e2e.sample_age".to_owned(),
+                with(
+                    &self.sample_age,
+                    json!({ "what": "age of the sample when the daemon used it: t_tick_ns - t_read_ns",
+                            "bound_us": bound_us, "met": !self.sample_age.is_empty() && age_max_us <= bound_us }),
+                ),
+            ),
+        ];
+        for ((name, what), h) in HOPS.iter().zip(&self.hops) {
+            out.push((format!("e2e.hops.{name}"), with(h, json!({ "what": what }))));
+        }
+        out
     }
 }
 
 /// Bus observer of one stack run.
 pub struct Probe {
+    light: TopicSubscriber<LightSample>,
     commands: TopicSubscriber<WheelCommand>,
     states: TopicSubscriber<WheelState>,
-    matcher: Matcher,
+    records: Records,
     // Dropped last: the ports above belong to it.
     _node: Node<Ipc>,
 }
@@ -91,30 +223,41 @@ impl Probe {
     pub fn open(names: &ServiceNames) -> Result<Self> {
         let node = create_node("lightseek-bench-e2e", SignalHandlingMode::Disabled)?;
         Ok(Self {
+            light: TopicSubscriber::open(&node, names.light())?,
             commands: TopicSubscriber::open(&node, names.wheel_cmd())?,
             states: TopicSubscriber::open(&node, names.wheel_state())?,
-            matcher: Matcher::new()?,
+            records: Records::default(),
             _node: node,
         })
     }
 
-    /// Waits up to `timeout` for a command, then drains both topics (the command buffer is
-    /// only 2 deep, so this must be called often).
-    pub fn pump(&mut self, timeout: Duration) -> Result<()> {
-        self.commands.wait_events(timeout)?;
+    /// Sleeps `pause`, then drains every topic. It does not wait on the command event: a
+    /// probe woken with the bridge would compete with it for the CPU at the moment measured.
+    /// The command buffer is only 2 deep (20 ms at 100 Hz), so `pause` must be well below.
+    pub fn pump(&mut self, pause: Duration) -> Result<()> {
+        std::thread::sleep(pause);
+        self.commands.take_events()?;
+        while let Some(s) = self.light.receive()? {
+            self.records.sample(&s);
+        }
         while let Some(c) = self.commands.receive()? {
-            self.matcher.command(c.seq, c.t_sample_ns);
+            self.records.command(&c);
         }
         while let Some(s) = self.states.receive()? {
-            if s.cmd_seq_applied != 0 && s.t_cmd_written_ns != 0 {
-                self.matcher.applied(s.cmd_seq_applied, s.t_cmd_written_ns);
-            }
+            self.records.state(&s);
         }
         Ok(())
     }
 
-    pub fn summary(&self) -> Summary {
-        self.matcher.summary()
+    pub fn records(&self) -> &Records {
+        &self.records
+    }
+}
+
+impl Records {
+    /// Commands seen that used a fresh sample.
+    pub fn commands_with_samples(&self) -> usize {
+        self.commands.len()
     }
 }
 
@@ -122,39 +265,95 @@ impl Probe {
 mod tests {
     use super::*;
 
+    fn light(device_seq: u32, t_read_ns: u64, t_publish_ns: u64) -> LightSample {
+        LightSample { device_seq, t_read_ns, t_publish_ns, ..LightSample::zeroed() }
+    }
+
+    fn command(seq: u64, t_sample_ns: u64, t_tick_ns: u64, t_ns: u64) -> WheelCommand {
+        WheelCommand { seq, t_sample_ns, t_tick_ns, t_ns, ..WheelCommand::zeroed() }
+    }
+
+    fn state(cmd_seq_applied: u64, t_cmd_written_ns: u64) -> WheelState {
+        WheelState { cmd_seq_applied, t_cmd_written_ns, ..WheelState::zeroed() }
+    }
+
+    /// Microseconds in ns.
+    const US: u64 = 1_000;
+
+    fn close(h: &Histogram<u64>, want_ns: u64) -> bool {
+        let got = h.max();
+        got.abs_diff(want_ns) <= want_ns / 500 + 1
+    }
+
     #[test]
-    fn a_sample_counts_at_the_first_write_of_its_command_or_a_later_one() -> Result<()> {
-        let mut m = Matcher::new()?;
-        m.command(1, 1_000); // first seen: what came before is unknown, not counted
-        m.command(2, 5_000); // first command with sample 5_000
-        m.command(3, 0);
-        m.command(4, 9_000); // first command with sample 9_000
-        m.command(5, 0);
-        m.applied(1, 4_000); // before sample 5_000's command: nothing
-        m.applied(3, 8_000); // the bridge skipped 2; 3 carries 5_000's effect: 3_000 ns
-        m.applied(3, 8_500); // a re-send: not counted again
-        m.applied(5, 12_000); // 9_000 reached the wheels with 5: 3_000 ns
-        m.command(6, 13_000);
-        m.command(7, 0);
-        m.applied(7, 20_000); // 7_000 ns
-        let s = m.summary();
-        assert_eq!(s.n, 3);
-        assert!((s.p50_us - 3.0).abs() < 0.01, "{s:?}");
-        assert!((s.max_us - 7.0).abs() < 0.01, "{s:?}");
+    fn each_hop_is_the_difference_of_its_two_stamps() -> Result<()> {
+        let mut r = Records::default();
+        // Line 7 written at 100 ms, read 50 us later, published 10 us after that; the daemon's
+        // tick 3.95 ms later uses it and publishes after 10 us; the bridge writes 70 us
+        // later and the device reads the bytes 20 us after that.
+        let t0 = 100_000 * US;
+        r.sample(&light(7, t0 + 50 * US, t0 + 60 * US));
+        r.command(&command(1, 0, t0 - 6_000 * US, t0 - 5_990 * US));
+        r.command(&command(2, t0 + 50 * US, t0 + 4_000 * US, t0 + 4_010 * US));
+        r.command(&command(3, 0, t0 + 14_000 * US, t0 + 14_010 * US));
+        r.state(&state(2, t0 + 4_080 * US));
+        r.state(&state(2, t0 + 24_000 * US)); // a re-send: the first write counts
+        let timing =
+            Timing { lines: vec![(7, t0)], commands: vec![t0 - 5_900 * US, t0 + 4_100 * US, t0 + 14_100 * US] };
+        let j = join(&r, &timing)?;
+        for (h, want_us) in j.hops.iter().zip([50, 10, 3_940, 10, 70, 20]) {
+            assert!(close(h, want_us * US), "{} vs {want_us} us", h.max());
+        }
+        assert!(close(&j.total, 4_100 * US));
+        assert!(close(&j.tick_to_written, 80 * US));
+        assert!(close(&j.sample_age, 3_950 * US));
+        assert_eq!(j.unmatched, 0);
         Ok(())
     }
 
     #[test]
-    fn a_gap_in_seen_commands_is_not_trusted() -> Result<()> {
-        let mut m = Matcher::new()?;
-        m.command(1, 0);
-        m.command(2, 2_000);
-        m.command(4, 0); // command 3 was missed: it may have carried a newer sample
-        m.applied(4, 5_000);
-        assert_eq!(m.summary().n, 0);
-        m.command(5, 6_000); // trusted again from here
-        m.applied(5, 7_000);
-        assert_eq!(m.summary().n, 1);
+    fn a_superseded_command_counts_at_the_next_write_and_missing_links_are_counted() -> Result<()> {
+        let mut r = Records::default();
+        let ms = 1_000 * US;
+        r.sample(&light(1, 100 * ms, 100 * ms + 10 * US));
+        r.sample(&light(2, 200 * ms, 200 * ms + 10 * US));
+        r.command(&command(10, 100 * ms, 101 * ms, 101 * ms + 10 * US)); // never written itself:
+        r.command(&command(11, 0, 111 * ms, 111 * ms + 10 * US)); // 11 superseded it
+        r.command(&command(12, 200 * ms, 201 * ms, 201 * ms + 10 * US)); // written, never seen by the device
+        r.command(&command(13, 999 * ms, 211 * ms, 211 * ms + 10 * US)); // a sample the observer missed
+        r.state(&state(11, 111 * ms + 50 * US));
+        r.state(&state(12, 201 * ms + 50 * US));
+        // The device's read of 11 raced ahead of the bridge's write stamp by 10 us.
+        let timing = Timing { lines: vec![(1, 99 * ms), (2, 199 * ms)], commands: vec![111 * ms + 40 * US] };
+        let j = join(&r, &timing)?;
+        assert_eq!(j.total.len(), 1);
+        assert!(close(&j.total, 12 * ms + 40 * US));
+        assert_eq!(j.hops[5].max(), 0);
+        assert_eq!(j.unmatched, 2);
+        Ok(())
+    }
+
+    #[test]
+    fn gaps_in_the_observed_commands_are_counted() {
+        let mut r = Records::default();
+        r.command(&command(1, 0, 0, 0));
+        r.command(&command(4, 0, 0, 0));
+        assert_eq!(r.missed_commands, 2);
+    }
+
+    #[test]
+    fn entries_carry_the_targets() -> Result<()> {
+        let mut r = Records::default();
+        r.sample(&light(1, 1_000, 1_010));
+        r.command(&command(1, 1_000, 2_000, 2_010));
+        r.state(&state(1, 2_050));
+        let j = join(&r, &Timing { lines: vec![(1, 900)], commands: vec![2_060] })?;
+        let e: HashMap<String, Value> = j.entries("test", 30_000_000, 0).into_iter().collect();
+        assert_eq!(e.len(), 9);
+        assert_eq!(e["e2e.tick_to_written"]["met"], json!(true));
+        assert_eq!(e["e2e.sample_age"]["bound_us"], json!(30_000.0));
+        assert_eq!(e["e2e"]["n"], json!(1));
+        assert!(e.contains_key("e2e.hops.written_to_device"));
         Ok(())
     }
 }

@@ -12,12 +12,11 @@ use lightseek_core::{ControllerParams, Esc, Measurement};
 use lightseek_runtime::Shutdown;
 use serde_json::{Value, json};
 
-use super::e2e::Probe;
+use super::e2e::{self, Probe};
 use super::os::thread_cpu_ns;
-use super::stats::Summary;
 
-/// Longest wait for a wheel command between checks of the stack.
-const POLL: Duration = Duration::from_millis(20);
+/// Pause between two drains of the bus observer (and checks of the stack).
+const POLL: Duration = Duration::from_millis(5);
 
 /// Tick cost: ESC + HPF + adaptation + a GEKF update on every call.
 #[derive(Debug, Clone, Copy)]
@@ -88,8 +87,8 @@ fn read_proc(pid: u32, file: &str) -> Option<String> {
 pub struct StackRun {
     /// Per-process CPU and peak RSS (JSON entry).
     pub processes: Value,
-    /// Sensor-to-wheel latency observed on the bus during the run.
-    pub e2e: Summary,
+    /// The `e2e*` entries, or why they could not be measured.
+    pub e2e: std::result::Result<Vec<(String, Value)>, String>,
 }
 
 /// Runs the whole stack for `duration` and reports each process and the sensor-to-wheel
@@ -122,6 +121,7 @@ pub fn stack_run(
         start_heading_rad: None,
         faults: None,
         log_level: "warn".to_owned(),
+        timing: true,
     };
     let mut stack = Stack::start(cfg.clone()).map_err(|e| format!("the stack did not start: {e}"))?;
     let died = |stack: &mut Stack| {
@@ -174,9 +174,32 @@ pub fn stack_run(
     stack.stop();
     Ok(StackRun {
         processes: json!({ "duration_s": wall_s, "preset": "tb3", "motor": "opencr", "per_process": out }),
-        e2e: probe.summary(),
+        e2e: e2e_entries(&cfg, &probe),
     })
 }
+
+/// Joins the bus records with tb3-sim's timing log into the `e2e*` entries.
+fn e2e_entries(cfg: &StackConfig, probe: &Probe) -> std::result::Result<Vec<(String, Value)>, String> {
+    let path = cfg.timing_log();
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("tb3-sim's timing log {}: {e}", path.display()))?;
+    let timing = tb3_sim::timing::parse(&text).map_err(|e| format!("tb3-sim's timing log {}: {e}", path.display()))?;
+    let joined = e2e::join(probe.records(), &timing).map_err(|e| format!("{e:#}"))?;
+    if joined.total.is_empty() {
+        return Err(format!(
+            "no light sample was followed from its line to the wheels ({} used, {} unmatched)",
+            probe.records().commands_with_samples(),
+            joined.unmatched
+        ));
+    }
+    let loop_period_ns = (1e9 / lightseekd::config::DaemonConfig::default().rate_hz).round() as u64;
+    let sensor_period_ns = lightseek_sim::Preset::load("tb3").map_or(0, |p| (p.sensor.period_s * 1e9).round() as u64);
+    Ok(joined.entries(WHAT, loop_period_ns + sensor_period_ns, probe.records().missed_commands))
+}
+
+/// What the `e2e` entry measures, for the report.
+pub const WHAT: &str = "a $LUX line written into tb3-sim's light pty -> the wheel command computed from it read by \
+                        tb3-sim from the motor pty (OpenCR), through sensor-driver, lightseekd (tb3 preset, 100 Hz) \
+                        and motor-bridge";
 
 #[cfg(test)]
 mod tests {

@@ -71,6 +71,8 @@ enum Hidden {
 #[derive(Debug, Clone, Copy)]
 struct Plan {
     wake: wake::WakeSettings,
+    /// The same wake-up at the daemon's 100 Hz, the machine's floor for a command's hop.
+    wake_100hz: wake::WakeSettings,
     cost: cost::CostSettings,
     jitter_100hz: jitter::JitterSettings,
     jitter_1khz: jitter::JitterSettings,
@@ -84,6 +86,7 @@ impl Plan {
         if quick {
             Plan {
                 wake: wake::WakeSettings { messages: 2_000, round: 100, warmup: 50, period_ns },
+                wake_100hz: wake::WakeSettings { messages: 200, round: 10, warmup: 10, period_ns: 10_000_000 },
                 cost: cost::CostSettings { rounds: 5, per_round: 2_000 },
                 jitter_100hz: jitter::JitterSettings { ticks: 200, round: 10 },
                 jitter_1khz: jitter::JitterSettings { ticks: 2_000, round: 100 },
@@ -93,10 +96,11 @@ impl Plan {
         } else {
             Plan {
                 wake: wake::WakeSettings { messages: 10_000, round: 100, warmup: 100, period_ns },
+                wake_100hz: wake::WakeSettings { messages: 1_000, round: 10, warmup: 10, period_ns: 10_000_000 },
                 cost: cost::CostSettings { rounds: 10, per_round: 10_000 },
                 jitter_100hz: jitter::JitterSettings { ticks: 1_000, round: 10 },
                 jitter_1khz: jitter::JitterSettings { ticks: 10_000, round: 100 },
-                stack_run: Duration::from_secs(10),
+                stack_run: Duration::from_secs(30),
                 ticks: 200_000,
             }
         }
@@ -141,7 +145,10 @@ pub fn run(args: &Args) -> Result<()> {
 
     section("ipc wake-up", &shutdown)?;
     let wake = if selected(Section::Wake) { wake::run(plan.wake, &names, &run_dir.0) } else { not_selected() };
-    wake_entries(&mut entries, wake, plan.wake);
+    wake_entries(&mut entries, "", wake, plan.wake);
+    section("ipc wake-up at 100 Hz", &shutdown)?;
+    let wake = if selected(Section::Wake) { wake::run(plan.wake_100hz, &names, &run_dir.0) } else { not_selected() };
+    wake_entries(&mut entries, ".100hz", wake, plan.wake_100hz);
     section("ipc cost", &shutdown)?;
     let cost = if selected(Section::Cost) {
         lightseek_bus::create_node("lightseek-bench", SignalHandlingMode::Disabled)
@@ -168,10 +175,17 @@ pub fn run(args: &Args) -> Result<()> {
     let (footprint, e2e) = if selected(Section::Footprint) || selected(Section::E2e) {
         stack_entries(&plan, &run_dir.0, &shutdown)
     } else {
-        (json!({ "tick": skipped(NOT_SELECTED), "processes": skipped(NOT_SELECTED) }), skipped(NOT_SELECTED))
+        (
+            json!({ "tick": skipped(NOT_SELECTED), "processes": skipped(NOT_SELECTED) }),
+            vec![("e2e".to_owned(), skipped(NOT_SELECTED))],
+        )
     };
     entries.insert("footprint".into(), footprint);
-    entries.insert("e2e".into(), e2e);
+    entries.extend(e2e);
+    let floor = entries.get("ipc.wake.uds.100hz").and_then(|v| v.get("p99_us")).cloned();
+    if let (Some(floor), Some(Value::Object(m))) = (floor, entries.get_mut("e2e.tick_to_written")) {
+        m.insert("wake_floor_uds_100hz_p99_us".into(), floor);
+    }
     if let Some(Value::Object(meta)) = entries.get_mut("meta") {
         meta.insert("elapsed_s".into(), json!(started.elapsed().as_secs_f64()));
     }
@@ -205,7 +219,12 @@ fn failed(e: &anyhow::Error) -> Value {
     if msg == NOT_SELECTED { skipped(msg) } else { skipped(format!("failed: {msg}")) }
 }
 
-fn wake_entries(entries: &mut Map<String, Value>, result: Result<wake::WakeResult>, s: wake::WakeSettings) {
+fn wake_entries(
+    entries: &mut Map<String, Value>,
+    suffix: &str,
+    result: Result<wake::WakeResult>,
+    s: wake::WakeSettings,
+) {
     match result {
         Ok(r) => {
             let rate_hz = 1e9 / s.period_ns as f64;
@@ -219,22 +238,22 @@ fn wake_entries(entries: &mut Map<String, Value>, result: Result<wake::WakeResul
                 v
             };
             entries.insert(
-                "ipc.wake.iceoryx2".into(),
+                format!("ipc.wake.iceoryx2{suffix}"),
                 with(r.iceoryx2, "LightSample via TopicPublisher::send (send_copy + notify) to a peer process blocked in TopicSubscriber::wait_events"),
             );
             entries.insert(
-                "ipc.wake.uds".into(),
+                format!("ipc.wake.uds{suffix}"),
                 with(r.uds, "the same 48 bytes over a Unix stream socket to a peer process blocked in read"),
             );
             let value = ratio(r.iceoryx2.p99_us, r.uds.p99_us);
             entries.insert(
-                "ipc.wake.ratio_p99".into(),
+                format!("ipc.wake.ratio_p99{suffix}"),
                 json!({ "value": value, "target_max": WAKE_RATIO_TARGET, "met": value.map(|v| v <= WAKE_RATIO_TARGET) }),
             );
         }
         Err(e) => {
             for k in ["ipc.wake.iceoryx2", "ipc.wake.uds", "ipc.wake.ratio_p99"] {
-                entries.insert(k.into(), failed(&e));
+                entries.insert(format!("{k}{suffix}"), failed(&e));
             }
         }
     }
@@ -305,8 +324,8 @@ fn jitter_entries(entries: &mut Map<String, Value>, key: &str, rate_hz: u32, out
     }
 }
 
-/// The `footprint` and `e2e` entries: both come from one run of the whole stack.
-fn stack_entries(plan: &Plan, run_dir: &Path, shutdown: &Shutdown) -> (Value, Value) {
+/// The `footprint` and `e2e*` entries: both come from one run of the whole stack.
+fn stack_entries(plan: &Plan, run_dir: &Path, shutdown: &Shutdown) -> (Value, Vec<(String, Value)>) {
     let tick = match footprint::tick_cost(plan.ticks) {
         Ok(t) => json!({ "n": t.n, "ns_per_tick": t.ns_per_tick, "wall_ns_per_tick": t.wall_ns_per_tick,
                          "what": "Esc::step with a GEKF update on every call (seed-sim parameters)" }),
@@ -319,19 +338,14 @@ fn stack_entries(plan: &Plan, run_dir: &Path, shutdown: &Shutdown) -> (Value, Va
     };
     match run {
         Ok(r) => {
-            let e2e = if r.e2e.n == 0 {
-                skipped(
-                    "no light sample was seen reaching the wheels during the stack run (no fresh samples, or commands were missed)",
-                )
-            } else {
-                let mut v = r.e2e.to_json();
-                if let Value::Object(m) = &mut v {
-                    m.insert("what".into(), json!(e2e::WHAT));
-                }
-                v
+            let e2e = match r.e2e {
+                Ok(entries) => entries,
+                Err(reason) => vec![("e2e".to_owned(), skipped(reason))],
             };
             (json!({ "tick": tick, "processes": r.processes }), e2e)
         }
-        Err(reason) => (json!({ "tick": tick, "processes": skipped(reason.clone()) }), skipped(reason)),
+        Err(reason) => {
+            (json!({ "tick": tick, "processes": skipped(reason.clone()) }), vec![("e2e".to_owned(), skipped(reason))])
+        }
     }
 }

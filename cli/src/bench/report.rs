@@ -103,8 +103,11 @@ pub fn markdown(doc: &Value) -> String {
         s("date")
     );
 
-    let _ = writeln!(out, "## IPC wake-up, one way between two processes, 1 kHz\n");
-    latency_rows(&mut out, doc, &["ipc.wake.iceoryx2".into(), "ipc.wake.uds".into()], None);
+    let _ = writeln!(out, "## IPC wake-up, one way between two processes, 1 kHz (and 100 Hz)\n");
+    let wake_keys: Vec<String> =
+        ["ipc.wake.iceoryx2", "ipc.wake.uds", "ipc.wake.iceoryx2.100hz", "ipc.wake.uds.100hz"].map(String::from).into();
+    let present: Vec<String> = wake_keys.into_iter().filter(|k| doc.get(k.as_str()).is_some()).collect();
+    latency_rows(&mut out, doc, &present, None);
     let r = &doc["ipc.wake.ratio_p99"];
     match skip_reason(r) {
         Some(reason) => {
@@ -195,7 +198,41 @@ pub fn markdown(doc: &Value) -> String {
         Some(reason) => {
             let _ = writeln!(out, "Skipped: {reason}");
         }
-        None => latency_rows(&mut out, doc, &["e2e".into()], None),
+        None => {
+            let mut keys: Vec<String> = vec!["e2e".into(), "e2e.tick_to_written".into(), "e2e.sample_age".into()];
+            keys.extend(super::e2e::HOPS.iter().map(|(name, _)| format!("e2e.hops.{name}")));
+            latency_rows(&mut out, doc, &keys, None);
+            let tick = &doc["e2e.tick_to_written"];
+            let age = &doc["e2e.sample_age"];
+            let met = |v: &Value| match v.get("met").and_then(Value::as_bool) {
+                Some(true) => "met",
+                Some(false) => "missed",
+                None => "-",
+            };
+            let _ = writeln!(
+                out,
+                "\nTick start to bytes written: p99 {} us (target <= {} us: {}). Sample age at use: max {} us \
+                 (bound: one loop period + one sensor period = {} us: {}).",
+                num(tick, "p99_us"),
+                num(tick, "target_p99_us"),
+                met(tick),
+                num(age, "max_us"),
+                num(age, "bound_us"),
+                met(age)
+            );
+            if tick.get("wake_floor_uds_100hz_p99_us").is_some() {
+                let _ = writeln!(
+                    out,
+                    "\nThe machine's floor for the hop that wakes the bridge: a Unix socket wake-up at 100 Hz, \
+                     p99 {} us (`ipc.wake.uds.100hz`).",
+                    num(tick, "wake_floor_uds_100hz_p99_us")
+                );
+            }
+            let _ = writeln!(out, "\n`e2e`: {}.", doc["e2e"].get("what").and_then(Value::as_str).unwrap_or(""));
+            for (name, what) in super::e2e::HOPS {
+                let _ = writeln!(out, "`e2e.hops.{name}`: {what}.");
+            }
+        }
     }
     out
 }
