@@ -94,6 +94,13 @@ pub fn run(cli: &Cli) -> Exit {
         }
         let now_ns = monotonic_ns();
         let state = driver.link_state();
+        match (last_state, state) {
+            (LinkState::Connected, LinkState::Silent) => {
+                warn!("no valid light sample for 1 s although the port is open (device hung or silent?)");
+            }
+            (LinkState::Silent, LinkState::Connected) => info!("light samples arriving again"),
+            _ => {}
+        }
         if state != last_state || now_ns >= next_health_ns {
             health.publish(&mut bus, state, &driver);
             last_state = state;

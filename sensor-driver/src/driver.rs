@@ -54,8 +54,13 @@ pub struct Driver<O: Opener> {
     stream: SampleStream,
     counters: DriverCounters,
     clock: fn() -> u64,
+    /// When the last sample was published, or the port opened (a new link's grace period).
+    last_sample_ns: u64,
     buf: [u8; READ_CHUNK_LEN],
 }
+
+/// An open port with no valid sample for this long is reported as silent.
+pub const SILENT_AFTER_NS: u64 = 1_000_000_000;
 
 impl<O: Opener> Driver<O> {
     /// A driver that has not opened anything yet; `clock` is the monotonic ns clock
@@ -72,6 +77,7 @@ impl<O: Opener> Driver<O> {
             stream: SampleStream::new(),
             counters: DriverCounters::default(),
             clock,
+            last_sample_ns: 0,
             buf: [0; READ_CHUNK_LEN],
         }
     }
@@ -94,6 +100,7 @@ impl<O: Opener> Driver<O> {
                 self.stream.on_connect();
                 self.got_data = false;
                 self.outage_logged = false;
+                self.last_sample_ns = (self.clock)();
                 Ok(())
             }
             Err(e) => {
@@ -151,10 +158,11 @@ impl<O: Opener> Driver<O> {
     }
 
     fn publish_chunk<S: Sink>(&mut self, n: usize, t_read_ns: u64, sink: &mut S) {
-        let Self { parser, stream, counters, buf, .. } = self;
+        let Self { parser, stream, counters, buf, last_sample_ns, .. } = self;
         let chunk = buf.get(..n).unwrap_or_default();
         parser.push_bytes(chunk, &mut |event| {
             let Some(sample) = stream.on_event(&event, t_read_ns) else { return };
+            *last_sample_ns = t_read_ns;
             match sink.sample(sample) {
                 Ok(()) => {
                     counters.samples_published = counters.samples_published.saturating_add(1);
@@ -189,9 +197,13 @@ impl<O: Opener> Driver<O> {
         self.port.is_some()
     }
 
-    /// Connected or not, for health.
+    /// Connected, silent or not connected, for health.
     pub fn link_state(&self) -> LinkState {
-        if self.port.is_some() { LinkState::Connected } else { LinkState::Disconnected }
+        match self.port {
+            None => LinkState::Disconnected,
+            Some(_) if (self.clock)().saturating_sub(self.last_sample_ns) > SILENT_AFTER_NS => LinkState::Silent,
+            Some(_) => LinkState::Connected,
+        }
     }
 
     /// The driver's counters.

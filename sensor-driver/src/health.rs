@@ -51,6 +51,9 @@ pub enum LinkState {
     Starting,
     /// Port open.
     Connected,
+    /// Port open, but no valid sample for [`crate::driver::SILENT_AFTER_NS`]: the board is
+    /// hung, unpowered behind a powered hub, or sending only garbage.
+    Silent,
     /// Port missing or lost; retrying.
     Disconnected,
     /// Shutting down.
@@ -63,6 +66,7 @@ impl LinkState {
         match self {
             Self::Starting => (HealthState::Starting, fault::NONE),
             Self::Connected => (HealthState::Running, fault::NONE),
+            Self::Silent => (HealthState::Degraded, fault::DEVICE_TIMEOUT),
             Self::Disconnected => (HealthState::Degraded, fault::DEVICE_DISCONNECTED),
             Self::Stopping => (HealthState::Stopping, fault::NONE),
         }

@@ -126,6 +126,27 @@ fn banner_restart_gap_and_device_error_set_the_flags() {
 }
 
 #[test]
+fn an_open_but_silent_port_is_reported_degraded_and_recovers() {
+    let mut rig = Rig::start();
+    rig.write(&sample_line(0, 0, 2.0));
+    assert_eq!(rig.bus.samples(1, Duration::from_secs(10)).len(), 1);
+    // Nothing more, and then only garbage: after 1 s without a valid sample, Degraded.
+    let quiet_from = std::time::Instant::now();
+    rig.write(b"noise without a line end ");
+    let silent = rig.bus.health_where(Duration::from_secs(10), |h| h.fault == fault::DEVICE_TIMEOUT);
+    let after = quiet_from.elapsed();
+    assert_eq!(silent.map(|h| h.health_state()), Some(Some(HealthState::Degraded)), "stderr:\n{}", rig.driver.stderr());
+    assert!(after >= Duration::from_millis(900), "reported silent after only {after:?}");
+    assert!(rig.driver.stderr().contains("no valid light sample for 1 s"), "stderr:\n{}", rig.driver.stderr());
+    // Valid lines again: Running, without a reconnect.
+    rig.write(b"\n");
+    rig.write(&sample_line(1, 10, 2.5));
+    let running = rig.bus.health_where(Duration::from_secs(10), |h| h.health_state() == Some(HealthState::Running));
+    assert_eq!(running.map(|h| (h.fault, h.counters[slot::RECONNECTS])), Some((fault::NONE, 0)));
+    assert!(rig.driver.exited().is_none());
+}
+
+#[test]
 fn unplug_and_replug_resume_without_exiting() {
     let mut rig = Rig::start();
     for i in 0..5u32 {

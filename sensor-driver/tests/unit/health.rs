@@ -61,6 +61,7 @@ fn record_carries_process_state_fault_and_time() {
     let expected = [
         (LinkState::Starting, HealthState::Starting, fault::NONE),
         (LinkState::Connected, HealthState::Running, fault::NONE),
+        (LinkState::Silent, HealthState::Degraded, fault::DEVICE_TIMEOUT),
         (LinkState::Disconnected, HealthState::Degraded, fault::DEVICE_DISCONNECTED),
         (LinkState::Stopping, HealthState::Stopping, fault::NONE),
     ];
