@@ -90,7 +90,8 @@ pub fn run(settings: &Settings, shutdown: &Shutdown) -> Exit {
     let mut bridge = Loop::new(settings, driver);
     let exit = bridge.serve(&bus, shutdown, &mut systemd);
     systemd.stopping();
-    bridge.stop_device();
+    let torque_off = bridge.stop_device();
+    bridge.publish_final(&bus, torque_off);
     publish_health(&bus, Status { state: HealthState::Stopping, fault: 0 }, bridge.counters());
     exit
 }
@@ -404,15 +405,42 @@ impl<'s> Loop<'s> {
         Ok(())
     }
 
-    /// Zero, then torque off, if the port is open.
-    fn stop_device(&mut self) {
+    /// Zero, then torque off, if the port is open; true if the device took both.
+    fn stop_device(&mut self) -> bool {
         if matches!(self.connection, Connection::Down { .. }) {
             warn!("port closed at shutdown; cannot send the final zero and torque off");
-            return;
+            return false;
         }
         match self.driver.stop() {
-            Ok(()) => info!("wheels zeroed and torque off"),
-            Err(e) => warn!("final zero / torque off failed: {e}"),
+            Ok(()) => {
+                info!("wheels zeroed and torque off");
+                true
+            }
+            Err(e) => {
+                warn!("final zero / torque off failed: {e}");
+                false
+            }
+        }
+    }
+
+    /// The last WheelState, after [`Self::stop_device`]: TORQUE_OFF if the device took it.
+    fn publish_final(&mut self, bus: &BusPorts, torque_off: bool) {
+        let mut flags = WheelStateFlags::NONE;
+        flags.set(WheelStateFlags::TORQUE_OFF, torque_off);
+        flags.set(WheelStateFlags::DEVICE_ERROR, !torque_off);
+        let state = WheelState {
+            t_ns: monotonic_ns(),
+            left_ticks: self.readback.left_ticks,
+            right_ticks: self.readback.right_ticks,
+            left_radps: self.readback.left_radps,
+            right_radps: self.readback.right_radps,
+            flags,
+            t_cmd_written_ns: self.t_cmd_written_ns,
+            cmd_seq_applied: self.cmd_seq_applied,
+            ..WheelState::zeroed()
+        };
+        if let Err(e) = bus.states.send(state) {
+            warn!("cannot publish the final wheel state: {e}");
         }
     }
 }

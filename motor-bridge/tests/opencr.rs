@@ -81,6 +81,11 @@ fn connects_then_writes_commands_as_int32_x100_and_beats_the_heart() {
     eprintln!("heartbeat: {n} beats, mean interval {mean_ms} ms");
     assert!((80..=130).contains(&mean_ms), "heartbeat interval {mean_ms} ms");
     assert_eq!(bridge.stop().map(|s| s.code()), Some(Some(0)));
+    // The last state says the torque is off, and only the last one.
+    let states = bus.drain_states();
+    let last = states.last().or_panic("no WheelState");
+    assert!(last.flags.contains(WheelStateFlags::TORQUE_OFF), "{last:?}");
+    assert!(states[..states.len() - 1].iter().all(|s| !s.flags.contains(WheelStateFlags::TORQUE_OFF)));
 }
 
 #[test]

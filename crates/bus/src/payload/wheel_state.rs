@@ -12,7 +12,7 @@ bus_flags! {
         WATCHDOG_ZEROED = 0;
         /// The last device transaction failed (serial, CRC, timeout or a hardware error bit).
         DEVICE_ERROR = 1;
-        /// Wheel torque is off (startup, shutdown or after an error).
+        /// Wheel torque is off: the bridge's last state, after its shutdown sequence.
         TORQUE_OFF = 2;
     }
 }
