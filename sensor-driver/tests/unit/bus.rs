@@ -42,7 +42,7 @@ fn samples_and_health_arrive_numbered_and_sends_allocate_at_most_what_iceoryx2_d
     while let Some(s) = ok(light_sub.receive()) {
         got.push(s);
     }
-    let n = super::alloc_count::allocations_during(|| {
+    let n = lightseek_testkit::allocations_during(|| {
         for i in 1..=10 {
             let _ = ports.sample(light(i));
         }

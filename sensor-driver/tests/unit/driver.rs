@@ -357,7 +357,7 @@ fn reading_and_publishing_lines_allocates_nothing() {
         bytes.extend(b"junk\r\n$LUX,1,2,nan*00\r\n");
         opener.push(Read::Bytes(bytes));
     }
-    let n = super::alloc_count::allocations_during(|| {
+    let n = lightseek_testkit::allocations_during(|| {
         for _ in 0..100 {
             let _ = d.step(&mut sink);
         }

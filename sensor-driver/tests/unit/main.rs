@@ -1,6 +1,5 @@
 //! Unit tests of the library modules, one file per source module; no serial port, no bus.
 
-mod alloc_count;
 mod backoff;
 mod bus;
 mod config;
@@ -8,3 +7,6 @@ mod driver;
 mod health;
 mod link;
 mod stream;
+
+#[global_allocator]
+static GLOBAL: lightseek_testkit::CountingAlloc = lightseek_testkit::CountingAlloc;
