@@ -2,9 +2,11 @@
 //! metrics, traces, plots, and parallel parameter sweeps. No processes, no real time.
 
 pub mod metrics;
+#[cfg(feature = "plot")]
 pub mod plot;
 pub mod preset;
 pub mod run;
+#[cfg(feature = "sweep")]
 pub mod sweep;
 pub mod trace;
 
