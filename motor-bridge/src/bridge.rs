@@ -27,8 +27,8 @@ const CONNECT_RETRY_NS: u64 = 100_000_000;
 /// Reopen backoff: first wait and cap.
 const BACKOFF_START_NS: u64 = 100_000_000;
 const BACKOFF_MAX_NS: u64 = 2_000_000_000;
-/// Shortest time between two device cycles, however fast commands come (500 Hz): a runaway
-/// publisher cannot flood the serial bus.
+/// Shortest idle time between the end of one device cycle and the start of the next, however
+/// fast commands come: a runaway publisher cannot flood the serial bus.
 pub const MIN_CYCLE_NS: u64 = 2_000_000;
 /// Longest single wait for a command, so a stop request is seen promptly.
 const MAX_WAIT_NS: u64 = 50_000_000;
@@ -172,7 +172,7 @@ impl<'s> Loop<'s> {
     }
 
     /// Runs a device cycle as soon as a new command arrives, so its bytes go out within
-    /// microseconds of the daemon's publish (no more often than every [`MIN_CYCLE_NS`]), and
+    /// microseconds of the daemon's publish (with at least [`MIN_CYCLE_NS`] between cycles), and
     /// at least once per `period_ns` without commands, for the watchdog, the heartbeat and
     /// the readback.
     fn serve(&mut self, bus: &BusPorts, shutdown: &Shutdown, systemd: &mut Systemd) -> Exit {
@@ -198,7 +198,6 @@ impl<'s> Loop<'s> {
             let earliest_ns = last_cycle_ns.map_or(0, |t| t.saturating_add(MIN_CYCLE_NS));
             if (pending && now_ns >= earliest_ns) || now_ns >= next_cycle_ns {
                 pending = false;
-                last_cycle_ns = Some(now_ns);
                 next_cycle_ns = now_ns.saturating_add(period_ns);
                 let decision = self.decide(now_ns);
                 let healthy = match self.connection {
@@ -208,6 +207,9 @@ impl<'s> Loop<'s> {
                         false
                     }
                 };
+                // The gap counts from the end of the cycle: the serial line gets a rest
+                // however long the transactions took.
+                last_cycle_ns = Some(monotonic_ns());
                 if let Err(e) = self.publish(bus, &decision, healthy) {
                     error!("cannot publish, stopping: {e}");
                     return Exit::Bus;
@@ -241,13 +243,14 @@ impl<'s> Loop<'s> {
         now_ns: u64,
         waited: lightseek_bus::EventSummary,
     ) -> Result<bool, lightseek_bus::ReceiveError> {
-        // Receive first, then honour a departure, so a last command sent just before the
+        // Events first, so a command published after this drain still wakes the next wait;
+        // then receive, then honour a departure, so a last command sent just before the
         // publisher left does not keep the wheels turning.
+        let events = bus.commands.take_events()?;
         let mut fresh = false;
         if let Some(latest) = bus.commands.receive_latest()? {
             fresh = self.watchdog.receive(latest.value, now_ns);
         }
-        let events = bus.commands.take_events()?;
         if waited.publisher_gone() || events.publisher_gone() {
             self.watchdog.publisher_gone();
             return Ok(true);

@@ -5,7 +5,7 @@
 use std::io::Read;
 
 use lightseek_bus::LightFlags;
-use lightseek_lux::{LineParser, ParserConfig, ParserStats};
+use lightseek_lux::{Event, LineParser, ParserConfig, ParserStats, Record};
 use tracing::{debug, info, warn};
 
 use crate::backoff::Backoff;
@@ -54,13 +54,16 @@ pub struct Driver<O: Opener> {
     stream: SampleStream,
     counters: DriverCounters,
     clock: fn() -> u64,
-    /// When the last sample was published, or the port opened (a new link's grace period).
-    last_sample_ns: u64,
+    /// Past this time without a valid sample the open port counts as silent.
+    silent_after_ns: u64,
     buf: [u8; READ_CHUNK_LEN],
 }
 
 /// An open port with no valid sample for this long is reported as silent.
 pub const SILENT_AFTER_NS: u64 = 1_000_000_000;
+/// The same after the port opened or the board announced a boot: opening the port resets
+/// an Uno or Nano, whose bootloader waits about a second before the sketch starts.
+pub const SILENT_AFTER_BOOT_NS: u64 = 3_000_000_000;
 
 impl<O: Opener> Driver<O> {
     /// A driver that has not opened anything yet; `clock` is the monotonic ns clock
@@ -77,7 +80,7 @@ impl<O: Opener> Driver<O> {
             stream: SampleStream::new(),
             counters: DriverCounters::default(),
             clock,
-            last_sample_ns: 0,
+            silent_after_ns: 0,
             buf: [0; READ_CHUNK_LEN],
         }
     }
@@ -100,7 +103,7 @@ impl<O: Opener> Driver<O> {
                 self.stream.on_connect();
                 self.got_data = false;
                 self.outage_logged = false;
-                self.last_sample_ns = (self.clock)();
+                self.silent_after_ns = (self.clock)().saturating_add(SILENT_AFTER_BOOT_NS);
                 Ok(())
             }
             Err(e) => {
@@ -158,11 +161,14 @@ impl<O: Opener> Driver<O> {
     }
 
     fn publish_chunk<S: Sink>(&mut self, n: usize, t_read_ns: u64, sink: &mut S) {
-        let Self { parser, stream, counters, buf, last_sample_ns, .. } = self;
+        let Self { parser, stream, counters, buf, silent_after_ns, .. } = self;
         let chunk = buf.get(..n).unwrap_or_default();
         parser.push_bytes(chunk, &mut |event| {
+            if matches!(event, Event::Line(Record::Boot { .. })) {
+                *silent_after_ns = t_read_ns.saturating_add(SILENT_AFTER_BOOT_NS);
+            }
             let Some(sample) = stream.on_event(&event, t_read_ns) else { return };
-            *last_sample_ns = t_read_ns;
+            *silent_after_ns = t_read_ns.saturating_add(SILENT_AFTER_NS);
             match sink.sample(sample) {
                 Ok(()) => {
                     counters.samples_published = counters.samples_published.saturating_add(1);
@@ -201,7 +207,7 @@ impl<O: Opener> Driver<O> {
     pub fn link_state(&self) -> LinkState {
         match self.port {
             None => LinkState::Disconnected,
-            Some(_) if (self.clock)().saturating_sub(self.last_sample_ns) > SILENT_AFTER_NS => LinkState::Silent,
+            Some(_) if (self.clock)() > self.silent_after_ns => LinkState::Silent,
             Some(_) => LinkState::Connected,
         }
     }

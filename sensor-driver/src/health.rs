@@ -51,8 +51,8 @@ pub enum LinkState {
     Starting,
     /// Port open.
     Connected,
-    /// Port open, but no valid sample for [`crate::driver::SILENT_AFTER_NS`]: the board is
-    /// hung, unpowered behind a powered hub, or sending only garbage.
+    /// Port open, but no valid sample for [`crate::driver::SILENT_AFTER_NS`] (3 s after the
+    /// open or a boot banner): the board is hung, or sends only garbage or error lines.
     Silent,
     /// Port missing or lost; retrying.
     Disconnected,

@@ -84,8 +84,9 @@ impl LightPort {
         let Emitted::Bytes(n) = self.sensor.emit(t_s, value, faults, &mut buf) else { return };
         if self.link.reader() && self.outbox.push(&buf[..n]) {
             self.stats.lines_sent += 1;
-            // A line (not garbage) took the seq: remember it until its bytes are out.
-            if self.sensor.next_seq() != seq {
+            // A line (not a garbage burst) went out with this seq: remember it until its
+            // bytes are in the pty.
+            if !faults.garbage {
                 if self.unwritten.len() == MAX_TRACKED {
                     self.unwritten.pop_front();
                 }

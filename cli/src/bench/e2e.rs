@@ -24,6 +24,9 @@ use super::stats::{self, Summary};
 /// (the two stamps race by microseconds; consecutive writes are at least 2 ms apart).
 const ARRIVAL_BEFORE_NS: u64 = 1_000_000;
 const ARRIVAL_AFTER_NS: u64 = 10_000_000;
+/// A command superseded before the bridge wrote it is credited to the next write only if
+/// that came this soon (a few command periods; not after a device outage).
+const SUPERSEDED_WITHIN_NS: u64 = 50_000_000;
 
 /// Target: tick start to command bytes written, p99.
 pub const TICK_TO_WRITTEN_P99_TARGET_US: f64 = 100.0;
@@ -147,16 +150,25 @@ pub fn join(records: &Records, timing: &Timing) -> Result<Joined> {
     Ok(j)
 }
 
-/// The seven stamps of one sample's path, or None where a link is missing.
+/// The seven stamps of one sample's path, or None where a link is missing. Stamps of two
+/// processes may race by microseconds (tb3-sim stamps a line once its write returned, the
+/// driver may read it before); such a hop counts as 0.
 fn follow(c: &Command, records: &Records, lines: &HashMap<u32, u64>, arrivals: &[u64]) -> Option<[u64; 7]> {
     let s = records.samples.get(&c.t_sample_ns)?;
     let w = *lines.get(&s.device_seq)?;
-    // The first write of this command, or of a later one that superseded it.
-    let (_, &b) = records.written.range(c.seq..).next()?;
+    // The first write of this command, or of a later one that superseded it before it was
+    // written, as long as no command in between was computed from a newer sample.
+    let (&written_seq, &b) = records.written.range(c.seq..).next()?;
+    if written_seq != c.seq {
+        let i = records.commands.partition_point(|x| x.seq <= c.seq);
+        if records.commands.get(i).is_some_and(|next| next.seq <= written_seq) || b > c.t_ns + SUPERSEDED_WITHIN_NS {
+            return None;
+        }
+    }
     let from = b.saturating_sub(ARRIVAL_BEFORE_NS);
     let i = arrivals.partition_point(|t| *t < from);
     let a = *arrivals.get(i).filter(|a| **a <= b + ARRIVAL_AFTER_NS)?;
-    if s.t_publish_ns == 0 || w > s.t_read_ns {
+    if s.t_publish_ns == 0 {
         return None;
     }
     Some([w, s.t_read_ns, s.t_publish_ns, c.t_tick_ns, c.t_ns, b, a])
@@ -329,6 +341,30 @@ mod tests {
         assert_eq!(j.total.len(), 1);
         assert!(close(&j.total, 12 * ms + 40 * US));
         assert_eq!(j.hops[5].max(), 0);
+        assert_eq!(j.unmatched, 2);
+        Ok(())
+    }
+
+    #[test]
+    fn a_later_write_is_not_credited_across_a_newer_sample_or_an_outage_and_races_count_as_zero() -> Result<()> {
+        let ms = 1_000 * US;
+        let mut r = Records::default();
+        r.sample(&light(1, 100 * ms, 100 * ms + 10 * US));
+        r.sample(&light(2, 110 * ms, 110 * ms + 10 * US));
+        r.sample(&light(3, 300 * ms, 300 * ms + 10 * US));
+        r.command(&command(10, 100 * ms, 101 * ms, 101 * ms + 10 * US)); // never written,
+        r.command(&command(11, 110 * ms, 111 * ms, 111 * ms + 10 * US)); // 11 has a newer sample
+        r.command(&command(20, 300 * ms, 301 * ms, 301 * ms + 10 * US)); // never written,
+        r.state(&state(11, 111 * ms + 50 * US));
+        r.state(&state(21, 900 * ms)); // and the next write came after an outage
+        // Line 2's write stamp is 5 us after the driver's read (the two raced).
+        let timing = Timing {
+            lines: vec![(1, 99 * ms), (2, 110 * ms + 5 * US), (3, 299 * ms)],
+            commands: vec![111 * ms + 60 * US, 900 * ms + 20 * US],
+        };
+        let j = join(&r, &timing)?;
+        assert_eq!(j.total.len(), 1, "only sample 2 is followed");
+        assert_eq!(j.hops[0].max(), 0, "a raced hop counts as 0");
         assert_eq!(j.unmatched, 2);
         Ok(())
     }

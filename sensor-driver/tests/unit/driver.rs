@@ -367,3 +367,37 @@ fn reading_and_publishing_lines_allocates_nothing() {
     assert_eq!(d.counters().gap_samples, 99);
     assert_eq!(n, 0, "allocations while parsing and publishing 1000 lines");
 }
+
+fn boot() -> Vec<u8> {
+    let mut out = [0u8; MAX_FORMATTED_LEN];
+    match lightseek_lux::format_boot("test-1", lightseek_lux::SensorKind::Bh1750, 50.0, &mut out) {
+        Ok(n) => out[..n].to_vec(),
+        Err(e) => panic!("{e}"),
+    }
+}
+
+#[test]
+fn silence_counts_from_the_last_sample_with_a_longer_grace_after_open_and_boot() {
+    let opener = FakeOpener::new();
+    let mut d = connected(&opener);
+    let mut sink = Recorder::default();
+    // Opening resets an Arduino: 3 s of grace before "silent".
+    advance_ms(2_900);
+    assert_eq!(d.link_state(), LinkState::Connected);
+    advance_ms(200);
+    assert_eq!(d.link_state(), LinkState::Silent);
+    // A sample: 1 s of grace from its read.
+    opener.push(Read::Bytes(line(0, 0, 1.0)));
+    d.step(&mut sink);
+    assert_eq!(d.link_state(), LinkState::Connected);
+    advance_ms(1_100);
+    assert_eq!(d.link_state(), LinkState::Silent);
+    // A boot banner (the board reset on its own): 3 s again.
+    opener.push(Read::Bytes(boot()));
+    d.step(&mut sink);
+    advance_ms(2_900);
+    assert_eq!(d.link_state(), LinkState::Connected);
+    advance_ms(200);
+    assert_eq!(d.link_state(), LinkState::Silent);
+    assert_eq!(sink.samples.len(), 1);
+}
