@@ -385,18 +385,7 @@ impl<'s> Loop<'s> {
         let mut flags = WheelStateFlags::NONE;
         flags.set(WheelStateFlags::WATCHDOG_ZEROED, decision.stale.is_some());
         flags.set(WheelStateFlags::DEVICE_ERROR, !healthy);
-        let state = WheelState {
-            t_ns: now_ns,
-            left_ticks: self.readback.left_ticks,
-            right_ticks: self.readback.right_ticks,
-            left_radps: self.readback.left_radps,
-            right_radps: self.readback.right_radps,
-            flags,
-            t_cmd_written_ns: self.t_cmd_written_ns,
-            cmd_seq_applied: self.cmd_seq_applied,
-            ..WheelState::zeroed()
-        };
-        bus.states.send(state)?;
+        bus.states.send(self.state(now_ns, flags))?;
         self.counters.states_published += 1;
         let down = matches!(self.connection, Connection::Down { .. });
         let status = Status::of(down, self.device_fault, decision.stale.is_some());
@@ -427,12 +416,19 @@ impl<'s> Loop<'s> {
     }
 
     /// The last WheelState, after [`Self::stop_device`]: TORQUE_OFF if the device took it.
-    fn publish_final(&mut self, bus: &BusPorts, torque_off: bool) {
+    fn publish_final(&self, bus: &BusPorts, torque_off: bool) {
         let mut flags = WheelStateFlags::NONE;
         flags.set(WheelStateFlags::TORQUE_OFF, torque_off);
         flags.set(WheelStateFlags::DEVICE_ERROR, !torque_off);
-        let state = WheelState {
-            t_ns: monotonic_ns(),
+        if let Err(e) = bus.states.send(self.state(monotonic_ns(), flags)) {
+            warn!("cannot publish the final wheel state: {e}");
+        }
+    }
+
+    /// The last readback and applied command as a WheelState.
+    fn state(&self, t_ns: u64, flags: WheelStateFlags) -> WheelState {
+        WheelState {
+            t_ns,
             left_ticks: self.readback.left_ticks,
             right_ticks: self.readback.right_ticks,
             left_radps: self.readback.left_radps,
@@ -441,9 +437,6 @@ impl<'s> Loop<'s> {
             t_cmd_written_ns: self.t_cmd_written_ns,
             cmd_seq_applied: self.cmd_seq_applied,
             ..WheelState::zeroed()
-        };
-        if let Err(e) = bus.states.send(state) {
-            warn!("cannot publish the final wheel state: {e}");
         }
     }
 }
