@@ -142,8 +142,7 @@ impl FakeOpencr {
     }
 
     fn after_write(&mut self, address: u16, len: usize) {
-        let end = usize::from(address) + len;
-        let covers = |item: &lightseek_dxl::table::Item| usize::from(item.address) < end && item.end() > address;
+        let covers = |item: &lightseek_dxl::table::Item| item.overlaps(address, len);
         if covers(&opencr::HEARTBEAT) {
             let beat = self.table.get_u8(opencr::HEARTBEAT.address).unwrap_or(0);
             if beat != self.last_heartbeat {

@@ -147,9 +147,7 @@ impl Device for FakeXl430 {
             Some(v) if v > 127 => return Err(DeviceError::DataRange),
             _ => {}
         }
-        let end = usize::from(address) + data.len();
-        let goal = xl430::GOAL_VELOCITY;
-        if self.tripped && usize::from(goal.address) < end && goal.end() > address {
+        if self.tripped && xl430::GOAL_VELOCITY.overlaps(address, data.len()) {
             return Err(DeviceError::DataRange);
         }
         self.table.bus_write(address, data)?;

@@ -93,8 +93,7 @@ impl MotorDevice {
             MotorDevice::Opencr(_) => opencr::CMD_VELOCITY_LINEAR_X,
             MotorDevice::Xl430(_) => xl430::GOAL_VELOCITY,
         };
-        let end = usize::from(range.address) + usize::from(range.len);
-        usize::from(item.address) < end && usize::from(item.end()) > usize::from(range.address)
+        item.overlaps(range.address, usize::from(range.len))
     }
 
     /// Watchdog zeroings so far (OpenCR heartbeat or XL430 bus watchdog trips).

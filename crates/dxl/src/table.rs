@@ -40,6 +40,12 @@ impl Item {
     pub const fn end(&self) -> u16 {
         self.address.saturating_add(self.size)
     }
+
+    /// True if a write of `len` bytes at `address` touches this item.
+    #[must_use]
+    pub const fn overlaps(&self, address: u16, len: usize) -> bool {
+        (self.address as usize) < (address as usize).saturating_add(len) && self.end() > address
+    }
 }
 
 /// The OpenCR board running the TurtleBot3 firmware (device id 200, Ping/Read/Write only).

@@ -66,3 +66,15 @@ fn xl430_layout_matches_the_e_manual() {
     assert_eq!((xl430::OPERATING_MODE_VELOCITY, xl430::BAUD_1M, xl430::RAM_START), (1, 3, 64));
     assert_sorted_disjoint(xl430::ITEMS, xl430::TABLE_LEN);
 }
+
+#[test]
+fn a_write_overlaps_an_item_when_any_byte_is_shared() {
+    let goal = xl430::GOAL_VELOCITY; // 104..108
+    assert!(goal.overlaps(104, 4));
+    assert!(goal.overlaps(100, 5)); // ends on its first byte
+    assert!(goal.overlaps(107, 1)); // its last byte
+    assert!(goal.overlaps(64, 100)); // a block around it
+    assert!(!goal.overlaps(100, 4)); // ends just before
+    assert!(!goal.overlaps(108, 4)); // starts just after
+    assert!(!goal.overlaps(104, 0));
+}
