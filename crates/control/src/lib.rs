@@ -1,0 +1,1 @@
+//! The one control tick and the controller's config (being moved here from `lightseekd`).
