@@ -6,6 +6,7 @@
 //! caller buffers, the [`Parser`] owns a fixed-size buffer, and decoded packets borrow from it.
 //!
 //! - [`crc`]: the protocol's CRC-16.
+//! - [`command`]: the host's wheel-command encoders (rounding and clamping to the limits).
 //! - [`stuffing`]: the `FF FF FD` -> `FF FF FD FD` byte stuffing.
 //! - [`packet`]: frame layout, packet encoding and one-shot frame decoding.
 //! - [`instruction`]: typed encoders and parameter decoders per instruction.
@@ -36,6 +37,7 @@
 //! ```
 #![no_std]
 
+pub mod command;
 pub mod crc;
 pub mod device;
 pub mod instruction;

@@ -6,15 +6,11 @@
 
 use core::f64::consts::TAU;
 
-/// One raw velocity unit of the XL430 (and of the OpenCR's present velocity), in rpm.
-pub const RPM_PER_VELOCITY_UNIT: f64 = 0.229;
-/// Encoder ticks per wheel revolution.
-pub const TICKS_PER_REV: f64 = 4096.0;
-/// Scale of the OpenCR's command and battery items (value x 100).
-pub const OPENCR_CMD_SCALE: f64 = 100.0;
+/// The velocity unit, ticks and OpenCR command scale are the robot's, defined once in
+/// `lightseek-tb3` and re-exported here for the codec's users.
+pub use lightseek_tb3::{OPENCR_CMD_SCALE, RADPS_PER_VELOCITY_UNIT, RPM_PER_VELOCITY_UNIT, TICKS_PER_REV};
 
-const RADPS_PER_VELOCITY_UNIT: f64 = RPM_PER_VELOCITY_UNIT * TAU / 60.0;
-const RAD_PER_TICK: f64 = TAU / TICKS_PER_REV;
+const RAD_PER_TICK: f64 = TAU / TICKS_PER_REV as f64;
 
 /// A value that has no raw representation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
