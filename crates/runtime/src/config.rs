@@ -4,21 +4,52 @@ use std::path::Path;
 
 use serde::de::DeserializeOwned;
 
-/// Why a configuration could not be loaded.
+/// Why a configuration could not be loaded or validated; each one ends the process with
+/// [`Exit::Config`](crate::Exit::Config), since restarting will not fix it.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
+    /// The file named on the command line cannot be read.
     #[error("cannot read config file {path}: {source}")]
-    Read { path: String, source: std::io::Error },
-    #[error("config file {path}: {message}")]
-    Parse { path: String, message: String },
+    Read {
+        /// The path as given.
+        path: String,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// The file is not valid TOML for the process, or has an unknown key; toml's message
+    /// names the key and its line.
+    #[error("config file {path}: {source}")]
+    Parse {
+        /// The path (or origin) as given.
+        path: String,
+        /// toml's error, which names the key.
+        source: toml::de::Error,
+    },
+    /// A value parsed but breaks a rule.
     #[error("invalid config: `{key}` = {value}: {rule}")]
-    Invalid { key: String, value: String, rule: String },
+    Invalid {
+        /// The dotted TOML key.
+        key: String,
+        /// The value as the user wrote it (rendered).
+        value: String,
+        /// What it must be.
+        rule: String,
+    },
+    /// A process's own validation error, shown as it is (it must name its key itself), for
+    /// validations that predate this type or live in another crate.
+    #[error(transparent)]
+    Other(Box<dyn std::error::Error + Send + Sync>),
 }
 
 impl ConfigError {
     /// A value that breaks a rule; `key` is the dotted TOML key.
     pub fn invalid(key: &str, value: impl std::fmt::Display, rule: impl Into<String>) -> Self {
         ConfigError::Invalid { key: key.to_owned(), value: value.to_string(), rule: rule.into() }
+    }
+
+    /// Wraps a process's own validation error; its message is kept verbatim.
+    pub fn other(error: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> Self {
+        ConfigError::Other(error.into())
     }
 }
 
@@ -33,10 +64,14 @@ pub fn load_config<T: DeserializeOwned + Default>(path: Option<&Path>) -> Result
 
 /// Parses `text`; `origin` names it in errors.
 pub fn parse_config<T: DeserializeOwned>(origin: &str, text: &str) -> Result<T, ConfigError> {
-    toml::from_str(text).map_err(|e| ConfigError::Parse { path: origin.to_owned(), message: e.to_string() })
+    toml::from_str(text).map_err(|source| ConfigError::Parse { path: origin.to_owned(), source })
 }
 
 /// Checks `value > 0` and finite.
 pub fn positive(key: &str, value: f64) -> Result<f64, ConfigError> {
-    if value.is_finite() && value > 0.0 { Ok(value) } else { Err(ConfigError::invalid(key, value, "must be finite and > 0")) }
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(ConfigError::invalid(key, value, "must be finite and > 0"))
+    }
 }

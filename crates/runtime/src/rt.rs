@@ -18,9 +18,13 @@ pub struct RtSettings {
 /// What was applied and what the OS refused.
 #[derive(Debug, Default, Clone, PartialEq, Eq)]
 pub struct RtReport {
+    /// SCHED_FIFO is in force.
     pub fifo: bool,
+    /// All pages are locked in memory.
     pub mlocked: bool,
+    /// The process is pinned to the requested CPU.
     pub pinned: bool,
+    /// One line per setting the OS refused, for the log.
     pub warnings: Vec<String>,
 }
 

@@ -1,15 +1,20 @@
 //! sd_notify READY / WATCHDOG / STOPPING when run by systemd; nothing otherwise.
 
+use std::cell::Cell;
+
 use tracing::debug;
 
 use crate::clock::monotonic_ns;
 
-/// Keeps the systemd watchdog fed at half its interval.
+/// Keeps the systemd watchdog fed at half its interval, and remembers what it announced so
+/// the process skeleton can send STOPPING once after READY.
 #[derive(Debug)]
 pub struct Systemd {
     active: bool,
     watchdog_period_ns: Option<u64>,
     next_ping_ns: u64,
+    ready_sent: Cell<bool>,
+    stopping_sent: Cell<bool>,
 }
 
 impl Systemd {
@@ -21,7 +26,13 @@ impl Systemd {
         } else {
             None
         };
-        Systemd { active, watchdog_period_ns, next_ping_ns: 0 }
+        Systemd {
+            active,
+            watchdog_period_ns,
+            next_ping_ns: 0,
+            ready_sent: Cell::new(false),
+            stopping_sent: Cell::new(false),
+        }
     }
 
     fn send(&self, state: &[sd_notify::NotifyState<'_>]) {
@@ -32,9 +43,15 @@ impl Systemd {
         }
     }
 
-    /// The process is up and serving.
+    /// The process is up and serving: `Type=notify` units count as started from here.
     pub fn ready(&self) {
+        self.ready_sent.set(true);
         self.send(&[sd_notify::NotifyState::Ready]);
+    }
+
+    /// True once [`ready`](Self::ready) was called.
+    pub fn is_ready(&self) -> bool {
+        self.ready_sent.get()
     }
 
     /// Call from the main loop only while the process is healthy; pings when due.
@@ -47,7 +64,11 @@ impl Systemd {
         }
     }
 
+    /// The process has begun its shutdown, so systemd does not mistake the wind-down for a
+    /// hang. Sent once: later calls do nothing.
     pub fn stopping(&self) {
-        self.send(&[sd_notify::NotifyState::Stopping]);
+        if !self.stopping_sent.replace(true) {
+            self.send(&[sd_notify::NotifyState::Stopping]);
+        }
     }
 }
