@@ -1,1 +1,20 @@
-//! The one control tick and the controller's config (being moved here from `lightseekd`).
+//! The one control tick and the controller's config: what `lightseekd`, the offline simulator
+//! and anything later (replay) run, so the robot and the simulator share the same input
+//! handling (reset on a device restart, stale and frozen input, stop on stale, filter faults,
+//! saturation).
+//!
+//! - [`config`]: the `[controller]` section, [`ControllerConfig`] and the only way to a
+//!   [`ValidControllerConfig`];
+//! - [`tick`]: [`Control::tick`], newest inputs in, command and telemetry out;
+//! - [`presets`]: the shipped presets and a loader for their `[controller]`.
+//!
+//! Pure: no clock (time is a parameter), no allocation per tick, no I/O except reading a
+//! preset file at configuration time.
+
+pub mod config;
+pub mod presets;
+pub mod tick;
+
+pub use config::{ControllerConfig, ControllerConfigError, DriveConfig, ValidControllerConfig};
+pub use presets::PresetError;
+pub use tick::{Control, ControlCounters, PlanarDemand, TickOutput};

@@ -1,24 +1,19 @@
-//! The daemon's tick allocates nothing: counted with a global allocator.
+//! The control tick allocates nothing: counted with a global allocator.
 
 use lightseek_bus::{LightSample, WheelState};
-use lightseek_core::{DiffDriveGeometry, DriveLimits};
+use lightseek_control::{Control, presets};
 use lightseek_testkit::{CountingAlloc, allocations_during};
-use lightseekd::control::{Control, ControlConfig};
 
 #[global_allocator]
 static GLOBAL: CountingAlloc = CountingAlloc;
 
 #[test]
 fn tick_allocates_nothing() {
-    let preset = lightseek_sim::Preset::load("tb3").unwrap();
-    let cfg = ControlConfig {
-        geometry: DiffDriveGeometry::TB3_BURGER,
-        limits: DriveLimits::TB3_BURGER,
-        sample_timeout_ns: 60_000_000,
-        ticks_per_rev: 4096,
-        frozen_timeout_ns: 1_000_000_000,
-    };
-    let mut c = Control::new(preset.controller, cfg, 0).unwrap();
+    let mut cfg = presets::load_controller("tb3").unwrap();
+    cfg.dt_s = 0.01;
+    cfg.sample_timeout_s = Some(0.06);
+    cfg.frozen_timeout_s = 1.0;
+    let mut c = Control::new(&cfg.validate().unwrap(), 0);
     let mut light = LightSample::zeroed();
     let mut wheels = WheelState::zeroed();
     let mut sum = 0.0;

@@ -1,22 +1,28 @@
 //! The control tick without I/O: stale input, resume, NaN, limits, repeated samples.
+//! (Moved from `daemon/tests/control.rs` with the tick; every assertion kept.)
 
 use lightseek_bus::{CommandFlags, LightFlags, LightSample, WheelState};
-use lightseek_core::{DiffDriveGeometry, DriveLimits};
-use lightseekd::control::{Control, ControlConfig};
+use lightseek_control::{Control, ControllerConfig, presets};
+use lightseek_tb3::DriveLimits;
 
 const PERIOD_NS: u64 = 10_000_000;
 const SAMPLE_NS: u64 = 20_000_000;
 
+/// The tb3 preset's controller at the daemon's 100 Hz, with the timeouts the daemon's tests
+/// always used: 3 sample periods (60 ms) and a 1 s frozen-value check.
+fn config() -> ControllerConfig {
+    let mut cfg = presets::load_controller("tb3").unwrap();
+    cfg.dt_s = PERIOD_NS as f64 * 1e-9;
+    cfg.sample_timeout_s = Some(3.0 * SAMPLE_NS as f64 * 1e-9);
+    cfg.frozen_timeout_s = 1.0;
+    cfg
+}
+
 fn control() -> Control {
-    let preset = lightseek_sim::Preset::load("tb3").unwrap();
-    let cfg = ControlConfig {
-        geometry: DiffDriveGeometry::TB3_BURGER,
-        limits: DriveLimits::TB3_BURGER,
-        sample_timeout_ns: 3 * SAMPLE_NS,
-        ticks_per_rev: 4096,
-        frozen_timeout_ns: 1_000_000_000,
-    };
-    Control::new(preset.controller, cfg, 0).unwrap()
+    let valid = config().validate().unwrap();
+    assert_eq!(valid.sample_timeout_ns(), 3 * SAMPLE_NS);
+    assert_eq!(valid.frozen_timeout_ns(), 1_000_000_000);
+    Control::new(&valid, 0)
 }
 
 fn sample(seq: u64, t_ns: u64, value: f64) -> LightSample {

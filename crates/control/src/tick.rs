@@ -1,0 +1,237 @@
+//! One control tick, free of I/O: the newest inputs in, a safe command and telemetry out.
+//! `lightseekd` feeds it from the bus, the offline simulator from its world, tests directly.
+
+use lightseek_bus::{CommandFlags, EscTelemetry, LightFlags, LightSample, TelemetryFlags, WheelCommand, WheelState};
+use lightseek_core::{Esc, Measurement, Odometry, Pose, drive_command};
+
+use crate::config::{DriveConfig, ValidControllerConfig};
+
+/// Counters for health reporting.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ControlCounters {
+    /// Ticks run.
+    pub ticks: u64,
+    /// Ticks that commanded zero because the light input was stale or frozen.
+    pub stale_ticks: u64,
+    /// Light samples seen for the first time (by `seq`).
+    pub samples_received: u64,
+    /// Ticks on which the GEKF processed a measurement.
+    pub gekf_updates: u64,
+}
+
+/// The planar velocity of the sensor point that a tick asks for.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PlanarDemand {
+    /// Along the world (odometry) x axis.
+    pub ux_mps: f64,
+    /// Along the world (odometry) y axis.
+    pub uy_mps: f64,
+}
+
+/// One tick's output.
+#[derive(Debug, Clone, Copy)]
+pub struct TickOutput {
+    /// The wheel command to publish (zero speeds for a holonomic drive: see `planar`).
+    pub command: WheelCommand,
+    /// The controller's state for plots and logs.
+    pub telemetry: EscTelemetry,
+    /// The input went stale (true) or came back (false) this tick.
+    pub stale_changed: Option<bool>,
+    /// The ESC's demand after the safety checks: zero when the tick stopped (stale input,
+    /// filter fault, non-finite demand). For a holonomic drive this is the command the point
+    /// robot follows; for a diff drive it is what the wheel command was mapped from (before
+    /// saturation).
+    pub planar: PlanarDemand,
+    /// The demand's largest ratio to a drive limit (> 1: it was scaled down); 0 when the tick
+    /// stopped or the drive has no limits (holonomic).
+    pub demand_ratio: f64,
+}
+
+fn secs(ns: u64, t0_ns: u64) -> f64 {
+    ns.saturating_sub(t0_ns) as f64 * 1e-9
+}
+
+/// The control state between ticks.
+#[derive(Debug)]
+pub struct Control {
+    drive: DriveConfig,
+    sample_timeout_ns: u64,
+    frozen_timeout_ns: u64,
+    esc: Esc,
+    /// Heading from the wheels; `None` for a holonomic drive (no wheels, heading 0).
+    odometry: Option<Odometry>,
+    t0_ns: u64,
+    last_sample_seq: u64,
+    last_sample_t_ns: Option<u64>,
+    /// The last sample value and since when it has not changed.
+    unchanged_since: Option<(f64, u64)>,
+    last_state_seq: u64,
+    stale: bool,
+    counters: ControlCounters,
+}
+
+impl Control {
+    /// `t0_ns` is the monotonic time that becomes t = 0 of the controller's clock.
+    pub fn new(cfg: &ValidControllerConfig, t0_ns: u64) -> Self {
+        let drive = *cfg.drive();
+        let odometry = match drive {
+            DriveConfig::Holonomic {} => None,
+            DriveConfig::DiffDrive { geometry, ticks_per_rev, .. } => {
+                Some(Odometry::new(geometry, ticks_per_rev, Pose::default()))
+            }
+        };
+        Control {
+            drive,
+            sample_timeout_ns: cfg.sample_timeout_ns(),
+            frozen_timeout_ns: cfg.frozen_timeout_ns(),
+            esc: cfg.new_esc(),
+            odometry,
+            t0_ns,
+            last_sample_seq: 0,
+            last_sample_t_ns: None,
+            unchanged_since: None,
+            last_state_seq: 0,
+            stale: true,
+            counters: ControlCounters::default(),
+        }
+    }
+
+    /// Counters since [`Control::new`].
+    pub fn counters(&self) -> ControlCounters {
+        self.counters
+    }
+
+    /// The controller itself (amplitudes, its own counters).
+    pub fn esc(&self) -> &Esc {
+        &self.esc
+    }
+
+    /// The pose odometry believes (axle midpoint, from the first wheel state); `None` for a
+    /// holonomic drive.
+    pub fn odometry_pose(&self) -> Option<Pose> {
+        self.odometry.as_ref().map(Odometry::pose)
+    }
+
+    /// True while the input is stale (no sample yet, too old, or frozen).
+    pub fn is_stale(&self) -> bool {
+        self.stale
+    }
+
+    /// Runs the tick that starts at `now_ns` with the newest light sample and wheel state seen
+    /// (either may be one already used: repeats are recognised by `seq`).
+    pub fn tick(&mut self, now_ns: u64, light: Option<&LightSample>, wheels: Option<&WheelState>) -> TickOutput {
+        self.counters.ticks += 1;
+        if let Some(odometry) = &mut self.odometry
+            && let Some(w) = wheels.filter(|w| w.seq != self.last_state_seq)
+        {
+            self.last_state_seq = w.seq;
+            odometry.update(w.left_ticks, w.right_ticks);
+        }
+        let theta = self.odometry.as_ref().map_or(0.0, |o| o.pose().theta_rad);
+
+        let fresh = light.filter(|s| s.seq != self.last_sample_seq);
+        let mut measurement = None;
+        let mut t_sample_ns = 0;
+        if let Some(s) = fresh {
+            self.last_sample_seq = s.seq;
+            self.last_sample_t_ns = Some(s.t_read_ns);
+            self.counters.samples_received += 1;
+            match self.unchanged_since {
+                Some((v, _)) if v.to_bits() == s.value.to_bits() => {}
+                _ => self.unchanged_since = Some((s.value, s.t_read_ns)),
+            }
+            if s.flags.contains(LightFlags::FIRST_AFTER_RESET) {
+                // The device restarted: do not difference against samples from before.
+                self.esc.reset_filters();
+            }
+            measurement = Some(Measurement { t_s: secs(s.t_read_ns, self.t0_ns), value: s.value });
+            t_sample_ns = s.t_read_ns;
+        }
+        let frozen = self.frozen_timeout_ns > 0
+            && self.unchanged_since.is_some_and(|(_, since)| now_ns.saturating_sub(since) > self.frozen_timeout_ns);
+        let stale =
+            frozen || self.last_sample_t_ns.is_none_or(|t| now_ns.saturating_sub(t) > self.sample_timeout_ns);
+        let stale_changed = (stale != self.stale).then_some(stale);
+        if stale && !self.stale {
+            // The next sample after a gap must not be differenced against the last good one.
+            self.esc.reset_filters();
+        }
+        self.stale = stale;
+
+        let mut out = TickOutput {
+            command: WheelCommand::zeroed(),
+            telemetry: EscTelemetry::zeroed(),
+            stale_changed,
+            planar: PlanarDemand::default(),
+            demand_ratio: 0.0,
+        };
+        let (command, telemetry) = (&mut out.command, &mut out.telemetry);
+        command.t_tick_ns = now_ns;
+        command.t_sample_ns = t_sample_ns;
+        telemetry.t_sample_ns = t_sample_ns;
+        telemetry.tick = self.counters.ticks;
+        telemetry.theta_rad = theta;
+
+        if stale {
+            self.counters.stale_ticks += 1;
+            command.flags.insert(CommandFlags::STALE_INPUT);
+            telemetry.flags.insert(TelemetryFlags::STALE_INPUT);
+            let a = self.esc.amplitudes();
+            (telemetry.a_x, telemetry.a_y) = (a[0], a[1]);
+            return out;
+        }
+
+        let esc = self.esc.step(secs(now_ns, self.t0_ns), measurement);
+        if esc.flags.gekf_updated {
+            self.counters.gekf_updates += 1;
+            telemetry.flags.insert(TelemetryFlags::GEKF_UPDATED);
+        }
+        telemetry.f = esc.f;
+        telemetry.fx = esc.fx;
+        telemetry.fy = esc.fy;
+        (telemetry.a_x, telemetry.a_y) = (esc.a[0], esc.a[1]);
+        (telemetry.grad_x, telemetry.grad_y) = (esc.grad_hat[0], esc.grad_hat[1]);
+        (telemetry.j_x, telemetry.j_y) = (esc.j[0], esc.j[1]);
+        telemetry.filter_resets = u32::try_from(self.esc.counters().filter_resets).unwrap_or(u32::MAX);
+        if esc.flags.fault {
+            command.flags.insert(CommandFlags::FILTER_RESET);
+            telemetry.flags.insert(TelemetryFlags::FILTER_RESET);
+            return out;
+        }
+        match self.drive {
+            DriveConfig::Holonomic {} => {
+                if !(esc.ux_mps.is_finite() && esc.uy_mps.is_finite()) {
+                    command.flags.insert(CommandFlags::FILTER_RESET);
+                    return out;
+                }
+            }
+            DriveConfig::DiffDrive { geometry, limits, .. } => {
+                let drive = drive_command(esc.ux_mps, esc.uy_mps, theta, &geometry, &limits);
+                if drive.refused {
+                    command.flags.insert(CommandFlags::FILTER_RESET);
+                    return out;
+                }
+                if drive.scale < 1.0 {
+                    command.flags.insert(CommandFlags::SATURATED);
+                    telemetry.flags.insert(TelemetryFlags::SATURATED);
+                }
+                command.left_radps = drive.wheels.left_radps;
+                command.right_radps = drive.wheels.right_radps;
+                command.linear_mps = drive.twist.linear_mps;
+                command.angular_radps = drive.twist.angular_radps;
+                out.demand_ratio = drive.demand_ratio;
+            }
+        }
+        (telemetry.ux_mps, telemetry.uy_mps) = (esc.ux_mps, esc.uy_mps);
+        out.planar = PlanarDemand { ux_mps: esc.ux_mps, uy_mps: esc.uy_mps };
+        out
+    }
+
+    /// The command to send when stopping on purpose.
+    pub fn stop_command(now_ns: u64) -> WheelCommand {
+        let mut c = WheelCommand::zeroed();
+        c.t_tick_ns = now_ns;
+        c.flags.insert(CommandFlags::STOPPED);
+        c
+    }
+}
