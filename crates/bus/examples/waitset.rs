@@ -83,7 +83,8 @@ pub fn run(names: &ServiceNames, count: u32) -> Result<Report, Box<dyn Error>> {
                     newest = Some(s);
                 }
                 if report.samples.len() == count as usize {
-                    let _ = all_received_tx.send(());
+                    // The receiver stops listening after the first signal; a closed channel is fine.
+                    all_received_tx.send(()).ok();
                 }
                 if let Some(s) = newest {
                     let t_ns = monotonic_ns();

@@ -3,7 +3,7 @@
 //! A receiver therefore never mistakes `FF FF FD FD` for a header, and drops that extra `FD`
 //! after the CRC (which covers the stuffed bytes) has been checked.
 
-use crate::packet::EncodeError;
+use crate::error::EncodeError;
 
 /// Streaming matcher for the `FF FF FD` pattern on the raw (unstuffed) side.
 ///

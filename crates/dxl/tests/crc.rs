@@ -1,3 +1,5 @@
+//! CRC-16 (poly 0x8005) against the protocol's published packets.
+
 mod common;
 
 use lightseek_dxl::crc::{crc16, crc16_update};

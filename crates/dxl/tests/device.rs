@@ -1,3 +1,5 @@
+//! The device side: control table access rights and the generic responder.
+
 use lightseek_dxl::device::{TableError, WrittenRange};
 use lightseek_dxl::instruction::{PingReply, ping, read, reboot, sync_read, sync_write, write};
 use lightseek_dxl::packet::{EncodeError, Instruction, InstructionPacket, Packet, StatusError, encode_instruction};

@@ -1,3 +1,5 @@
+//! Typed instruction encoders and parameter decoders against the published packets.
+
 mod common;
 
 use lightseek_dxl::EncodeError;

@@ -1,3 +1,5 @@
+//! Frame encoding and one-shot decoding: layout, length, CRC, ids.
+
 mod common;
 
 use lightseek_dxl::packet::{

@@ -1,3 +1,5 @@
+//! The incremental stream parser: split frames, garbage, resynchronisation, stuffing.
+
 mod common;
 
 use lightseek_dxl::instruction::write;

@@ -1,3 +1,5 @@
+//! OpenCR and XL430 control-table layouts: sorted, disjoint, at the documented addresses.
+
 use lightseek_dxl::table::{Access, Item, opencr, xl430};
 
 fn assert_sorted_disjoint(items: &[Item], table_len: usize) {

@@ -1,3 +1,5 @@
+//! Raw control-table values <-> SI units, rounding and saturation.
+
 use core::f64::consts::{PI, TAU};
 
 use lightseek_dxl::units::{

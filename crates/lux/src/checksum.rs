@@ -8,10 +8,7 @@ pub fn checksum(body: &[u8]) -> u8 {
 /// Upper-case hex digits of `value`, high nibble first, as the formatter writes them.
 pub fn checksum_hex(value: u8) -> [u8; 2] {
     const DIGITS: &[u8; 16] = b"0123456789ABCDEF";
-    [
-        DIGITS[usize::from(value >> 4)],
-        DIGITS[usize::from(value & 0x0F)],
-    ]
+    [DIGITS[usize::from(value >> 4)], DIGITS[usize::from(value & 0x0F)]]
 }
 
 /// Decodes two hex digits (either case, as receivers of NMEA-style lines accept both).

@@ -36,8 +36,6 @@ impl ParserConfig {
 
 impl Default for ParserConfig {
     fn default() -> Self {
-        Self {
-            max_value: DEFAULT_MAX_VALUE,
-        }
+        Self { max_value: DEFAULT_MAX_VALUE }
     }
 }

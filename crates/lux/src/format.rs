@@ -6,8 +6,7 @@ use core::fmt::Write;
 use crate::checksum::{checksum, checksum_hex};
 use crate::record::SensorKind;
 use crate::wire::{
-    CHECKSUM_MARK, DECIMALS, FIELD_SEPARATOR, MAX_FRAME_LEN, MAX_LINE_LEN, START, TAG_BOOT,
-    TAG_ERROR, TAG_SAMPLE,
+    CHECKSUM_MARK, DECIMALS, FIELD_SEPARATOR, MAX_FRAME_LEN, MAX_LINE_LEN, START, TAG_BOOT, TAG_ERROR, TAG_SAMPLE,
 };
 
 /// Longest line any formatter writes; an output buffer of this size always suffices.
@@ -42,28 +41,17 @@ pub enum FormatError {
 /// Writes `$LUX,<seq>,<ms>,<value>*XX\r\n` with the value at two decimals; returns its
 /// length. Negative values are written as given (the parser rejects them), so fault
 /// injection can use this too.
-pub fn format_sample(
-    seq: u32,
-    device_ms: u32,
-    value: f64,
-    out: &mut [u8],
-) -> Result<usize, FormatError> {
+pub fn format_sample(seq: u32, device_ms: u32, value: f64, out: &mut [u8]) -> Result<usize, FormatError> {
     if !value.is_finite() {
         return Err(FormatError::NonFinite);
     }
     let mut body = BodyBuf::new();
-    // BodyBuf never fails; overflow is reported by `finish`.
-    let _ = write!(body, "{TAG_SAMPLE},{seq},{device_ms},{value:.DECIMALS$}");
+    body.write_args(format_args!("{TAG_SAMPLE},{seq},{device_ms},{value:.DECIMALS$}"))?;
     format_frame(body.finish()?, out)
 }
 
 /// Writes `$LUXBOOT,<version>,<kind>,<rate_hz>*XX\r\n` with the rate at two decimals.
-pub fn format_boot(
-    version: &str,
-    kind: SensorKind<'_>,
-    rate_hz: f64,
-    out: &mut [u8],
-) -> Result<usize, FormatError> {
+pub fn format_boot(version: &str, kind: SensorKind<'_>, rate_hz: f64, out: &mut [u8]) -> Result<usize, FormatError> {
     if !rate_hz.is_finite() {
         return Err(FormatError::NonFinite);
     }
@@ -72,19 +60,14 @@ pub fn format_boot(
         return Err(FormatError::InvalidField);
     }
     let mut body = BodyBuf::new();
-    let _ = write!(body, "{TAG_BOOT},{version},{kind},{rate_hz:.DECIMALS$}");
+    body.write_args(format_args!("{TAG_BOOT},{version},{kind},{rate_hz:.DECIMALS$}"))?;
     format_frame(body.finish()?, out)
 }
 
 /// Writes `$LUXERR,<seq>,<ms>,<code>*XX\r\n`.
-pub fn format_error(
-    seq: u32,
-    device_ms: u32,
-    code: u32,
-    out: &mut [u8],
-) -> Result<usize, FormatError> {
+pub fn format_error(seq: u32, device_ms: u32, code: u32, out: &mut [u8]) -> Result<usize, FormatError> {
     let mut body = BodyBuf::new();
-    let _ = write!(body, "{TAG_ERROR},{seq},{device_ms},{code}");
+    body.write_args(format_args!("{TAG_ERROR},{seq},{device_ms},{code}"))?;
     format_frame(body.finish()?, out)
 }
 
@@ -115,9 +98,7 @@ pub fn format_frame(body: &[u8], out: &mut [u8]) -> Result<usize, FormatError> {
 
 fn is_text_field(text: &str) -> bool {
     !text.is_empty()
-        && text.bytes().all(|b| {
-            (0x20..=0x7E).contains(&b) && ![START, CHECKSUM_MARK, FIELD_SEPARATOR].contains(&b)
-        })
+        && text.bytes().all(|b| (0x20..=0x7E).contains(&b) && ![START, CHECKSUM_MARK, FIELD_SEPARATOR].contains(&b))
 }
 
 /// Room for the longest body that still fits a line (`$`, `*XX` and `\r\n` excluded).
@@ -133,20 +114,20 @@ struct BodyBuf {
 
 impl BodyBuf {
     fn new() -> Self {
-        Self {
-            bytes: [0; MAX_BODY_LEN],
-            len: 0,
-            attempted: 0,
-        }
+        Self { bytes: [0; MAX_BODY_LEN], len: 0, attempted: 0 }
     }
 
     /// The body, or the line length it would have needed.
+    /// Formats into the buffer. Overflow is only counted here and reported by `finish`; an
+    /// error from a `Display` impl (none of ours fails) is reported as too long.
+    fn write_args(&mut self, args: core::fmt::Arguments<'_>) -> Result<(), FormatError> {
+        core::fmt::write(self, args).map_err(|_| FormatError::TooLong { len: self.attempted.saturating_add(6) })
+    }
+
     fn finish(&self) -> Result<&[u8], FormatError> {
         match self.bytes.get(..self.len) {
             Some(body) if self.attempted == self.len => Ok(body),
-            _ => Err(FormatError::TooLong {
-                len: self.attempted.saturating_add(6),
-            }),
+            _ => Err(FormatError::TooLong { len: self.attempted.saturating_add(6) }),
         }
     }
 }

@@ -47,9 +47,7 @@ pub mod wire;
 pub use checksum::checksum;
 pub use config::{ConfigError, DEFAULT_MAX_VALUE, ParserConfig};
 pub use event::{Event, ResetReason};
-pub use format::{
-    FormatError, MAX_FORMATTED_LEN, format_boot, format_error, format_frame, format_sample,
-};
+pub use format::{FormatError, MAX_FORMATTED_LEN, format_boot, format_error, format_frame, format_sample};
 pub use parser::LineParser;
 pub use record::{Record, SensorKind, parse_line};
 pub use reject::RejectKind;

@@ -56,9 +56,7 @@ fn is_non_finite_word(field: &[u8]) -> bool {
         Some(b'-' | b'+') => &field[1..],
         _ => field,
     };
-    ["nan", "inf", "infinity", "ovf"]
-        .iter()
-        .any(|w| word.eq_ignore_ascii_case(w.as_bytes()))
+    ["nan", "inf", "infinity", "ovf"].iter().any(|w| word.eq_ignore_ascii_case(w.as_bytes()))
 }
 
 fn is_decimal_syntax(field: &[u8]) -> bool {

@@ -130,14 +130,7 @@ impl LineParser {
     }
 
     fn finish_line(&mut self, on_event: &mut impl FnMut(Event<'_>)) {
-        let Self {
-            config,
-            buf,
-            len,
-            tracker,
-            stats,
-            ..
-        } = self;
+        let Self { config, buf, len, tracker, stats, .. } = self;
         let line = buf.get(..*len).unwrap_or_default();
         match parse_line(line, config) {
             Err(kind) => {
@@ -188,25 +181,15 @@ fn continuity(
 ) -> bool {
     match tracker.observe(seq, device_ms) {
         SeqVerdict::First | SeqVerdict::InOrder => true,
-        SeqVerdict::Gap {
-            expected_seq,
-            got_seq,
-            missed,
-        } => {
+        SeqVerdict::Gap { expected_seq, got_seq, missed } => {
             bump(&mut stats.gaps);
             stats.missed = stats.missed.saturating_add(u64::from(missed));
-            on_event(Event::Gap {
-                expected_seq,
-                got_seq,
-                missed,
-            });
+            on_event(Event::Gap { expected_seq, got_seq, missed });
             true
         }
         SeqVerdict::Restart => {
             bump(&mut stats.resets_seq_restart);
-            on_event(Event::Reset {
-                reason: ResetReason::SeqRestart,
-            });
+            on_event(Event::Reset { reason: ResetReason::SeqRestart });
             true
         }
         SeqVerdict::Duplicate => {

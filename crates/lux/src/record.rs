@@ -6,8 +6,7 @@ use crate::config::ParserConfig;
 use crate::number::{DecimalError, parse_decimal, parse_u32};
 use crate::reject::RejectKind;
 use crate::wire::{
-    CHECKSUM_MARK, FIELD_SEPARATOR, KIND_BH1750, KIND_PHOTODIODE, MAX_FRAME_LEN, START, TAG_BOOT,
-    TAG_ERROR, TAG_SAMPLE,
+    CHECKSUM_MARK, FIELD_SEPARATOR, KIND_BH1750, KIND_PHOTODIODE, MAX_FRAME_LEN, START, TAG_BOOT, TAG_ERROR, TAG_SAMPLE,
 };
 
 /// Sensor named in the boot banner; decides whether values are lux or ADC counts.
@@ -106,11 +105,7 @@ pub fn parse_line<'a>(line: &'a [u8], config: &ParserConfig) -> Result<Record<'a
             if a.is_empty() || b.is_empty() {
                 return Err(RejectKind::Malformed);
             }
-            Ok(Record::Boot {
-                version: a,
-                kind: SensorKind::from_wire(b),
-                rate_hz: rate_value(c)?,
-            })
+            Ok(Record::Boot { version: a, kind: SensorKind::from_wire(b), rate_hz: rate_value(c)? })
         }
         TAG_ERROR => Ok(Record::DeviceError {
             seq: parse_u32(a.as_bytes()).ok_or(RejectKind::Malformed)?,
@@ -148,20 +143,12 @@ fn checked_body(frame: &[u8]) -> Result<&[u8], RejectKind> {
 
 fn sample_value(field: &str, config: &ParserConfig) -> Result<f64, RejectKind> {
     let value = parse_decimal(field.as_bytes()).map_err(decimal_reject)?;
-    if (0.0..=config.max_value()).contains(&value) {
-        Ok(value)
-    } else {
-        Err(RejectKind::OutOfRange)
-    }
+    if (0.0..=config.max_value()).contains(&value) { Ok(value) } else { Err(RejectKind::OutOfRange) }
 }
 
 fn rate_value(field: &str) -> Result<f64, RejectKind> {
     let rate_hz = parse_decimal(field.as_bytes()).map_err(decimal_reject)?;
-    if rate_hz > 0.0 {
-        Ok(rate_hz)
-    } else {
-        Err(RejectKind::OutOfRange)
-    }
+    if rate_hz > 0.0 { Ok(rate_hz) } else { Err(RejectKind::OutOfRange) }
 }
 
 fn decimal_reject(error: DecimalError) -> RejectKind {

@@ -55,9 +55,7 @@ impl Default for SequenceTracker {
 impl SequenceTracker {
     /// A tracker that has seen nothing yet.
     pub fn new() -> Self {
-        Self {
-            state: State::Unknown,
-        }
+        Self { state: State::Unknown }
     }
 
     /// Classifies `(seq, device_ms)` and, unless it is a duplicate, makes it the new last.
@@ -78,10 +76,7 @@ impl SequenceTracker {
             }
         };
         if verdict != SeqVerdict::Duplicate {
-            self.state = State::Tracking {
-                last_seq: seq,
-                last_ms: device_ms,
-            };
+            self.state = State::Tracking { last_seq: seq, last_ms: device_ms };
         }
         verdict
     }
@@ -111,13 +106,5 @@ impl SequenceTracker {
 
 fn gap_or_in_order(expected_seq: u32, got_seq: u32) -> SeqVerdict {
     let missed = got_seq.wrapping_sub(expected_seq);
-    if missed == 0 {
-        SeqVerdict::InOrder
-    } else {
-        SeqVerdict::Gap {
-            expected_seq,
-            got_seq,
-            missed,
-        }
-    }
+    if missed == 0 { SeqVerdict::InOrder } else { SeqVerdict::Gap { expected_seq, got_seq, missed } }
 }

@@ -1,3 +1,5 @@
+//! The line checksum: XOR of the bytes between `$` and `*`, two hex digits.
+
 use lightseek_lux::checksum::{checksum, checksum_hex, parse_checksum_hex};
 
 #[test]

@@ -5,8 +5,8 @@ mod common;
 
 use common::{Ev, feed};
 use lightseek_lux::{
-    LineParser, MAX_FORMATTED_LEN, ParserConfig, Record, RejectKind, SensorKind, format_boot,
-    format_error, format_sample, parse_line,
+    LineParser, MAX_FORMATTED_LEN, ParserConfig, Record, RejectKind, SensorKind, format_boot, format_error,
+    format_sample, parse_line,
 };
 
 const DOC: &str = include_str!("../../../docs/sensor-protocol.md");
@@ -22,11 +22,8 @@ const BH1750_SESSION: [&str; 6] = [
     "$LUX,4,661,415.00*76",
 ];
 
-const PHOTODIODE_SESSION: [&str; 3] = [
-    "$LUXBOOT,1.0.0,PHOTODIODE,100.00*5A",
-    "$LUX,0,12,512.25*41",
-    "$LUX,1,22,511.94*4A",
-];
+const PHOTODIODE_SESSION: [&str; 3] =
+    ["$LUXBOOT,1.0.0,PHOTODIODE,100.00*5A", "$LUX,0,12,512.25*41", "$LUX,1,22,511.94*4A"];
 
 const WRAP_SESSION: [&str; 2] = ["$LUX,4294967295,3000000,1.00*4C", "$LUX,0,3000010,1.00*70"];
 
@@ -48,10 +45,7 @@ fn good_lines() -> Vec<&'static str> {
 }
 
 fn session(lines: &[&str]) -> Vec<u8> {
-    lines
-        .iter()
-        .flat_map(|l| format!("{l}\r\n").into_bytes())
-        .collect()
+    lines.iter().flat_map(|l| format!("{l}\r\n").into_bytes()).collect()
 }
 
 /// Every literal line (fenced or code span) in the document: starts with `$LUX`, or is a
@@ -73,26 +67,17 @@ fn every_constant_appears_in_the_document() {
         assert!(DOC.contains(line), "{line} missing from the doc");
     }
     for (line, _) in REJECTED {
-        assert!(
-            DOC.contains(&format!("| `{line}` |")),
-            "{line} missing from the doc"
-        );
+        assert!(DOC.contains(&format!("| `{line}` |")), "{line} missing from the doc");
     }
 }
 
 #[test]
 fn every_example_in_the_document_is_a_tested_constant() {
-    let known: Vec<&str> = good_lines()
-        .into_iter()
-        .chain(REJECTED.iter().map(|(l, _)| *l))
-        .collect();
+    let known: Vec<&str> = good_lines().into_iter().chain(REJECTED.iter().map(|(l, _)| *l)).collect();
     let found = lines_in_doc();
     assert!(found.len() >= 17, "found only {found:?}");
     for line in found {
-        assert!(
-            known.contains(&line.as_str()),
-            "untested doc example {line}"
-        );
+        assert!(known.contains(&line.as_str()), "untested doc example {line}");
     }
 }
 
@@ -101,21 +86,9 @@ fn good_examples_are_what_the_formatter_writes() {
     let mut buf = [0u8; MAX_FORMATTED_LEN];
     for line in good_lines() {
         let n = match parse_line(line.as_bytes(), &ParserConfig::default()) {
-            Ok(Record::Sample {
-                seq,
-                device_ms,
-                value,
-            }) => format_sample(seq, device_ms, value, &mut buf),
-            Ok(Record::Boot {
-                version,
-                kind,
-                rate_hz,
-            }) => format_boot(version, kind, rate_hz, &mut buf),
-            Ok(Record::DeviceError {
-                seq,
-                device_ms,
-                code,
-            }) => format_error(seq, device_ms, code, &mut buf),
+            Ok(Record::Sample { seq, device_ms, value }) => format_sample(seq, device_ms, value, &mut buf),
+            Ok(Record::Boot { version, kind, rate_hz }) => format_boot(version, kind, rate_hz, &mut buf),
+            Ok(Record::DeviceError { seq, device_ms, code }) => format_error(seq, device_ms, code, &mut buf),
             Err(kind) => panic!("{line} rejected as {kind:?}"),
         }
         .expect("fits");
@@ -129,36 +102,12 @@ fn bh1750_session_parses_as_documented() {
     assert_eq!(
         feed(&mut p, &session(&BH1750_SESSION)),
         vec![
-            Ev::Boot {
-                version: "1.0.0".into(),
-                kind: SensorKind::Bh1750.as_wire().into(),
-                rate_hz: 8.33
-            },
-            Ev::Sample {
-                seq: 0,
-                device_ms: 181,
-                value: 0.83
-            },
-            Ev::Sample {
-                seq: 1,
-                device_ms: 301,
-                value: 412.5
-            },
-            Ev::Sample {
-                seq: 2,
-                device_ms: 421,
-                value: 413.33
-            },
-            Ev::DeviceError {
-                seq: 3,
-                device_ms: 541,
-                code: 2
-            },
-            Ev::Sample {
-                seq: 4,
-                device_ms: 661,
-                value: 415.0
-            },
+            Ev::Boot { version: "1.0.0".into(), kind: SensorKind::Bh1750.as_wire().into(), rate_hz: 8.33 },
+            Ev::Sample { seq: 0, device_ms: 181, value: 0.83 },
+            Ev::Sample { seq: 1, device_ms: 301, value: 412.5 },
+            Ev::Sample { seq: 2, device_ms: 421, value: 413.33 },
+            Ev::DeviceError { seq: 3, device_ms: 541, code: 2 },
+            Ev::Sample { seq: 4, device_ms: 661, value: 415.0 },
         ]
     );
 }
@@ -170,21 +119,9 @@ fn photodiode_session_parses_as_documented() {
     assert_eq!(
         events,
         vec![
-            Ev::Boot {
-                version: "1.0.0".into(),
-                kind: "PHOTODIODE".into(),
-                rate_hz: 100.0
-            },
-            Ev::Sample {
-                seq: 0,
-                device_ms: 12,
-                value: 512.25
-            },
-            Ev::Sample {
-                seq: 1,
-                device_ms: 22,
-                value: 511.94
-            },
+            Ev::Boot { version: "1.0.0".into(), kind: "PHOTODIODE".into(), rate_hz: 100.0 },
+            Ev::Sample { seq: 0, device_ms: 12, value: 512.25 },
+            Ev::Sample { seq: 1, device_ms: 22, value: 511.94 },
         ]
     );
 }
@@ -203,10 +140,6 @@ fn wrap_example_is_not_a_gap() {
 fn rejected_examples_are_rejected_as_documented() {
     for (line, kind) in REJECTED {
         let mut p = LineParser::default();
-        assert_eq!(
-            feed(&mut p, format!("{line}\r\n").as_bytes()),
-            vec![Ev::Rejected(kind)],
-            "{line}"
-        );
+        assert_eq!(feed(&mut p, format!("{line}\r\n").as_bytes()), vec![Ev::Rejected(kind)], "{line}");
     }
 }

@@ -1,19 +1,13 @@
+//! The board's `$LUXERR` codes and their descriptions.
+
 use lightseek_lux::error_code::{
-    I2C_ADDRESS_NACK, I2C_DATA_NACK, I2C_DATA_TOO_LONG, I2C_OTHER, I2C_TIMEOUT, SHORT_READ,
-    describe,
+    I2C_ADDRESS_NACK, I2C_DATA_NACK, I2C_DATA_TOO_LONG, I2C_OTHER, I2C_TIMEOUT, SHORT_READ, describe,
 };
 
 #[test]
 fn codes_match_wire_end_transmission_statuses() {
     assert_eq!(
-        [
-            I2C_DATA_TOO_LONG,
-            I2C_ADDRESS_NACK,
-            I2C_DATA_NACK,
-            I2C_OTHER,
-            I2C_TIMEOUT,
-            SHORT_READ
-        ],
+        [I2C_DATA_TOO_LONG, I2C_ADDRESS_NACK, I2C_DATA_NACK, I2C_OTHER, I2C_TIMEOUT, SHORT_READ],
         [1, 2, 3, 4, 5, 16]
     );
 }

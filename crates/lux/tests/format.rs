@@ -1,6 +1,8 @@
+//! Formatting sample, boot and error lines as the sketches do, within the line limit.
+#![allow(clippy::expect_used)]
+
 use lightseek_lux::{
-    FormatError, MAX_FORMATTED_LEN, MAX_LINE_LEN, SensorKind, format_boot, format_error,
-    format_frame, format_sample,
+    FormatError, MAX_FORMATTED_LEN, MAX_LINE_LEN, SensorKind, format_boot, format_error, format_frame, format_sample,
 };
 
 fn sample(seq: u32, device_ms: u32, value: f64) -> String {
@@ -58,37 +60,22 @@ fn frame_of_exactly_82_bytes_is_allowed_and_83_is_not() {
     let body = vec![b'A'; MAX_LINE_LEN - 6];
     assert_eq!(format_frame(&body, &mut buf), Ok(82));
     let body = vec![b'A'; MAX_LINE_LEN - 5];
-    assert_eq!(
-        format_frame(&body, &mut buf),
-        Err(FormatError::TooLong { len: 83 })
-    );
+    assert_eq!(format_frame(&body, &mut buf), Err(FormatError::TooLong { len: 83 }));
 }
 
 #[test]
 fn non_finite_numbers_are_refused() {
     let mut buf = [0u8; MAX_FORMATTED_LEN];
-    assert_eq!(
-        format_sample(0, 0, f64::NAN, &mut buf),
-        Err(FormatError::NonFinite)
-    );
-    assert_eq!(
-        format_sample(0, 0, f64::INFINITY, &mut buf),
-        Err(FormatError::NonFinite)
-    );
-    assert_eq!(
-        format_boot("1", SensorKind::Bh1750, f64::NAN, &mut buf),
-        Err(FormatError::NonFinite)
-    );
+    assert_eq!(format_sample(0, 0, f64::NAN, &mut buf), Err(FormatError::NonFinite));
+    assert_eq!(format_sample(0, 0, f64::INFINITY, &mut buf), Err(FormatError::NonFinite));
+    assert_eq!(format_boot("1", SensorKind::Bh1750, f64::NAN, &mut buf), Err(FormatError::NonFinite));
 }
 
 #[test]
 fn huge_values_report_the_length_they_would_need() {
     let mut buf = [0u8; MAX_FORMATTED_LEN];
     // 1e70 prints as 71 digits + ".00": body "LUX,0,0," (8) + 74 = 82, line 88.
-    assert_eq!(
-        format_sample(0, 0, 1e70, &mut buf),
-        Err(FormatError::TooLong { len: 88 })
-    );
+    assert_eq!(format_sample(0, 0, 1e70, &mut buf), Err(FormatError::TooLong { len: 88 }));
     assert!(matches!(
         format_sample(0, 0, f64::MAX, &mut buf),
         Err(FormatError::TooLong { len }) if len > 300
@@ -105,30 +92,15 @@ fn reserved_bytes_in_text_fields_are_refused() {
             "{version:?}"
         );
     }
-    assert_eq!(
-        format_boot("1.0.0", SensorKind::Other("A,B"), 8.0, &mut buf),
-        Err(FormatError::InvalidField)
-    );
-    assert_eq!(
-        format_frame(b"LUX*1", &mut buf),
-        Err(FormatError::InvalidField)
-    );
-    assert_eq!(
-        format_frame(b"LUX\n", &mut buf),
-        Err(FormatError::InvalidField)
-    );
+    assert_eq!(format_boot("1.0.0", SensorKind::Other("A,B"), 8.0, &mut buf), Err(FormatError::InvalidField));
+    assert_eq!(format_frame(b"LUX*1", &mut buf), Err(FormatError::InvalidField));
+    assert_eq!(format_frame(b"LUX\n", &mut buf), Err(FormatError::InvalidField));
 }
 
 #[test]
 fn short_output_buffer_is_reported_and_left_alone() {
     let mut buf = [0u8; 10];
-    assert_eq!(
-        format_sample(0, 181, 0.83, &mut buf),
-        Err(FormatError::BufferTooSmall {
-            needed: 20,
-            available: 10
-        })
-    );
+    assert_eq!(format_sample(0, 181, 0.83, &mut buf), Err(FormatError::BufferTooSmall { needed: 20, available: 10 }));
     assert_eq!(buf, [0u8; 10]);
     let mut exact = [0u8; 20];
     assert_eq!(format_sample(0, 181, 0.83, &mut exact), Ok(20));

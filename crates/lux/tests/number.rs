@@ -1,3 +1,5 @@
+//! The decimal and integer field parsers: accepted forms, rejected forms, overflow.
+
 use lightseek_lux::number::{DecimalError, parse_decimal, parse_u32};
 
 #[test]
@@ -42,15 +44,8 @@ fn negative_zero_becomes_zero() {
 
 #[test]
 fn decimal_refuses_non_finite_words_in_any_case() {
-    for word in [
-        "nan", "NaN", "NAN", "-nan", "inf", "INF", "-inf", "+inf", "infinity", "Infinity", "ovf",
-        "OVF",
-    ] {
-        assert_eq!(
-            parse_decimal(word.as_bytes()),
-            Err(DecimalError::NonFinite),
-            "{word}"
-        );
+    for word in ["nan", "NaN", "NAN", "-nan", "inf", "INF", "-inf", "+inf", "infinity", "Infinity", "ovf", "OVF"] {
+        assert_eq!(parse_decimal(word.as_bytes()), Err(DecimalError::NonFinite), "{word}");
     }
 }
 
@@ -64,14 +59,10 @@ fn decimal_refuses_exponents_beyond_f64() {
 #[test]
 fn decimal_refuses_loose_syntax() {
     for text in [
-        "", "-", ".", ".5", "5.", "+5", "--5", "5-", "1.2.3", "1e", "1e+", "e5", " 5", "5 ",
-        "0x10", "1,5", "12a", "nana", "in", "1_000",
+        "", "-", ".", ".5", "5.", "+5", "--5", "5-", "1.2.3", "1e", "1e+", "e5", " 5", "5 ", "0x10", "1,5", "12a",
+        "nana", "in", "1_000",
     ] {
-        assert_eq!(
-            parse_decimal(text.as_bytes()),
-            Err(DecimalError::Malformed),
-            "{text:?}"
-        );
+        assert_eq!(parse_decimal(text.as_bytes()), Err(DecimalError::Malformed), "{text:?}");
     }
 }
 

@@ -1,3 +1,5 @@
+//! The incremental line parser: every accepted line, every reject kind, resynchronisation.
+
 mod common;
 
 use common::{Ev, boot_line, error_line, feed, feed_bytewise, raw_frame, sample, sample_line};
@@ -61,31 +63,15 @@ fn byte_by_byte_feed_equals_one_shot_feed() {
         expected,
         vec![
             Ev::Rejected(RejectKind::Garbage),
-            Ev::Boot {
-                version: "1.0.0".into(),
-                kind: "BH1750".into(),
-                rate_hz: 8.33
-            },
+            Ev::Boot { version: "1.0.0".into(), kind: "BH1750".into(), rate_hz: 8.33 },
             sample(0, 181, 0.83),
             sample(1, 301, 412.5),
             Ev::Rejected(RejectKind::Malformed),
-            Ev::Gap {
-                expected_seq: 2,
-                got_seq: 3,
-                missed: 1
-            },
+            Ev::Gap { expected_seq: 2, got_seq: 3, missed: 1 },
             sample(3, 541, 413.0),
-            Ev::DeviceError {
-                seq: 4,
-                device_ms: 661,
-                code: 2
-            },
+            Ev::DeviceError { seq: 4, device_ms: 661, code: 2 },
             Ev::Rejected(RejectKind::Duplicate),
-            Ev::Gap {
-                expected_seq: 5,
-                got_seq: 9,
-                missed: 4
-            },
+            Ev::Gap { expected_seq: 5, got_seq: 9, missed: 4 },
             sample(9, 1261, 415.0),
         ]
     );
@@ -122,19 +108,13 @@ fn garbage_between_lines_is_counted_once_per_run() {
 #[test]
 fn every_reject_kind_is_reported_and_counted() {
     let cases: Vec<(Vec<u8>, RejectKind)> = vec![
-        (
-            b"$LUX,1,301,412.50*73\r\n".to_vec(),
-            RejectKind::BadChecksum,
-        ),
+        (b"$LUX,1,301,412.50*73\r\n".to_vec(), RejectKind::BadChecksum),
         (b"xyz\r\n".to_vec(), RejectKind::Garbage),
         (raw_frame(&[b'9'; 90], b"\r\n"), RejectKind::Overlong),
         (raw_frame(b"LUX,7,1234", b"\r\n"), RejectKind::Malformed),
         (b"$LUX,7,1234,nan*3F\r\n".to_vec(), RejectKind::NonFinite),
         (b"$LUX,7,1234,-3.00*6E\r\n".to_vec(), RejectKind::OutOfRange),
-        (
-            raw_frame(b"LUX,7,1234,100000.01", b"\r\n"),
-            RejectKind::OutOfRange,
-        ),
+        (raw_frame(b"LUX,7,1234,100000.01", b"\r\n"), RejectKind::OutOfRange),
     ];
     for (bytes, kind) in cases {
         let mut p = LineParser::default();
@@ -147,10 +127,7 @@ fn every_reject_kind_is_reported_and_counted() {
     let mut p = LineParser::default();
     let line = sample_line(5, 500, 12.0);
     let events = feed(&mut p, &stream(&[line.clone(), line]));
-    assert_eq!(
-        events,
-        vec![sample(5, 500, 12.0), Ev::Rejected(RejectKind::Duplicate)]
-    );
+    assert_eq!(events, vec![sample(5, 500, 12.0), Ev::Rejected(RejectKind::Duplicate)]);
     assert_eq!(p.stats().duplicate, 1);
     assert_eq!(p.stats().samples, 1);
 }
@@ -159,10 +136,7 @@ fn every_reject_kind_is_reported_and_counted() {
 fn partial_line_cut_by_new_dollar_is_dropped_and_the_new_line_parsed() {
     let mut p = LineParser::default();
     let events = feed(&mut p, b"$LUX,1,2$LUX,0,181,0.83*70\r\n");
-    assert_eq!(
-        events,
-        vec![Ev::Rejected(RejectKind::Malformed), sample(0, 181, 0.83)]
-    );
+    assert_eq!(events, vec![Ev::Rejected(RejectKind::Malformed), sample(0, 181, 0.83)]);
     assert_eq!(p.stats().malformed, 1);
 }
 
@@ -173,10 +147,7 @@ fn overlong_line_then_good_line() {
     bytes.extend_from_slice(b"\r\n");
     bytes.extend_from_slice(&sample_line(2, 20, 3.5));
     let mut p = LineParser::default();
-    assert_eq!(
-        feed(&mut p, &bytes),
-        vec![Ev::Rejected(RejectKind::Overlong), sample(2, 20, 3.5)]
-    );
+    assert_eq!(feed(&mut p, &bytes), vec![Ev::Rejected(RejectKind::Overlong), sample(2, 20, 3.5)]);
     assert_eq!(p.stats().overlong, 1);
 }
 
@@ -186,10 +157,7 @@ fn overlong_line_without_terminator_resyncs_on_dollar() {
     bytes.extend(std::iter::repeat_n(b'A', 100));
     bytes.extend_from_slice(&sample_line(2, 20, 3.5));
     let mut p = LineParser::default();
-    assert_eq!(
-        feed(&mut p, &bytes),
-        vec![Ev::Rejected(RejectKind::Overlong), sample(2, 20, 3.5)]
-    );
+    assert_eq!(feed(&mut p, &bytes), vec![Ev::Rejected(RejectKind::Overlong), sample(2, 20, 3.5)]);
 }
 
 #[test]
@@ -199,19 +167,13 @@ fn line_of_exactly_82_bytes_is_accepted_83_is_overlong() {
     let line = raw_frame(body.as_bytes(), b"\r\n");
     assert_eq!(line.len(), 82);
     let mut p = LineParser::default();
-    assert_eq!(
-        feed(&mut p, &line),
-        vec![sample(u32::MAX, u32::MAX, 123.45)]
-    );
+    assert_eq!(feed(&mut p, &line), vec![sample(u32::MAX, u32::MAX, 123.45)]);
 
     let body = format!("LUX,4294967295,4294967295,{}123.45", "0".repeat(45));
     let line = raw_frame(body.as_bytes(), b"\r\n");
     assert_eq!(line.len(), 83);
     let mut p = LineParser::default();
-    assert_eq!(
-        feed(&mut p, &line),
-        vec![Ev::Rejected(RejectKind::Overlong)]
-    );
+    assert_eq!(feed(&mut p, &line), vec![Ev::Rejected(RejectKind::Overlong)]);
 }
 
 #[test]
@@ -225,24 +187,10 @@ fn gaps_are_detected_and_summed() {
         sample_line(10, 100, 1.0),
     ]);
     let mut p = LineParser::default();
-    let gaps: Vec<Ev> = feed(&mut p, &bytes)
-        .into_iter()
-        .filter(|e| matches!(e, Ev::Gap { .. }))
-        .collect();
+    let gaps: Vec<Ev> = feed(&mut p, &bytes).into_iter().filter(|e| matches!(e, Ev::Gap { .. })).collect();
     assert_eq!(
         gaps,
-        vec![
-            Ev::Gap {
-                expected_seq: 3,
-                got_seq: 5,
-                missed: 2
-            },
-            Ev::Gap {
-                expected_seq: 7,
-                got_seq: 10,
-                missed: 3
-            },
-        ]
+        vec![Ev::Gap { expected_seq: 3, got_seq: 5, missed: 2 }, Ev::Gap { expected_seq: 7, got_seq: 10, missed: 3 },]
     );
     assert_eq!(p.stats().gaps, 2);
     assert_eq!(p.stats().missed, 5);
@@ -288,11 +236,7 @@ fn banner_mid_stream_resets_and_restarts_at_zero() {
             sample(41, 5_000, 300.0),
             sample(42, 5_120, 301.0),
             Ev::Reset(ResetReason::Banner),
-            Ev::Boot {
-                version: "1.0.0".into(),
-                kind: "BH1750".into(),
-                rate_hz: 8.33
-            },
+            Ev::Boot { version: "1.0.0".into(), kind: "BH1750".into(), rate_hz: 8.33 },
             sample(0, 181, 0.83),
             sample(1, 301, 412.5),
         ]
@@ -306,10 +250,7 @@ fn banner_mid_stream_resets_and_restarts_at_zero() {
 #[test]
 fn banner_at_start_is_not_a_reset() {
     let mut p = LineParser::default();
-    let events = feed(
-        &mut p,
-        &stream(&[boot_line(8.33), sample_line(0, 181, 0.83)]),
-    );
+    let events = feed(&mut p, &stream(&[boot_line(8.33), sample_line(0, 181, 0.83)]));
     assert_eq!(events.len(), 2);
     assert!(matches!(events[0], Ev::Boot { .. }));
     assert_eq!(p.stats().resets(), 0);
@@ -318,21 +259,8 @@ fn banner_at_start_is_not_a_reset() {
 #[test]
 fn samples_lost_right_after_a_banner_are_a_gap_from_zero() {
     let mut p = LineParser::default();
-    let events = feed(
-        &mut p,
-        &stream(&[boot_line(100.0), sample_line(3, 40, 1.0)]),
-    );
-    assert_eq!(
-        events[1..],
-        [
-            Ev::Gap {
-                expected_seq: 0,
-                got_seq: 3,
-                missed: 3
-            },
-            sample(3, 40, 1.0)
-        ]
-    );
+    let events = feed(&mut p, &stream(&[boot_line(100.0), sample_line(3, 40, 1.0)]));
+    assert_eq!(events[1..], [Ev::Gap { expected_seq: 0, got_seq: 3, missed: 3 }, sample(3, 40, 1.0)]);
 }
 
 #[test]
@@ -340,12 +268,7 @@ fn boot_event_borrows_the_banner_fields() {
     let mut p = LineParser::default();
     let mut seen = None;
     p.push_bytes(b"$LUXBOOT,1.0.0,PHOTODIODE,100.00*5A\r\n", &mut |e| {
-        if let lightseek_lux::Event::Line(lightseek_lux::Record::Boot {
-            version,
-            kind,
-            rate_hz,
-        }) = e
-        {
+        if let lightseek_lux::Event::Line(lightseek_lux::Record::Boot { version, kind, rate_hz }) = e {
             seen = Some((version.to_owned(), kind == SensorKind::Photodiode, rate_hz));
         }
     });
@@ -381,33 +304,17 @@ fn device_clock_going_back_is_a_reset() {
     let mut p = LineParser::default();
     assert_eq!(
         feed(&mut p, &bytes),
-        vec![
-            sample(3, 90_000, 1.0),
-            Ev::Reset(ResetReason::SeqRestart),
-            sample(8, 300, 1.0),
-        ]
+        vec![sample(3, 90_000, 1.0), Ev::Reset(ResetReason::SeqRestart), sample(8, 300, 1.0),]
     );
 }
 
 #[test]
 fn device_errors_take_a_sequence_slot() {
-    let bytes = stream(&[
-        sample_line(2, 421, 413.0),
-        error_line(3, 541, 2),
-        sample_line(4, 661, 415.0),
-    ]);
+    let bytes = stream(&[sample_line(2, 421, 413.0), error_line(3, 541, 2), sample_line(4, 661, 415.0)]);
     let mut p = LineParser::default();
     assert_eq!(
         feed(&mut p, &bytes),
-        vec![
-            sample(2, 421, 413.0),
-            Ev::DeviceError {
-                seq: 3,
-                device_ms: 541,
-                code: 2
-            },
-            sample(4, 661, 415.0),
-        ]
+        vec![sample(2, 421, 413.0), Ev::DeviceError { seq: 3, device_ms: 541, code: 2 }, sample(4, 661, 415.0),]
     );
     assert_eq!(p.stats().device_errors, 1);
     assert_eq!(p.stats().gaps, 0);
@@ -417,33 +324,18 @@ fn device_errors_take_a_sequence_slot() {
 fn configured_maximum_rejects_above_it() {
     let mut p = LineParser::new(ParserConfig::new(1023.0).expect("valid"));
     let bytes = stream(&[sample_line(0, 10, 1023.0), sample_line(1, 20, 1023.01)]);
-    assert_eq!(
-        feed(&mut p, &bytes),
-        vec![sample(0, 10, 1023.0), Ev::Rejected(RejectKind::OutOfRange)]
-    );
+    assert_eq!(feed(&mut p, &bytes), vec![sample(0, 10, 1023.0), Ev::Rejected(RejectKind::OutOfRange)]);
     assert_eq!(p.config().max_value(), 1023.0);
 }
 
 #[test]
 fn rejected_lines_leave_the_sequence_state_alone() {
-    let bytes = stream(&[
-        sample_line(0, 10, 1.0),
-        b"$LUX,1,20,1.00*00\r\n".to_vec(),
-        sample_line(2, 30, 1.0),
-    ]);
+    let bytes = stream(&[sample_line(0, 10, 1.0), b"$LUX,1,20,1.00*00\r\n".to_vec(), sample_line(2, 30, 1.0)]);
     let mut p = LineParser::default();
     let events = feed(&mut p, &bytes);
     assert_eq!(
         events[1..],
-        [
-            Ev::Rejected(RejectKind::BadChecksum),
-            Ev::Gap {
-                expected_seq: 1,
-                got_seq: 2,
-                missed: 1
-            },
-            sample(2, 30, 1.0)
-        ]
+        [Ev::Rejected(RejectKind::BadChecksum), Ev::Gap { expected_seq: 1, got_seq: 2, missed: 1 }, sample(2, 30, 1.0)]
     );
 }
 
@@ -455,14 +347,8 @@ fn reset_stream_drops_partial_line_and_sequence_but_keeps_counters() {
     p.reset_stream();
     assert_eq!(p.expected_seq(), None);
     // The tail of the lost line is now garbage; the next line starts a fresh stream.
-    let events = feed(
-        &mut p,
-        &stream(&[b"00,1.00*00\r\n".to_vec(), sample_line(20, 2000, 1.0)]),
-    );
-    assert_eq!(
-        events,
-        vec![Ev::Rejected(RejectKind::Garbage), sample(20, 2000, 1.0)]
-    );
+    let events = feed(&mut p, &stream(&[b"00,1.00*00\r\n".to_vec(), sample_line(20, 2000, 1.0)]));
+    assert_eq!(events, vec![Ev::Rejected(RejectKind::Garbage), sample(20, 2000, 1.0)]);
     assert_eq!(p.stats().samples, 2);
     assert_eq!(p.stats().gaps, 0);
 }

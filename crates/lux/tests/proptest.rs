@@ -1,9 +1,9 @@
+//! Property tests: formatted lines parse back, arbitrary bytes never panic the parser.
+
 mod common;
 
 use common::{Ev, feed, sample_line};
-use lightseek_lux::{
-    LineParser, MAX_FORMATTED_LEN, ParserConfig, Record, format_sample, parse_line,
-};
+use lightseek_lux::{LineParser, MAX_FORMATTED_LEN, ParserConfig, Record, format_sample, parse_line};
 use proptest::prelude::*;
 
 proptest! {
@@ -48,8 +48,11 @@ proptest! {
         let mut p = LineParser::default();
         let mut input = prefix.to_vec();
         input.extend_from_slice(&bytes);
-        let _ = feed(&mut p, &input);
-        let _ = parse_line(&input, &ParserConfig::default());
+        // Only that nothing panics matters here.
+        std::hint::black_box(feed(&mut p, &input));
+        if let Ok(parsed) = parse_line(&input, &ParserConfig::default()) {
+            std::hint::black_box(parsed);
+        }
     }
 
     /// format -> parse returns the same counters and the value rounded to 2 decimals.

@@ -1,3 +1,5 @@
+//! The sequence tracker: in order, gaps, repeats and device resets.
+
 use lightseek_lux::{SeqVerdict, SequenceTracker};
 
 #[test]
@@ -14,14 +16,7 @@ fn first_then_in_order() {
 fn forward_jump_is_a_gap_with_the_missed_count() {
     let mut t = SequenceTracker::new();
     t.observe(10, 1_000);
-    assert_eq!(
-        t.observe(14, 1_040),
-        SeqVerdict::Gap {
-            expected_seq: 11,
-            got_seq: 14,
-            missed: 3
-        }
-    );
+    assert_eq!(t.observe(14, 1_040), SeqVerdict::Gap { expected_seq: 11, got_seq: 14, missed: 3 });
     assert_eq!(t.observe(15, 1_050), SeqVerdict::InOrder);
 }
 
@@ -38,14 +33,7 @@ fn seq_wrap_is_not_a_gap() {
 fn gap_across_the_wrap_counts_correctly() {
     let mut t = SequenceTracker::new();
     t.observe(u32::MAX - 2, 50_000);
-    assert_eq!(
-        t.observe(2, 50_060),
-        SeqVerdict::Gap {
-            expected_seq: u32::MAX - 1,
-            got_seq: 2,
-            missed: 4
-        }
-    );
+    assert_eq!(t.observe(2, 50_060), SeqVerdict::Gap { expected_seq: u32::MAX - 1, got_seq: 2, missed: 4 });
 }
 
 #[test]
@@ -89,14 +77,7 @@ fn banner_expects_zero_and_reports_interruption() {
     assert_eq!(t.expected_seq(), Some(0));
     assert_eq!(t.observe(0, 181), SeqVerdict::InOrder);
     assert!(t.on_banner(), "a stream was interrupted");
-    assert_eq!(
-        t.observe(3, 541),
-        SeqVerdict::Gap {
-            expected_seq: 0,
-            got_seq: 3,
-            missed: 3
-        }
-    );
+    assert_eq!(t.observe(3, 541), SeqVerdict::Gap { expected_seq: 0, got_seq: 3, missed: 3 });
 }
 
 #[test]

@@ -1,3 +1,5 @@
+//! Reject counters by kind.
+
 use lightseek_lux::{ParserStats, RejectKind};
 
 #[test]

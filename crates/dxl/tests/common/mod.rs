@@ -1,6 +1,6 @@
 //! Published Protocol 2.0 packets (ROBOTIS e-manual examples; the first five are the ones
 //! HARDWARE.md lists). Every one was checked against an independent CRC computation.
-#![allow(dead_code)]
+#![allow(dead_code, clippy::expect_used, clippy::unwrap_used)]
 
 /// Ping id 1.
 pub const PING: &[u8] = &[0xFF, 0xFF, 0xFD, 0x00, 0x01, 0x03, 0x00, 0x01, 0x19, 0x4E];

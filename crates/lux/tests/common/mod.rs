@@ -1,34 +1,18 @@
 //! Shared test helpers: owned copies of events and line builders.
-#![allow(dead_code)]
+#![allow(dead_code, clippy::expect_used)]
 
 use lightseek_lux::{
-    Event, LineParser, Record, MAX_FORMATTED_LEN, RejectKind, ResetReason, SensorKind, format_boot,
-    format_error, format_sample,
+    Event, LineParser, MAX_FORMATTED_LEN, Record, RejectKind, ResetReason, SensorKind, format_boot, format_error,
+    format_sample,
 };
 
 /// An [`Event`] that owns its strings, so tests can collect and compare them.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Ev {
-    Sample {
-        seq: u32,
-        device_ms: u32,
-        value: f64,
-    },
-    Boot {
-        version: String,
-        kind: String,
-        rate_hz: f64,
-    },
-    DeviceError {
-        seq: u32,
-        device_ms: u32,
-        code: u32,
-    },
-    Gap {
-        expected_seq: u32,
-        got_seq: u32,
-        missed: u32,
-    },
+    Sample { seq: u32, device_ms: u32, value: f64 },
+    Boot { version: String, kind: String, rate_hz: f64 },
+    DeviceError { seq: u32, device_ms: u32, code: u32 },
+    Gap { expected_seq: u32, got_seq: u32, missed: u32 },
     Reset(ResetReason),
     Rejected(RejectKind),
 }
@@ -36,42 +20,12 @@ pub enum Ev {
 impl From<Event<'_>> for Ev {
     fn from(event: Event<'_>) -> Self {
         match event {
-            Event::Line(Record::Sample {
-                seq,
-                device_ms,
-                value,
-            }) => Ev::Sample {
-                seq,
-                device_ms,
-                value,
-            },
-            Event::Line(Record::Boot {
-                version,
-                kind,
-                rate_hz,
-            }) => Ev::Boot {
-                version: version.to_owned(),
-                kind: kind.as_wire().to_owned(),
-                rate_hz,
-            },
-            Event::Line(Record::DeviceError {
-                seq,
-                device_ms,
-                code,
-            }) => Ev::DeviceError {
-                seq,
-                device_ms,
-                code,
-            },
-            Event::Gap {
-                expected_seq,
-                got_seq,
-                missed,
-            } => Ev::Gap {
-                expected_seq,
-                got_seq,
-                missed,
-            },
+            Event::Line(Record::Sample { seq, device_ms, value }) => Ev::Sample { seq, device_ms, value },
+            Event::Line(Record::Boot { version, kind, rate_hz }) => {
+                Ev::Boot { version: version.to_owned(), kind: kind.as_wire().to_owned(), rate_hz }
+            }
+            Event::Line(Record::DeviceError { seq, device_ms, code }) => Ev::DeviceError { seq, device_ms, code },
+            Event::Gap { expected_seq, got_seq, missed } => Ev::Gap { expected_seq, got_seq, missed },
             Event::Reset { reason } => Ev::Reset(reason),
             Event::Rejected(kind) => Ev::Rejected(kind),
         }
@@ -125,9 +79,5 @@ pub fn raw_frame(body: &[u8], terminator: &[u8]) -> Vec<u8> {
 }
 
 pub fn sample(seq: u32, device_ms: u32, value: f64) -> Ev {
-    Ev::Sample {
-        seq,
-        device_ms,
-        value,
-    }
+    Ev::Sample { seq, device_ms, value }
 }
