@@ -27,7 +27,7 @@ thread_local! {
 
 fn count() {
     // try_with: the thread-local may already be gone while a thread exits.
-    let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+    ALLOCATIONS.try_with(|n| n.set(n.get() + 1)).unwrap_or(());
 }
 
 // SAFETY: forwards every call to the system allocator unchanged; it only counts.

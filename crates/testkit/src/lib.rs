@@ -1,5 +1,24 @@
 //! Test-only helpers shared by the workspace's test suites. Only ever a dev-dependency.
+//!
+//! - [`process`]: a workspace binary as a child ([`process::Spawn`], [`process::TestProcess`]):
+//!   clean environment, captured output, signals, waits with timeouts, stopped on drop;
+//! - [`pty`]: pseudo-terminal devices ([`pty::Pty`]), a re-pointable port symlink
+//!   ([`pty::PortLink`]) and reads with timeouts ([`pty::Terminal`]);
+//! - `bus` (feature `bus`): a unique service prefix per test, ports, receiving with timeouts;
+//! - [`wait`]: [`wait_until`] a condition holds, naming it when it does not;
+//! - [`or_panic`]: [`ok`] and [`OrPanic`], unwrapping with the error's message;
+//! - [`lock`]: a cross-process lock for tests that must not overlap;
+//! - [`alloc_count`]: a counting allocator, to assert "no allocation per tick".
 
 pub mod alloc_count;
+#[cfg(feature = "bus")]
+pub mod bus;
+pub mod lock;
+pub mod or_panic;
+pub mod process;
+pub mod pty;
+pub mod wait;
 
 pub use alloc_count::{CountingAlloc, allocations_during};
+pub use or_panic::{OrPanic, ok};
+pub use wait::{Deadline, POLL, try_wait_until, wait_until};
