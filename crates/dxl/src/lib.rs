@@ -7,6 +7,7 @@
 //!
 //! - [`crc`]: the protocol's CRC-16.
 //! - [`command`]: the host's wheel-command encoders (rounding and clamping to the limits).
+//! - [`error`]: why a packet could not be encoded or decoded.
 //! - [`stuffing`]: the `FF FF FD` -> `FF FF FD FD` byte stuffing.
 //! - [`packet`]: frame layout, packet encoding and one-shot frame decoding.
 //! - [`instruction`]: typed encoders and parameter decoders per instruction.
@@ -40,6 +41,7 @@
 pub mod command;
 pub mod crc;
 pub mod device;
+pub mod error;
 pub mod instruction;
 pub mod packet;
 pub mod parser;
