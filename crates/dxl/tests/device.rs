@@ -1,4 +1,5 @@
 //! The device side: control table access rights and the generic responder.
+#![allow(clippy::expect_used, clippy::unwrap_used)]
 
 use lightseek_dxl::device::{TableError, WrittenRange};
 use lightseek_dxl::instruction::{PingReply, ping, read, reboot, sync_read, sync_write, write};

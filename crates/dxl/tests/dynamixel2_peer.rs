@@ -5,6 +5,7 @@
 //! other. The host side is set to a nominal 300 baud because `dynamixel2` derives its reply
 //! timeout from the baud rate (about 0.5 s for a short reply); a pty transfers instantly, so
 //! the margin only guards against a loaded machine.
+#![allow(clippy::expect_used, clippy::unwrap_used)]
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -108,7 +109,8 @@ impl Drop for Peer {
     fn drop(&mut self) {
         self.stop.store(true, Ordering::Relaxed);
         if let Some(responder) = self.responder.take() {
-            let _ = responder.join();
+            // A responder that panicked has already failed the test that drove it.
+            responder.join().ok();
         }
     }
 }

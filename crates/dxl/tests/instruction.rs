@@ -1,4 +1,5 @@
 //! Typed instruction encoders and parameter decoders against the published packets.
+#![allow(clippy::expect_used, clippy::unwrap_used)]
 
 mod common;
 

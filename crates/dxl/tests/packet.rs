@@ -1,4 +1,5 @@
 //! Frame encoding and one-shot decoding: layout, length, CRC, ids.
+#![allow(clippy::expect_used, clippy::unwrap_used)]
 
 mod common;
 

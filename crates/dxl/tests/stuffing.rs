@@ -1,4 +1,5 @@
 //! Byte stuffing `FF FF FD` -> `FF FF FD FD` and back.
+#![allow(clippy::expect_used, clippy::unwrap_used)]
 
 use lightseek_dxl::EncodeError;
 use lightseek_dxl::stuffing::{stuff, stuffed_len, unstuff_in_place};
