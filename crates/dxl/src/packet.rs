@@ -7,8 +7,8 @@
 use core::fmt;
 
 use crate::crc::crc16;
-use crate::stuffing::{Stuffer, unstuff_in_place};
 pub use crate::error::{DecodeError, EncodeError};
+use crate::stuffing::{Stuffer, unstuff_in_place};
 
 /// The four bytes every frame starts with.
 pub const HEADER: [u8; 4] = [0xFF, 0xFF, 0xFD, 0x00];
@@ -215,7 +215,6 @@ impl fmt::Debug for StatusError {
         f.debug_struct("StatusError").field("alert", &self.alert()).field("error", &self.error()).finish()
     }
 }
-
 
 /// An instruction packet whose parameters borrow from the frame buffer (unstuffed).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
