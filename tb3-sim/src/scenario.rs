@@ -37,7 +37,6 @@ pub fn build(preset: &str, seed: Option<u64>, heading_rad: Option<f64>) -> Resul
         return Err(ScenarioError::NotTb3 { name: preset.name });
     };
     let theta = heading_rad.unwrap_or(preset_heading);
-    let (s, c) = theta.sin_cos();
     let mut sensor = preset.sensor;
     if let Some(seed) = seed {
         sensor.seed = seed;
@@ -46,9 +45,10 @@ pub fn build(preset: &str, seed: Option<u64>, heading_rad: Option<f64>) -> Resul
         dt_s: DT_S,
         field: preset.field,
         plant: lightseek_world::PlantConfig::Tb3 {
-            x_m: start[0] - params.sensor_offset_m * c,
-            y_m: start[1] - params.sensor_offset_m * s,
+            x_m: start[0],
+            y_m: start[1],
             theta_rad: theta,
+            reference: lightseek_world::PoseReference::Sensor,
             params,
         },
         sensor,

@@ -1,23 +1,9 @@
 //! Wheel odometry from encoder ticks (Dynamixel present position, 4096 ticks per revolution,
 //! wrapping i32).
 
+pub use lightseek_tb3::Pose;
+
 use crate::kinematics::DiffDriveGeometry;
-
-/// Planar pose of the axle midpoint.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Pose {
-    pub x_m: f64,
-    pub y_m: f64,
-    pub theta_rad: f64,
-}
-
-impl Pose {
-    /// Position of a point `offset_m` ahead on the robot's x axis (the sensor).
-    pub fn offset_point(&self, offset_m: f64) -> (f64, f64) {
-        let (s, c) = self.theta_rad.sin_cos();
-        (self.x_m + offset_m * c, self.y_m + offset_m * s)
-    }
-}
 
 /// Dead reckoning from successive tick readings.
 #[derive(Debug, Clone, Copy)]
@@ -29,6 +15,8 @@ pub struct Odometry {
 }
 
 impl Odometry {
+    /// Starts at `initial`; the first tick reading only anchors the counters, so the
+    /// encoders' power-up position does not count as motion.
     pub fn new(geometry: DiffDriveGeometry, ticks_per_rev: u32, initial: Pose) -> Self {
         Odometry {
             geometry,
@@ -38,6 +26,7 @@ impl Odometry {
         }
     }
 
+    /// The dead-reckoned axle pose, heading wrapped to (-pi, pi].
     pub fn pose(&self) -> Pose {
         self.pose
     }

@@ -4,7 +4,7 @@
 use lightseek_core::{
     Design, DriveCommand, Esc, EscCounters, Measurement, Objective, Odometry, Pose, drive_command,
 };
-use lightseek_world::{Field, HolonomicPoint, LightSensor, Pose2, Tb3Plant};
+use lightseek_world::{Field, HolonomicPoint, LightSensor, Tb3Plant, axle_pose_for_sensor_at};
 use nalgebra::Vector2;
 
 use crate::metrics::Summary;
@@ -89,12 +89,7 @@ pub fn run(preset: &Preset, opts: &RunOptions) -> Result<RunResult, PresetError>
     let mut plant = match (&preset.plant, geometry) {
         (PlantConfig::Holonomic { start }, _) => Plant::Holonomic(HolonomicPoint::new(start[0], start[1])),
         (PlantConfig::Tb3 { start, heading_rad, params, .. }, Some((geometry, _))) => {
-            let (s, c) = heading_rad.sin_cos();
-            let axle = Pose2::new(
-                start[0] - params.sensor_offset_m * c,
-                start[1] - params.sensor_offset_m * s,
-                *heading_rad,
-            );
+            let axle = axle_pose_for_sensor_at(start[0], start[1], *heading_rad, params.sensor_offset_m);
             let plant = Tb3Plant::new(*params, axle).map_err(|e| preset.world_error("plant.params", e))?;
             let mut odometry = Odometry::new(geometry, params.ticks_per_rev, Pose::default());
             let (l, r) = plant.encoder_ticks();

@@ -50,10 +50,7 @@ pub enum SourcePath {
     /// A source that never moves.
     Fixed { x_m: f64, y_m: f64 },
     /// A source following waypoints with strictly increasing times.
-    Waypoints {
-        mode: WaypointMode,
-        points: Vec<Waypoint>,
-    },
+    Waypoints { mode: WaypointMode, points: Vec<Waypoint> },
 }
 
 impl SourcePath {
@@ -71,9 +68,7 @@ impl SourcePath {
             }
             SourcePath::Waypoints { points, .. } => {
                 if points.is_empty() {
-                    return Err(ConfigError::Empty {
-                        field: "points".to_owned(),
-                    });
+                    return Err(ConfigError::Empty { field: "points".to_owned() });
                 }
                 let mut previous_t_s = f64::NEG_INFINITY;
                 for (i, w) in points.iter().enumerate() {
@@ -81,10 +76,7 @@ impl SourcePath {
                     finite(&format!("points[{i}].x_m"), w.x_m)?;
                     finite(&format!("points[{i}].y_m"), w.y_m)?;
                     if w.t_s <= previous_t_s {
-                        return Err(ConfigError::NotIncreasing {
-                            field: format!("points[{i}].t_s"),
-                            value: w.t_s,
-                        });
+                        return Err(ConfigError::NotIncreasing { field: format!("points[{i}].t_s"), value: w.t_s });
                     }
                     previous_t_s = w.t_s;
                 }
@@ -142,12 +134,7 @@ pub struct QuadraticField {
 impl QuadraticField {
     /// The seed's phase-1 field, source fixed at (1, 1).
     pub fn seed_phase1() -> Self {
-        QuadraticField {
-            peak: 10.0,
-            kx: 1.0,
-            ky: 3.0,
-            source: SourcePath::fixed(1.0, 1.0),
-        }
+        QuadraticField { peak: 10.0, kx: 1.0, ky: 3.0, source: SourcePath::fixed(1.0, 1.0) }
     }
 
     pub fn validate(&self) -> Result<(), ConfigError> {
@@ -206,12 +193,7 @@ impl InverseSquareField {
         }
         positive("height_m", height_m)?;
         let ambient = peak_lx * ambient_fraction;
-        let field = InverseSquareField {
-            power: (peak_lx - ambient) * height_m * height_m,
-            height_m,
-            ambient,
-            source,
-        };
+        let field = InverseSquareField { power: (peak_lx - ambient) * height_m * height_m, height_m, ambient, source };
         field.validate()?;
         Ok(field)
     }

@@ -11,12 +11,10 @@ pub mod validate;
 pub mod world;
 
 pub use field::{Field, InverseSquareField, QuadraticField, SourcePath, Waypoint, WaypointMode};
-pub use plant::{
-    DXL_VELOCITY_UNIT_RADPS, HolonomicPoint, Pose2, Tb3Plant, Tb3PlantParams,
-    XL430_VELOCITY_LIMIT_RAW,
-};
+pub use lightseek_tb3::Pose;
+pub use plant::{HolonomicPoint, Tb3Plant, Tb3PlantParams, axle_pose_for_sensor_at, sensor_point_of};
 pub use sensor::{LightSensor, LightSensorModel, PENDING_CAPACITY, SensorReading};
 pub use validate::ConfigError;
 pub use world::{
-    DEFAULT_DT_S, GroundTruth, Plant, PlantCommand, PlantConfig, StepError, World, WorldConfig,
+    DEFAULT_DT_S, GroundTruth, Plant, PlantCommand, PlantConfig, PoseReference, StepError, World, WorldConfig,
 };

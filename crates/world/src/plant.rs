@@ -5,46 +5,38 @@
 
 use std::f64::consts::{PI, TAU};
 
+use lightseek_tb3::{
+    MAX_WHEEL_RADPS, Pose, RADPS_PER_VELOCITY_UNIT, SENSOR_OFFSET_M, TICKS_PER_REV, WHEEL_RADIUS_M, WHEEL_SEPARATION_M,
+};
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
 use crate::validate::{ConfigError, finite, non_negative, positive};
 
-/// One Dynamixel velocity unit (0.229 rpm) in rad/s.
-pub const DXL_VELOCITY_UNIT_RADPS: f64 = 0.229 * TAU / 60.0;
-
-/// The XL430-W250-T's default velocity limit register value (unit 0.229 rpm).
-pub const XL430_VELOCITY_LIMIT_RAW: i32 = 265;
-
-/// Planar pose of a robot reference point.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Pose2 {
-    pub x_m: f64,
-    pub y_m: f64,
-    /// Heading from the world x axis, counter-clockwise.
-    pub theta_rad: f64,
+/// Rejects a pose with a NaN or infinite coordinate, naming the coordinate.
+pub(crate) fn validate_pose(pose: &Pose) -> Result<(), ConfigError> {
+    finite("x_m", pose.x_m)?;
+    finite("y_m", pose.y_m)?;
+    finite("theta_rad", pose.theta_rad)?;
+    Ok(())
 }
 
-impl Pose2 {
-    pub fn new(x_m: f64, y_m: f64, theta_rad: f64) -> Self {
-        Pose2 {
-            x_m,
-            y_m,
-            theta_rad,
-        }
-    }
+/// The axle-midpoint pose that puts a sensor `offset_m` ahead of the axle at
+/// (`sensor_x_m`, `sensor_y_m`) with heading `theta_rad`.
+///
+/// Presets give a robot's start as the sensor point (where the light is measured, so the
+/// distance to the lamp is what the reader sees), while the plant integrates the axle: this
+/// is the one place that converts between the two.
+pub fn axle_pose_for_sensor_at(sensor_x_m: f64, sensor_y_m: f64, theta_rad: f64, offset_m: f64) -> Pose {
+    let (s, c) = theta_rad.sin_cos();
+    Pose::new(sensor_x_m - offset_m * c, sensor_y_m - offset_m * s, theta_rad)
+}
 
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        finite("x_m", self.x_m)?;
-        finite("y_m", self.y_m)?;
-        finite("theta_rad", self.theta_rad)?;
-        Ok(())
-    }
-
-    pub fn position(&self) -> Vector2<f64> {
-        Vector2::new(self.x_m, self.y_m)
-    }
+/// Where a sensor `offset_m` ahead of the axle is when the axle midpoint is at `axle`: the
+/// inverse of [`axle_pose_for_sensor_at`].
+pub fn sensor_point_of(axle: &Pose, offset_m: f64) -> Vector2<f64> {
+    let (s, c) = axle.theta_rad.sin_cos();
+    Vector2::new(axle.x_m + offset_m * c, axle.y_m + offset_m * s)
 }
 
 /// A NaN or infinite command is treated as "stop": a real driver never passes it to the
@@ -60,10 +52,9 @@ pub struct HolonomicPoint {
 }
 
 impl HolonomicPoint {
+    /// A point at rest at (`x_m`, `y_m`).
     pub fn new(x_m: f64, y_m: f64) -> Self {
-        HolonomicPoint {
-            p: Vector2::new(x_m, y_m),
-        }
+        HolonomicPoint { p: Vector2::new(x_m, y_m) }
     }
 
     /// Current position (also where the sensor is).
@@ -86,6 +77,7 @@ impl HolonomicPoint {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Tb3PlantParams {
+    /// Wheel radius; the default is the Burger's (`lightseek-tb3`).
     pub wheel_radius_m: f64,
     /// Distance between the two wheels' contact points.
     pub wheel_separation_m: f64,
@@ -102,17 +94,18 @@ pub struct Tb3PlantParams {
 impl Default for Tb3PlantParams {
     fn default() -> Self {
         Tb3PlantParams {
-            wheel_radius_m: 0.033,
-            wheel_separation_m: 0.160,
-            sensor_offset_m: 0.10,
-            max_wheel_radps: f64::from(XL430_VELOCITY_LIMIT_RAW) * DXL_VELOCITY_UNIT_RADPS,
+            wheel_radius_m: WHEEL_RADIUS_M,
+            wheel_separation_m: WHEEL_SEPARATION_M,
+            sensor_offset_m: SENSOR_OFFSET_M,
+            max_wheel_radps: MAX_WHEEL_RADPS,
             lag_tau_s: 0.05,
-            ticks_per_rev: 4096,
+            ticks_per_rev: TICKS_PER_REV,
         }
     }
 }
 
 impl Tb3PlantParams {
+    /// Checks every physical parameter, naming the key that broke a rule.
     pub fn validate(&self) -> Result<(), ConfigError> {
         positive("wheel_radius_m", self.wheel_radius_m)?;
         positive("wheel_separation_m", self.wheel_separation_m)?;
@@ -120,10 +113,7 @@ impl Tb3PlantParams {
         positive("max_wheel_radps", self.max_wheel_radps)?;
         non_negative("lag_tau_s", self.lag_tau_s)?;
         if self.ticks_per_rev == 0 {
-            return Err(ConfigError::NotPositive {
-                field: "ticks_per_rev".to_owned(),
-                value: 0.0,
-            });
+            return Err(ConfigError::NotPositive { field: "ticks_per_rev".to_owned(), value: 0.0 });
         }
         Ok(())
     }
@@ -131,11 +121,7 @@ impl Tb3PlantParams {
 
 /// `sin(x) / x`, accurate near 0 where the quotient would lose precision.
 fn sinc(x: f64) -> f64 {
-    if x.abs() < 1e-4 {
-        1.0 - x * x / 6.0
-    } else {
-        x.sin() / x
-    }
+    if x.abs() < 1e-4 { 1.0 - x * x / 6.0 } else { x.sin() / x }
 }
 
 /// Differential-drive unicycle; the pose is that of the wheel-axle midpoint.
@@ -158,9 +144,9 @@ pub struct Tb3Plant {
 
 impl Tb3Plant {
     /// A robot at rest at `pose`, wheel angles zero.
-    pub fn new(params: Tb3PlantParams, pose: Pose2) -> Result<Self, ConfigError> {
+    pub fn new(params: Tb3PlantParams, pose: Pose) -> Result<Self, ConfigError> {
         params.validate()?;
-        pose.validate()?;
+        validate_pose(&pose)?;
         Ok(Tb3Plant {
             params,
             x_m: pose.x_m,
@@ -172,17 +158,14 @@ impl Tb3Plant {
         })
     }
 
+    /// The physical parameters the plant was built with.
     pub fn params(&self) -> &Tb3PlantParams {
         &self.params
     }
 
     /// Axle-midpoint pose with the heading wrapped to [-pi, pi).
-    pub fn pose(&self) -> Pose2 {
-        Pose2 {
-            x_m: self.x_m,
-            y_m: self.y_m,
-            theta_rad: (self.theta_rad + PI).rem_euclid(TAU) - PI,
-        }
+    pub fn pose(&self) -> Pose {
+        Pose::new(self.x_m, self.y_m, (self.theta_rad + PI).rem_euclid(TAU) - PI)
     }
 
     /// Heading including every full turn since the start.
@@ -192,9 +175,7 @@ impl Tb3Plant {
 
     /// Where the light sensor is: `sensor_offset_m` ahead of the axle midpoint.
     pub fn sensor_point(&self) -> Vector2<f64> {
-        let d = self.params.sensor_offset_m;
-        let (s, c) = self.theta_rad.sin_cos();
-        Vector2::new(self.x_m + d * c, self.y_m + d * s)
+        sensor_point_of(&Pose::new(self.x_m, self.y_m, self.theta_rad), self.params.sensor_offset_m)
     }
 
     /// Actual (lagged, clamped) wheel speeds `(left, right)`.
@@ -206,10 +187,7 @@ impl Tb3Plant {
     pub fn body_velocity(&self) -> (f64, f64) {
         let r = self.params.wheel_radius_m;
         let [l, rt] = self.wheel_radps;
-        (
-            0.5 * r * (l + rt),
-            r * (rt - l) / self.params.wheel_separation_m,
-        )
+        (0.5 * r * (l + rt), r * (rt - l) / self.params.wheel_separation_m)
     }
 
     /// Accumulated wheel angles `(left, right)`.
@@ -233,15 +211,12 @@ impl Tb3Plant {
             // f64 -> i64 saturates (far beyond any run), i64 -> i32 keeps the low 32 bits.
             (t as i64) as i32
         };
-        (
-            ticks(self.wheel_angle_rad[0]),
-            ticks(self.wheel_angle_rad[1]),
-        )
+        (ticks(self.wheel_angle_rad[0]), ticks(self.wheel_angle_rad[1]))
     }
 
     /// Dynamixel-style present velocity `(left, right)` in 0.229 rpm units, rounded.
     pub fn present_velocity_raw(&self) -> (i32, i32) {
-        let raw = |w: f64| (w / DXL_VELOCITY_UNIT_RADPS).round() as i32;
+        let raw = |w: f64| (w / RADPS_PER_VELOCITY_UNIT).round() as i32;
         (raw(self.wheel_radps[0]), raw(self.wheel_radps[1]))
     }
 
@@ -257,10 +232,7 @@ impl Tb3Plant {
             return;
         }
         let max = self.params.max_wheel_radps;
-        let cmd = [
-            sanitize(left_cmd_radps).clamp(-max, max),
-            sanitize(right_cmd_radps).clamp(-max, max),
-        ];
+        let cmd = [sanitize(left_cmd_radps).clamp(-max, max), sanitize(right_cmd_radps).clamp(-max, max)];
         let tau = self.params.lag_tau_s;
         let mut mean = cmd;
         if tau > 0.0 {

@@ -187,17 +187,10 @@ impl LightSensor {
     pub fn poll<F: FnOnce() -> f64>(&mut self, t_s: f64, true_value: F) -> Option<SensorReading> {
         if t_s + TIME_EPS_S >= self.next_sample_s() {
             let value = self.measure(true_value());
-            self.push(SensorReading {
-                t_measured_s: t_s,
-                t_delivered_s: t_s + self.model.latency_s,
-                value,
-            });
-            let elapsed_periods = ((t_s + TIME_EPS_S - self.model.phase_s) / self.model.period_s)
-                .floor()
-                .max(0.0) as u64;
-            self.next_sample = elapsed_periods
-                .saturating_add(1)
-                .max(self.next_sample.saturating_add(1));
+            self.push(SensorReading { t_measured_s: t_s, t_delivered_s: t_s + self.model.latency_s, value });
+            let elapsed_periods =
+                ((t_s + TIME_EPS_S - self.model.phase_s) / self.model.period_s).floor().max(0.0) as u64;
+            self.next_sample = elapsed_periods.saturating_add(1).max(self.next_sample.saturating_add(1));
         }
         self.pop_due(t_s)
     }

@@ -19,27 +19,13 @@ pub enum ConfigError {
     NotPositive { field: String, value: f64 },
     /// Outside an allowed interval.
     #[error("`{field}` must be in {range}, got {value}")]
-    OutOfRange {
-        field: String,
-        value: f64,
-        range: &'static str,
-    },
+    OutOfRange { field: String, value: f64, range: &'static str },
     /// Smaller than another value it depends on.
     #[error("`{field}` must be at least {min} ({reason}), got {value}")]
-    BelowMinimum {
-        field: String,
-        value: f64,
-        min: f64,
-        reason: &'static str,
-    },
+    BelowMinimum { field: String, value: f64, min: f64, reason: &'static str },
     /// Larger than a limit it depends on.
     #[error("`{field}` must be at most {max} ({reason}), got {value}")]
-    AboveMaximum {
-        field: String,
-        value: f64,
-        max: f64,
-        reason: &'static str,
-    },
+    AboveMaximum { field: String, value: f64, max: f64, reason: &'static str },
     /// A list that needs at least one entry is empty.
     #[error("`{field}` must have at least one entry")]
     Empty { field: String },
@@ -83,36 +69,15 @@ impl ConfigError {
 }
 
 pub(crate) fn finite(field: &str, value: f64) -> Result<f64, ConfigError> {
-    if value.is_finite() {
-        Ok(value)
-    } else {
-        Err(ConfigError::NonFinite {
-            field: field.to_owned(),
-            value,
-        })
-    }
+    if value.is_finite() { Ok(value) } else { Err(ConfigError::NonFinite { field: field.to_owned(), value }) }
 }
 
 pub(crate) fn non_negative(field: &str, value: f64) -> Result<f64, ConfigError> {
     finite(field, value)?;
-    if value < 0.0 {
-        Err(ConfigError::Negative {
-            field: field.to_owned(),
-            value,
-        })
-    } else {
-        Ok(value)
-    }
+    if value < 0.0 { Err(ConfigError::Negative { field: field.to_owned(), value }) } else { Ok(value) }
 }
 
 pub(crate) fn positive(field: &str, value: f64) -> Result<f64, ConfigError> {
     finite(field, value)?;
-    if value > 0.0 {
-        Ok(value)
-    } else {
-        Err(ConfigError::NotPositive {
-            field: field.to_owned(),
-            value,
-        })
-    }
+    if value > 0.0 { Ok(value) } else { Err(ConfigError::NotPositive { field: field.to_owned(), value }) }
 }

@@ -27,10 +27,7 @@ fn stats(xs: &[f64]) -> (f64, f64) {
 /// 10^5 readings of a constant true value, one per period.
 fn samples(model: LightSensorModel, value: f64) -> Vec<f64> {
     let mut s = LightSensor::new(model).unwrap();
-    (0..100_000)
-        .filter_map(|k| s.poll_value(k as f64 * model.period_s, value))
-        .map(|r| r.value)
-        .collect()
+    (0..100_000).filter_map(|k| s.poll_value(k as f64 * model.period_s, value)).map(|r| r.value).collect()
 }
 
 #[test]
@@ -62,10 +59,7 @@ fn closure_is_only_evaluated_at_sample_instants() {
 
 #[test]
 fn latency_delays_delivery() {
-    let model = LightSensorModel {
-        latency_s: 0.035,
-        ..LightSensorModel::ideal(0.02)
-    };
+    let model = LightSensorModel { latency_s: 0.035, ..LightSensorModel::ideal(0.02) };
     let mut s = LightSensor::new(model).unwrap();
     let out = run(&mut s, 10_000, 1.0);
     // The reading taken at 9.98 s is due at 10.015 s, after the run ends.
@@ -74,19 +68,13 @@ fn latency_delays_delivery() {
     for (k, (t, r)) in out.iter().enumerate() {
         assert!(close(r.t_measured_s, k as f64 * 0.02, 1e-9));
         assert!(close(r.t_delivered_s - r.t_measured_s, 0.035, 1e-12));
-        assert!(
-            close(*t, r.t_delivered_s, 1e-9),
-            "delivered at {t}, due {r:?}"
-        );
+        assert!(close(*t, r.t_delivered_s, 1e-9), "delivered at {t}, due {r:?}");
     }
 }
 
 #[test]
 fn latency_longer_than_the_period_keeps_order() {
-    let model = LightSensorModel {
-        latency_s: 0.1,
-        ..LightSensorModel::ideal(0.02)
-    };
+    let model = LightSensorModel { latency_s: 0.1, ..LightSensorModel::ideal(0.02) };
     let mut s = LightSensor::new(model).unwrap();
     let mut out = Vec::new();
     for i in 0..1000 {
@@ -107,10 +95,7 @@ fn latency_longer_than_the_period_keeps_order() {
 
 #[test]
 fn phase_shifts_the_sample_grid() {
-    let model = LightSensorModel {
-        phase_s: 0.005,
-        ..LightSensorModel::ideal(0.01)
-    };
+    let model = LightSensorModel { phase_s: 0.005, ..LightSensorModel::ideal(0.01) };
     let mut s = LightSensor::new(model).unwrap();
     let out = run(&mut s, 100, 0.0);
     assert_eq!(out.len(), 10);
@@ -120,11 +105,7 @@ fn phase_shifts_the_sample_grid() {
 
 #[test]
 fn relative_noise_std_matches_the_setting() {
-    let model = LightSensorModel {
-        noise_rel: 0.01,
-        seed: 7,
-        ..LightSensorModel::ideal(0.001)
-    };
+    let model = LightSensorModel { noise_rel: 0.01, seed: 7, ..LightSensorModel::ideal(0.001) };
     let xs = samples(model, 1000.0);
     assert_eq!(xs.len(), 100_000);
     let (mean, std) = stats(&xs);
@@ -134,22 +115,13 @@ fn relative_noise_std_matches_the_setting() {
 
 #[test]
 fn absolute_and_combined_noise() {
-    let model = LightSensorModel {
-        noise_abs: 2.0,
-        seed: 11,
-        ..LightSensorModel::ideal(0.001)
-    };
+    let model = LightSensorModel { noise_abs: 2.0, seed: 11, ..LightSensorModel::ideal(0.001) };
     let (mean, std) = stats(&samples(model, 0.0));
     assert!(close(mean, 0.0, 0.03), "mean {mean}");
     assert!(close(std, 2.0, 0.04), "std {std}");
 
     // 1 % of 300 and 4 absolute add in quadrature: 5.
-    let model = LightSensorModel {
-        noise_rel: 0.01,
-        noise_abs: 4.0,
-        seed: 3,
-        ..LightSensorModel::ideal(0.001)
-    };
+    let model = LightSensorModel { noise_rel: 0.01, noise_abs: 4.0, seed: 3, ..LightSensorModel::ideal(0.001) };
     let (mean, std) = stats(&samples(model, 300.0));
     assert!(close(mean, 300.0, 0.08), "mean {mean}");
     assert!(close(std, 5.0, 0.1), "std {std}");
@@ -157,11 +129,7 @@ fn absolute_and_combined_noise() {
 
 #[test]
 fn same_seed_same_noise() {
-    let model = LightSensorModel {
-        noise_rel: 0.05,
-        seed: 99,
-        ..LightSensorModel::ideal(0.02)
-    };
+    let model = LightSensorModel { noise_rel: 0.05, seed: 99, ..LightSensorModel::ideal(0.02) };
     let a = samples(model, 500.0);
     let b = samples(model, 500.0);
     assert_eq!(a, b);
@@ -176,11 +144,7 @@ fn bh1750_quantises_and_saturates() {
     let model = LightSensorModel::bh1750_high_res(1);
     assert!(model.validate().is_ok());
     let q = 1.0 / 1.2;
-    let mut s = LightSensor::new(LightSensorModel {
-        noise_rel: 0.0,
-        ..model
-    })
-    .unwrap();
+    let mut s = LightSensor::new(LightSensorModel { noise_rel: 0.0, ..model }).unwrap();
     // 100.2 lx = 120.24 counts -> 120 counts = 100 lx.
     let r = s.poll_value(0.0, 100.2);
     assert_eq!(r, None, "not delivered before the 60 ms latency");
@@ -189,11 +153,7 @@ fn bh1750_quantises_and_saturates() {
     assert!(close(r.t_measured_s, 0.0, 0.0));
     // Saturation at 65535 counts and the floor at 0.
     let _ = s.poll_value(0.12, 1e6);
-    assert!(close(
-        s.poll_value(0.18, 0.0).unwrap().value,
-        65535.0 * q,
-        1e-6
-    ));
+    assert!(close(s.poll_value(0.18, 0.0).unwrap().value, 65535.0 * q, 1e-6));
     let _ = s.poll_value(0.24, -5.0);
     assert_eq!(s.poll_value(0.30, 0.0).unwrap().value, 0.0);
 
@@ -209,11 +169,7 @@ fn bh1750_quantises_and_saturates() {
 
 #[test]
 fn clamping_to_a_configured_range() {
-    let model = LightSensorModel {
-        min_value: Some(1.0),
-        max_value: Some(10.0),
-        ..LightSensorModel::ideal(0.01)
-    };
+    let model = LightSensorModel { min_value: Some(1.0), max_value: Some(10.0), ..LightSensorModel::ideal(0.01) };
     let mut s = LightSensor::new(model).unwrap();
     assert_eq!(s.poll_value(0.0, 20.0).unwrap().value, 10.0);
     assert_eq!(s.poll_value(0.01, -3.0).unwrap().value, 1.0);
@@ -225,40 +181,15 @@ fn clamping_to_a_configured_range() {
 #[test]
 fn bad_models_are_named() {
     let bad = LightSensorModel::ideal(0.0);
-    assert_eq!(
-        bad.validate(),
-        Err(ConfigError::NotPositive {
-            field: "period_s".into(),
-            value: 0.0
-        })
-    );
-    let bad = LightSensorModel {
-        noise_rel: -0.1,
-        ..LightSensorModel::default()
-    };
+    assert_eq!(bad.validate(), Err(ConfigError::NotPositive { field: "period_s".into(), value: 0.0 }));
+    let bad = LightSensorModel { noise_rel: -0.1, ..LightSensorModel::default() };
     assert_eq!(bad.validate().unwrap_err().field(), "noise_rel");
-    let bad = LightSensorModel {
-        latency_s: 1.0,
-        ..LightSensorModel::ideal(0.01)
-    };
-    assert!(matches!(
-        bad.validate(),
-        Err(ConfigError::AboveMaximum { .. })
-    ));
-    let bad = LightSensorModel {
-        min_value: Some(5.0),
-        max_value: Some(1.0),
-        ..LightSensorModel::default()
-    };
+    let bad = LightSensorModel { latency_s: 1.0, ..LightSensorModel::ideal(0.01) };
+    assert!(matches!(bad.validate(), Err(ConfigError::AboveMaximum { .. })));
+    let bad = LightSensorModel { min_value: Some(5.0), max_value: Some(1.0), ..LightSensorModel::default() };
     assert_eq!(bad.validate().unwrap_err().field(), "max_value");
-    let bad = LightSensorModel {
-        quantum: f64::NAN,
-        ..LightSensorModel::default()
-    };
-    assert!(matches!(
-        LightSensor::new(bad),
-        Err(ConfigError::NonFinite { .. })
-    ));
+    let bad = LightSensorModel { quantum: f64::NAN, ..LightSensorModel::default() };
+    assert!(matches!(LightSensor::new(bad), Err(ConfigError::NonFinite { .. })));
 }
 
 #[test]

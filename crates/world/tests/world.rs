@@ -1,6 +1,6 @@
 use lightseek_world::{
-    ConfigError, Field, LightSensorModel, Plant, PlantCommand, PlantConfig, QuadraticField,
-    SourcePath, StepError, Tb3PlantParams, Waypoint, WaypointMode, World, WorldConfig,
+    ConfigError, Field, LightSensorModel, Plant, PlantCommand, PlantConfig, PoseReference, QuadraticField, SourcePath,
+    StepError, Tb3PlantParams, Waypoint, WaypointMode, World, WorldConfig,
 };
 use nalgebra::Vector2;
 
@@ -23,10 +23,8 @@ fn tb3_world() -> WorldConfig {
             x_m: 0.0,
             y_m: 1.0,
             theta_rad: 0.0,
-            params: Tb3PlantParams {
-                lag_tau_s: 0.0,
-                ..Tb3PlantParams::default()
-            },
+            reference: PoseReference::Axle,
+            params: Tb3PlantParams { lag_tau_s: 0.0, ..Tb3PlantParams::default() },
         },
         ..seed_world()
     }
@@ -43,20 +41,14 @@ fn holonomic_world_reaches_the_source() {
 
     let mut readings = Vec::new();
     for _ in 0..1000 {
-        let cmd = PlantCommand::Velocity {
-            ux_mps: -1.0,
-            uy_mps: -1.0,
-        };
+        let cmd = PlantCommand::Velocity { ux_mps: -1.0, uy_mps: -1.0 };
         if let Some(r) = w.step(cmd).unwrap() {
             readings.push(r);
         }
     }
     let g = w.ground_truth();
     assert!(close(g.t_s, 1.0, 1e-12));
-    assert!(
-        close(g.pose.x_m, 1.0, 1e-12) && close(g.pose.y_m, 1.0, 1e-12),
-        "{g:?}"
-    );
+    assert!(close(g.pose.x_m, 1.0, 1e-12) && close(g.pose.y_m, 1.0, 1e-12), "{g:?}");
     assert!(close(g.true_light, 10.0, 1e-12));
     // 100 Hz over [0, 1): samples at 0.00 .. 0.99, each seeing the state at its time.
     assert_eq!(readings.len(), 100);
@@ -75,10 +67,7 @@ fn tb3_world_drives_and_senses_ahead_of_the_axle() {
     // The sensor sits at (0.1, 1): 10 - 0.81 / 2.
     assert!(close(g0.true_light, 9.595, 1e-12));
 
-    let cmd = PlantCommand::Wheels {
-        left_radps: 5.0,
-        right_radps: 5.0,
-    };
+    let cmd = PlantCommand::Wheels { left_radps: 5.0, right_radps: 5.0 };
     let mut last = None;
     for _ in 0..2000 {
         if let Some(r) = w.step(cmd).unwrap() {
@@ -101,39 +90,17 @@ fn tb3_world_drives_and_senses_ahead_of_the_axle() {
 #[test]
 fn mismatched_commands_are_refused_without_side_effects() {
     let mut w = World::new(&tb3_world()).unwrap();
-    let e = w.step(PlantCommand::Velocity {
-        ux_mps: 0.1,
-        uy_mps: 0.0,
-    });
-    assert_eq!(
-        e,
-        Err(StepError::CommandMismatch {
-            plant: "tb3",
-            command: "velocity"
-        })
-    );
+    let e = w.step(PlantCommand::Velocity { ux_mps: 0.1, uy_mps: 0.0 });
+    assert_eq!(e, Err(StepError::CommandMismatch { plant: "tb3", command: "velocity" }));
     assert_eq!(w.steps(), 0);
     assert_eq!(w.sensor().pending(), 0);
     // The refused step did not consume the t = 0 sample.
-    let r = w
-        .step(PlantCommand::Wheels {
-            left_radps: 0.0,
-            right_radps: 0.0,
-        })
-        .unwrap();
+    let r = w.step(PlantCommand::Wheels { left_radps: 0.0, right_radps: 0.0 }).unwrap();
     assert!(r.is_some());
 
     let mut h = World::new(&seed_world()).unwrap();
-    let e = h
-        .advance(PlantCommand::Wheels {
-            left_radps: 1.0,
-            right_radps: 1.0,
-        })
-        .unwrap_err();
-    assert_eq!(
-        e.to_string(),
-        "a wheels command cannot drive a holonomic plant"
-    );
+    let e = h.advance(PlantCommand::Wheels { left_radps: 1.0, right_radps: 1.0 }).unwrap_err();
+    assert_eq!(e.to_string(), "a wheels command cannot drive a holonomic plant");
 }
 
 #[test]
@@ -141,13 +108,7 @@ fn long_runs_keep_an_exact_clock() {
     let mut w = World::new(&seed_world()).unwrap();
     let mut n = 0u32;
     for _ in 0..200_000 {
-        if w.step(PlantCommand::Velocity {
-            ux_mps: 0.0,
-            uy_mps: 0.0,
-        })
-        .unwrap()
-        .is_some()
-        {
+        if w.step(PlantCommand::Velocity { ux_mps: 0.0, uy_mps: 0.0 }).unwrap().is_some() {
             n += 1;
         }
     }
@@ -161,35 +122,16 @@ fn ground_truth_tracks_a_moving_source() {
     cfg.field = Field::from(QuadraticField {
         source: SourcePath::Waypoints {
             mode: WaypointMode::Jump,
-            points: vec![
-                Waypoint {
-                    t_s: 0.0,
-                    x_m: 1.0,
-                    y_m: 1.0,
-                },
-                Waypoint {
-                    t_s: 0.5,
-                    x_m: 3.0,
-                    y_m: 1.0,
-                },
-            ],
+            points: vec![Waypoint { t_s: 0.0, x_m: 1.0, y_m: 1.0 }, Waypoint { t_s: 0.5, x_m: 3.0, y_m: 1.0 }],
         },
         ..QuadraticField::seed_phase1()
     });
     let mut w = World::new(&cfg).unwrap();
     for _ in 0..499 {
-        w.step(PlantCommand::Velocity {
-            ux_mps: 0.0,
-            uy_mps: 0.0,
-        })
-        .unwrap();
+        w.step(PlantCommand::Velocity { ux_mps: 0.0, uy_mps: 0.0 }).unwrap();
     }
     assert_eq!(w.ground_truth().source, Vector2::new(1.0, 1.0));
-    w.step(PlantCommand::Velocity {
-        ux_mps: 0.0,
-        uy_mps: 0.0,
-    })
-    .unwrap();
+    w.step(PlantCommand::Velocity { ux_mps: 0.0, uy_mps: 0.0 }).unwrap();
     let g = w.ground_truth();
     assert_eq!(g.source, Vector2::new(3.0, 1.0));
     // Robot at (2, 2): 10 - 1/2 - 3/2 either way, by symmetry in x.
@@ -203,26 +145,14 @@ fn config_errors_carry_the_full_key() {
     assert_eq!(World::new(&c).unwrap_err().field(), "dt_s");
 
     let mut c = seed_world();
-    c.field = Field::from(QuadraticField {
-        ky: -3.0,
-        ..QuadraticField::seed_phase1()
-    });
-    assert_eq!(
-        c.validate(),
-        Err(ConfigError::NotPositive {
-            field: "field.ky".into(),
-            value: -3.0
-        })
-    );
+    c.field = Field::from(QuadraticField { ky: -3.0, ..QuadraticField::seed_phase1() });
+    assert_eq!(c.validate(), Err(ConfigError::NotPositive { field: "field.ky".into(), value: -3.0 }));
 
     let mut c = tb3_world();
     if let PlantConfig::Tb3 { params, .. } = &mut c.plant {
         params.wheel_separation_m = 0.0;
     }
-    assert_eq!(
-        c.validate().unwrap_err().field(),
-        "plant.params.wheel_separation_m"
-    );
+    assert_eq!(c.validate().unwrap_err().field(), "plant.params.wheel_separation_m");
 
     let mut c = seed_world();
     c.sensor.noise_abs = f64::NAN;
@@ -262,10 +192,7 @@ seed = 42
     let c: WorldConfig = toml::from_str(text).unwrap();
     assert_eq!(c.dt_s, 0.001);
     assert!(c.validate().is_ok());
-    let PlantConfig::Tb3 {
-        theta_rad, params, ..
-    } = c.plant
-    else {
+    let PlantConfig::Tb3 { theta_rad, params, .. } = c.plant else {
         panic!("expected a tb3 plant, got {:?}", c.plant);
     };
     assert_eq!(theta_rad, 0.5);
@@ -291,23 +218,35 @@ plant = { kind = "holonomic", x_m = 2.0, y_m = 2.0 }
 #[test]
 fn noisy_worlds_with_the_same_seed_agree() {
     let mut c = tb3_world();
-    c.sensor = LightSensorModel {
-        noise_rel: 0.02,
-        seed: 1234,
-        ..LightSensorModel::ideal(0.02)
-    };
+    c.sensor = LightSensorModel { noise_rel: 0.02, seed: 1234, ..LightSensorModel::ideal(0.02) };
     let run = |c: &WorldConfig| -> Vec<f64> {
         let mut w = World::new(c).unwrap();
-        let cmd = PlantCommand::Wheels {
-            left_radps: 3.0,
-            right_radps: 4.0,
-        };
-        (0..5000)
-            .filter_map(|_| w.step(cmd).unwrap())
-            .map(|r| r.value)
-            .collect()
+        let cmd = PlantCommand::Wheels { left_radps: 3.0, right_radps: 4.0 };
+        (0..5000).filter_map(|_| w.step(cmd).unwrap()).map(|r| r.value).collect()
     };
     let a = run(&c);
     assert_eq!(a.len(), 250);
     assert_eq!(a, run(&c));
+}
+
+#[test]
+fn a_sensor_referenced_start_puts_the_sensor_there_for_any_heading() {
+    for theta in [0.0, 1.0, -2.5, std::f64::consts::PI] {
+        let mut c = tb3_world();
+        c.plant = PlantConfig::Tb3 {
+            x_m: 2.0,
+            y_m: -0.5,
+            theta_rad: 0.0,
+            reference: PoseReference::Sensor,
+            params: Tb3PlantParams::default(),
+        };
+        c.plant.set_heading_rad(theta);
+        let w = World::new(&c).unwrap();
+        let p = w.ground_truth().sensor_point;
+        assert!((p.x - 2.0).abs() < 1e-12 && (p.y + 0.5).abs() < 1e-12, "{theta}: {p:?}");
+        let axle = c.plant.tb3_axle_start().unwrap();
+        assert!((axle.theta_rad - theta).abs() < 1e-15);
+        let back = lightseek_world::sensor_point_of(&axle, 0.10);
+        assert!((back - p).norm() < 1e-12);
+    }
 }
