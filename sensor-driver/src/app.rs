@@ -1,18 +1,19 @@
-//! The process: CLI and config, logging, signals, bus, port, main loop, exit code.
+//! The process: the runtime's [`Process`] for the driver (CLI, config, validation) and the
+//! main loop with its health records and statistics.
 
-use std::process::ExitCode;
+use std::path::Path;
 use std::time::Duration;
 
-use clap::Parser;
 use lightseek_bus::monotonic_ns;
-use lightseek_runtime::{ConfigError, Exit, Shutdown, Systemd, load_config, logging};
-use tracing::{error, info, warn};
+use lightseek_runtime::{ConfigError, Process, Shutdown, Systemd};
+use tracing::{info, warn};
 
 use crate::backoff::Backoff;
 use crate::bus::BusPorts;
 use crate::cli::Cli;
 use crate::config::{FileConfig, Settings};
 use crate::driver::{Driver, Step};
+use crate::error::RunError;
 use crate::health::{LinkState, health_record};
 use crate::link::SerialOpener;
 use crate::sink::Sink;
@@ -22,66 +23,61 @@ const MAX_IDLE_SLEEP_NS: u64 = 50_000_000;
 /// Period of the statistics line in the log.
 const STATS_LOG_PERIOD_NS: u64 = 10_000_000_000;
 
-/// Entry point of the binary: parses the command line (clap exits 0 for `--help`, 2 for a
-/// bad flag) and runs until SIGINT/SIGTERM.
-pub fn main() -> ExitCode {
-    let cli = Cli::parse();
-    run(&cli).into()
+/// The sensor-driver process; the binary's `main` is
+/// `lightseek_runtime::main::<SensorDriver>()`.
+#[derive(Debug, Clone, Copy)]
+pub struct SensorDriver;
+
+impl Process for SensorDriver {
+    type Cli = Cli;
+    type Config = FileConfig;
+    type Valid = Settings;
+    type Error = RunError;
+
+    fn config_path(cli: &Cli) -> Option<&Path> {
+        cli.config.as_deref()
+    }
+
+    fn apply_cli(config: &mut FileConfig, cli: &Cli) {
+        config.apply_cli(cli);
+    }
+
+    fn validate(config: FileConfig, cli: &Cli) -> Result<Settings, ConfigError> {
+        Settings::validate(&config, cli.wait_for_port)
+    }
+
+    fn log_level(settings: &Settings) -> &str {
+        settings.log_level()
+    }
+
+    fn run(settings: Settings, shutdown: &Shutdown, systemd: &mut Systemd) -> Result<(), RunError> {
+        run(&settings, shutdown, systemd)
+    }
 }
 
-/// Loads the file named by `--config` (defaults without one), applies the flags, checks.
-pub fn load_settings(cli: &Cli) -> Result<Settings, ConfigError> {
-    let mut config: FileConfig = load_config(cli.config.as_deref())?;
-    config.apply_cli(cli);
-    Settings::validate(&config, cli.wait_for_port)
-}
-
-/// The whole process after argument parsing; the returned code says how it ended.
-pub fn run(cli: &Cli) -> Exit {
-    let settings = match load_settings(cli) {
-        Ok(s) => s,
-        Err(e) => {
-            // Logging is not set up yet (its level is part of the config).
-            eprintln!("sensor-driver: {e}");
-            return Exit::Config;
-        }
-    };
-    logging::init(&settings.log_level);
-    let shutdown = match Shutdown::install() {
-        Ok(s) => s,
-        Err(e) => {
-            error!("{e}");
-            return Exit::Fault;
-        }
-    };
-    let mut bus = match BusPorts::open(&settings.names) {
-        Ok(b) => b,
-        Err(e) => {
-            error!("{e}");
-            return Exit::Bus;
-        }
-    };
-    let opener = SerialOpener::new(&settings.port, settings.baud, settings.read_timeout_ms);
-    let backoff = Backoff::new(settings.reconnect_min_ms, settings.reconnect_max_ms);
-    let mut driver = Driver::new(opener, settings.parser, backoff, monotonic_ns);
+/// The driver after validation: opens the bus and the port, serves until `shutdown`.
+/// READY goes out once the port is open (or waiting for it was asked for).
+pub fn run(settings: &Settings, shutdown: &Shutdown, systemd: &mut Systemd) -> Result<(), RunError> {
+    let mut bus = BusPorts::open(settings.names())?;
+    let opener = SerialOpener::new(settings.port(), settings.baud(), settings.read_timeout_ms());
+    let backoff = Backoff::new(settings.reconnect_min_ms(), settings.reconnect_max_ms());
+    let mut driver = Driver::new(opener, settings.parser(), backoff, monotonic_ns);
     let mut health = HealthPublisher::default();
     health.publish(&mut bus, LinkState::Starting, &driver);
 
-    let mut systemd = Systemd::from_env();
     let connected = driver.try_connect();
     if let Err(e) = connected {
-        if !settings.wait_for_port {
-            error!("{e}");
+        if !settings.wait_for_port() {
             health.publish(&mut bus, LinkState::Stopping, &driver);
-            return Exit::Device;
+            return Err(e.into());
         }
         info!("{e}; waiting for it (--wait-for-port)");
     }
     // Serving: either the port is open, or waiting for it was asked for.
     systemd.ready();
-    info!(port = settings.port, prefix = settings.names.prefix(), "sensor driver running");
+    info!(port = settings.port(), prefix = settings.names().prefix(), "sensor driver running");
 
-    let health_period_ns = settings.health_period_ms.saturating_mul(1_000_000);
+    let health_period_ns = settings.health_period_ms().saturating_mul(1_000_000);
     let mut last_state = driver.link_state();
     health.publish(&mut bus, last_state, &driver);
     let mut next_health_ns = monotonic_ns().saturating_add(health_period_ns);
@@ -120,7 +116,7 @@ pub fn run(cli: &Cli) -> Exit {
     driver.close();
     health.publish(&mut bus, LinkState::Stopping, &driver);
     log_stats(&driver);
-    Exit::Ok
+    Ok(())
 }
 
 /// Publishes health records, warning once if the bus refuses them.

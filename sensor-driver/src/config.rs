@@ -136,29 +136,72 @@ impl FileConfig {
     }
 }
 
-/// Everything the driver needs, checked.
+/// Everything the driver needs, checked. Only [`Settings::validate`] builds one, so the
+/// loop never sees an unchecked value.
 #[derive(Debug, Clone)]
 pub struct Settings {
+    port: String,
+    baud: u32,
+    read_timeout_ms: u64,
+    reconnect_min_ms: u64,
+    reconnect_max_ms: u64,
+    names: ServiceNames,
+    parser: ParserConfig,
+    health_period_ms: u64,
+    log_level: String,
+    wait_for_port: bool,
+}
+
+impl Settings {
     /// Serial device path.
-    pub port: String,
+    pub fn port(&self) -> &str {
+        &self.port
+    }
+
     /// Line speed.
-    pub baud: u32,
-    /// Read timeout.
-    pub read_timeout_ms: u64,
+    pub fn baud(&self) -> u32 {
+        self.baud
+    }
+
+    /// How long one read waits, which bounds how late a stop request is seen.
+    pub fn read_timeout_ms(&self) -> u64 {
+        self.read_timeout_ms
+    }
+
     /// First reconnect delay.
-    pub reconnect_min_ms: u64,
+    pub fn reconnect_min_ms(&self) -> u64 {
+        self.reconnect_min_ms
+    }
+
     /// Longest reconnect delay.
-    pub reconnect_max_ms: u64,
+    pub fn reconnect_max_ms(&self) -> u64 {
+        self.reconnect_max_ms
+    }
+
     /// Bus service names.
-    pub names: ServiceNames,
+    pub fn names(&self) -> &ServiceNames {
+        &self.names
+    }
+
     /// Parser limits.
-    pub parser: ParserConfig,
+    pub fn parser(&self) -> ParserConfig {
+        self.parser
+    }
+
     /// Health record period.
-    pub health_period_ms: u64,
-    /// Default log level (lower case).
-    pub log_level: String,
-    /// Keep retrying a missing port at startup instead of exiting.
-    pub wait_for_port: bool,
+    pub fn health_period_ms(&self) -> u64 {
+        self.health_period_ms
+    }
+
+    /// Default log level (lower case); `RUST_LOG` overrides it.
+    pub fn log_level(&self) -> &str {
+        &self.log_level
+    }
+
+    /// Keep retrying a missing port at startup instead of exiting with code 3.
+    pub fn wait_for_port(&self) -> bool {
+        self.wait_for_port
+    }
 }
 
 impl Settings {

@@ -1,5 +1,5 @@
 //! `sensor-driver`: see the library crate and README.md.
 
 fn main() -> std::process::ExitCode {
-    sensor_driver::app::main()
+    lightseek_runtime::main::<sensor_driver::app::SensorDriver>()
 }

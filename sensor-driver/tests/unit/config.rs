@@ -23,15 +23,15 @@ fn defaults_match_the_documented_values() {
         Ok(s) => s,
         Err(e) => panic!("{e}"),
     };
-    assert_eq!(s.port, "/dev/lightsensor");
-    assert_eq!(s.baud, 115_200);
-    assert_eq!(s.read_timeout_ms, 20);
-    assert_eq!((s.reconnect_min_ms, s.reconnect_max_ms), (100, 500));
-    assert_eq!(s.names.prefix(), "lightseek");
-    assert_eq!(s.parser.max_value(), 100_000.0);
-    assert_eq!(s.health_period_ms, 1_000);
-    assert_eq!(s.log_level, "info");
-    assert!(!s.wait_for_port);
+    assert_eq!(s.port(), "/dev/lightsensor");
+    assert_eq!(s.baud(), 115_200);
+    assert_eq!(s.read_timeout_ms(), 20);
+    assert_eq!((s.reconnect_min_ms(), s.reconnect_max_ms()), (100, 500));
+    assert_eq!(s.names().prefix(), "lightseek");
+    assert_eq!(s.parser().max_value(), 100_000.0);
+    assert_eq!(s.health_period_ms(), 1_000);
+    assert_eq!(s.log_level(), "info");
+    assert!(!s.wait_for_port());
 }
 
 #[test]
@@ -60,14 +60,14 @@ period_ms = 250
         Ok(s) => s,
         Err(e) => panic!("{e}"),
     };
-    assert_eq!(s.port, "/dev/ttyACM0");
-    assert_eq!(s.baud, 57_600);
-    assert_eq!(s.read_timeout_ms, 5);
-    assert_eq!((s.reconnect_min_ms, s.reconnect_max_ms), (10, 10));
-    assert_eq!(s.names.prefix(), "robot1/lightseek");
-    assert_eq!(s.parser.max_value(), 1023.0);
-    assert_eq!(s.health_period_ms, 250);
-    assert_eq!(s.log_level, "debug");
+    assert_eq!(s.port(), "/dev/ttyACM0");
+    assert_eq!(s.baud(), 57_600);
+    assert_eq!(s.read_timeout_ms(), 5);
+    assert_eq!((s.reconnect_min_ms(), s.reconnect_max_ms()), (10, 10));
+    assert_eq!(s.names().prefix(), "robot1/lightseek");
+    assert_eq!(s.parser().max_value(), 1023.0);
+    assert_eq!(s.health_period_ms(), 250);
+    assert_eq!(s.log_level(), "debug");
 }
 
 #[test]
@@ -89,9 +89,9 @@ fn flags_override_the_file() {
         Ok(s) => s,
         Err(e) => panic!("{e}"),
     };
-    assert_eq!((s.port.as_str(), s.baud, s.names.prefix()), ("/dev/b", 230_400, "q"));
-    assert_eq!(s.parser.max_value(), 5.0);
-    assert_eq!(s.log_level, "warn");
+    assert_eq!((s.port(), s.baud(), s.names().prefix()), ("/dev/b", 230_400, "q"));
+    assert_eq!(s.parser().max_value(), 5.0);
+    assert_eq!(s.log_level(), "warn");
 }
 
 #[test]
