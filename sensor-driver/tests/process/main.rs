@@ -4,12 +4,12 @@ mod common;
 
 use std::time::Duration;
 
-use common::{
-    Bus, DriverProcess, PortLink, Pty, Rig, boot_line, error_line, fast_config, frame, ok, run_to_exit, sample_line,
-};
+use common::{Bus, Rig, boot_line, error_line, fast_config, frame, port_link, run_to_exit, sample_line, spawn_driver};
 use lightseek_bus::payload::counters::sensor_driver as slot;
 use lightseek_bus::payload::fault;
 use lightseek_bus::{HealthState, LightFlags, monotonic_ns};
+use lightseek_testkit::pty::Pty;
+use lightseek_testkit::{Deadline, OrPanic, ok};
 
 fn seqs_and_flags(samples: &[lightseek_bus::LightSample]) -> Vec<(u32, LightFlags)> {
     samples.iter().map(|s| (s.device_seq, s.flags)).collect()
@@ -48,7 +48,7 @@ fn good_lines_at_100_hz_arrive_in_order_with_their_fields() {
     }
     assert!(samples.windows(2).all(|w| w[0].t_read_ns <= w[1].t_read_ns));
     assert!(samples[0].t_read_ns >= t_start_ns);
-    assert!(rig.driver.exited().is_none());
+    assert!(rig.driver.status().is_none());
 }
 
 #[test]
@@ -83,7 +83,7 @@ fn bad_input_is_dropped_and_the_next_good_line_is_published() {
     let health = rig.bus.health_where(Duration::from_secs(10), |h| h.counters[slot::SAMPLES_PUBLISHED] == 4);
     let c = match health {
         Some(h) => h.counters,
-        None => panic!("no health record with 4 samples; stderr:\n{}", rig.driver.stderr()),
+        None => panic!("no health record with 4 samples; stderr:\n{}", rig.driver.stderr_text()),
     };
     assert_eq!(c[slot::BAD_CHECKSUM], 1);
     // Two garbage runs, the partial line, the overlong line.
@@ -93,7 +93,7 @@ fn bad_input_is_dropped_and_the_next_good_line_is_published() {
     assert_eq!((c[slot::GAPS], c[slot::DEVICE_RESETS], c[slot::RECONNECTS], c[slot::READ_ERRORS]), (0, 0, 0, 0));
     // Nothing after the junk either.
     assert!(rig.bus.samples(1, Duration::from_millis(300)).is_empty());
-    assert!(rig.driver.exited().is_none());
+    assert!(rig.driver.status().is_none());
 }
 
 #[test]
@@ -135,15 +135,24 @@ fn an_open_but_silent_port_is_reported_degraded_and_recovers() {
     rig.write(b"noise without a line end ");
     let silent = rig.bus.health_where(Duration::from_secs(10), |h| h.fault == fault::DEVICE_TIMEOUT);
     let after = quiet_from.elapsed();
-    assert_eq!(silent.map(|h| h.health_state()), Some(Some(HealthState::Degraded)), "stderr:\n{}", rig.driver.stderr());
+    assert_eq!(
+        silent.map(|h| h.health_state()),
+        Some(Some(HealthState::Degraded)),
+        "stderr:\n{}",
+        rig.driver.stderr_text()
+    );
     assert!(after >= Duration::from_millis(900), "reported silent after only {after:?}");
-    assert!(rig.driver.stderr().contains("no valid light sample for 1 s"), "stderr:\n{}", rig.driver.stderr());
+    assert!(
+        rig.driver.stderr_text().contains("no valid light sample for 1 s"),
+        "stderr:\n{}",
+        rig.driver.stderr_text()
+    );
     // Valid lines again: Running, without a reconnect.
     rig.write(b"\n");
     rig.write(&sample_line(1, 10, 2.5));
     let running = rig.bus.health_where(Duration::from_secs(10), |h| h.health_state() == Some(HealthState::Running));
     assert_eq!(running.map(|h| (h.fault, h.counters[slot::RECONNECTS])), Some((fault::NONE, 0)));
-    assert!(rig.driver.exited().is_none());
+    assert!(rig.driver.status().is_none());
 }
 
 #[test]
@@ -157,22 +166,22 @@ fn unplug_and_replug_resume_without_exiting() {
     // Unplug: closing the master hangs up the driver's end.
     rig.pty = None;
     let degraded = rig.bus.health_state(HealthState::Degraded, Duration::from_secs(10));
-    assert_eq!(degraded.map(|h| h.fault), Some(fault::DEVICE_DISCONNECTED), "stderr:\n{}", rig.driver.stderr());
-    assert!(rig.driver.exited().is_none());
+    assert_eq!(degraded.map(|h| h.fault), Some(fault::DEVICE_DISCONNECTED), "stderr:\n{}", rig.driver.stderr_text());
+    assert!(rig.driver.status().is_none());
 
     // Replug a new board at the same path; it keeps sending until the driver listens.
     let pty = Pty::open();
     rig.link.point_to(&pty);
     rig.pty = Some(pty);
     let mut resumed = Vec::new();
-    let deadline = std::time::Instant::now() + Duration::from_secs(10);
+    let deadline = Deadline::after(Duration::from_secs(10));
     let mut seq = 100u32;
-    while resumed.is_empty() && std::time::Instant::now() < deadline {
+    while resumed.is_empty() && !deadline.passed() {
         rig.write(&sample_line(seq, 10 * seq, 7.0));
         seq += 1;
         resumed = rig.bus.samples(1, Duration::from_millis(100));
     }
-    assert!(!resumed.is_empty(), "no sample after replug; stderr:\n{}", rig.driver.stderr());
+    assert!(!resumed.is_empty(), "no sample after replug; stderr:\n{}", rig.driver.stderr_text());
     assert!(resumed[0].device_seq >= 100 && resumed[0].value == 7.0);
     assert_eq!(resumed[0].flags, LightFlags::FIRST_AFTER_RESET);
     assert_eq!(resumed[0].seq, 6, "bus seq continues across the reconnect");
@@ -181,9 +190,9 @@ fn unplug_and_replug_resume_without_exiting() {
     });
     let c = running.map(|h| h.counters).unwrap_or_default();
     assert_eq!((c[slot::RECONNECTS], c[slot::READ_ERRORS]), (1, 1));
-    let stderr = rig.driver.stderr();
+    let stderr = rig.driver.stderr_text();
     assert_eq!(stderr.matches("serial port lost").count(), 1, "{stderr}");
-    assert!(rig.driver.exited().is_none());
+    assert!(rig.driver.status().is_none());
 }
 
 #[test]
@@ -192,8 +201,8 @@ fn sigterm_exits_0_promptly_with_a_stopping_record() {
     rig.write(&sample_line(0, 0, 1.0));
     assert_eq!(rig.bus.samples(1, Duration::from_secs(10)).len(), 1);
     rig.driver.terminate();
-    let status = rig.driver.wait_exit(Duration::from_secs(2));
-    assert_eq!(status.and_then(|s| s.code()), Some(0), "stderr:\n{}", rig.driver.stderr());
+    let status = rig.driver.wait_timeout(Duration::from_secs(2));
+    assert_eq!(status.and_then(|s| s.code()), Some(0), "stderr:\n{}", rig.driver.stderr_text());
     assert!(rig.bus.health_state(HealthState::Stopping, Duration::from_secs(2)).is_some());
 }
 
@@ -203,12 +212,12 @@ fn sigterm_while_disconnected_exits_0_promptly() {
     rig.pty = None;
     assert!(rig.bus.health_state(HealthState::Degraded, Duration::from_secs(10)).is_some());
     rig.driver.terminate();
-    assert_eq!(rig.driver.wait_exit(Duration::from_secs(2)).and_then(|s| s.code()), Some(0));
+    assert_eq!(rig.driver.wait_timeout(Duration::from_secs(2)).and_then(|s| s.code()), Some(0));
 }
 
 #[test]
 fn missing_port_at_startup_exits_3_naming_the_port() {
-    let link = PortLink::new();
+    let link = port_link();
     let port = link.path().to_string_lossy().into_owned();
     let bus = Bus::new();
     let (code, _, stderr) = run_to_exit(&["--port", &port, "--prefix", bus.prefix()], Duration::from_secs(10));
@@ -219,10 +228,11 @@ fn missing_port_at_startup_exits_3_naming_the_port() {
 #[test]
 fn busy_port_at_startup_exits_3_naming_the_port() {
     let pty = Pty::open();
-    let link = PortLink::new();
+    let link = port_link();
     link.point_to(&pty);
+    let slave = pty.slave_fd().or_panic("the test holds the slave");
     // SAFETY: flock on a descriptor the Pty owns.
-    assert_eq!(unsafe { libc::flock(pty.slave_fd(), libc::LOCK_EX | libc::LOCK_NB) }, 0);
+    assert_eq!(unsafe { libc::flock(slave, libc::LOCK_EX | libc::LOCK_NB) }, 0);
     let port = link.path().to_string_lossy().into_owned();
     let bus = Bus::new();
     let (code, _, stderr) = run_to_exit(&["--port", &port, "--prefix", bus.prefix()], Duration::from_secs(10));
@@ -232,26 +242,31 @@ fn busy_port_at_startup_exits_3_naming_the_port() {
 
 #[test]
 fn wait_for_port_starts_degraded_and_picks_the_port_up() {
-    let link = PortLink::new();
+    let link = port_link();
     let bus = Bus::new();
     let config = fast_config(link.dir()).to_string_lossy().into_owned();
     let port = link.path().to_string_lossy().into_owned();
-    let mut driver = DriverProcess::spawn(
+    let mut driver = spawn_driver(
         &["--config", &config, "--port", &port, "--prefix", bus.prefix(), "--wait-for-port"],
         link.dir(),
+        &[],
     );
     let degraded = bus.health_state(HealthState::Degraded, Duration::from_secs(10));
-    assert_eq!(degraded.map(|h| h.fault), Some(fault::DEVICE_DISCONNECTED), "stderr:\n{}", driver.stderr());
+    assert_eq!(degraded.map(|h| h.fault), Some(fault::DEVICE_DISCONNECTED), "stderr:\n{}", driver.stderr_text());
     let mut pty = Pty::open();
     link.point_to(&pty);
-    assert!(bus.health_state(HealthState::Running, Duration::from_secs(10)).is_some(), "stderr:\n{}", driver.stderr());
+    assert!(
+        bus.health_state(HealthState::Running, Duration::from_secs(10)).is_some(),
+        "stderr:\n{}",
+        driver.stderr_text()
+    );
     pty.write(&sample_line(0, 0, 3.5));
     let samples = bus.samples(1, Duration::from_secs(10));
     assert_eq!(samples.first().map(|s| (s.value, s.flags)), Some((3.5, LightFlags::FIRST_AFTER_RESET)));
     // The first open is not a reconnect.
     let h = bus.health_where(Duration::from_secs(10), |h| h.counters[slot::SAMPLES_PUBLISHED] == 1);
     assert_eq!(h.map(|h| h.counters[slot::RECONNECTS]), Some(0));
-    assert!(driver.exited().is_none());
+    assert!(driver.status().is_none());
 }
 
 #[test]
@@ -295,10 +310,10 @@ fn help_exits_0_and_documents_every_flag() {
 
 /// Reads sd_notify datagrams until one contains `wanted` or `timeout` passes.
 fn notify_until(socket: &std::os::unix::net::UnixDatagram, wanted: &str, timeout: Duration) -> Vec<String> {
-    let deadline = std::time::Instant::now() + timeout;
+    let deadline = Deadline::after(timeout);
     let mut seen = Vec::new();
     let mut buf = [0u8; 512];
-    while std::time::Instant::now() < deadline {
+    while !deadline.passed() {
         if let Ok(n) = socket.recv(&mut buf) {
             let msg = String::from_utf8_lossy(&buf[..n]).into_owned();
             let done = msg.lines().any(|l| l == wanted);
@@ -314,7 +329,7 @@ fn notify_until(socket: &std::os::unix::net::UnixDatagram, wanted: &str, timeout
 #[test]
 fn sd_notify_ready_after_open_watchdog_while_running_stopping_on_exit() {
     let pty = Pty::open();
-    let link = PortLink::new();
+    let link = port_link();
     let socket_path = link.dir().join("notify.sock");
     let socket = ok(std::os::unix::net::UnixDatagram::bind(&socket_path));
     ok(socket.set_read_timeout(Some(Duration::from_millis(50))));
@@ -325,22 +340,22 @@ fn sd_notify_ready_after_open_watchdog_while_running_stopping_on_exit() {
     let env = [("NOTIFY_SOCKET", notify.as_str()), ("WATCHDOG_USEC", "200000")];
 
     // Missing port: no READY before the exit.
-    let mut missing = DriverProcess::spawn_with_env(&args, link.dir(), &env);
-    assert_eq!(missing.wait_exit(Duration::from_secs(10)).and_then(|s| s.code()), Some(3));
+    let mut missing = spawn_driver(&args, link.dir(), &env);
+    assert_eq!(missing.wait_timeout(Duration::from_secs(10)).and_then(|s| s.code()), Some(3));
     let mut buf = [0u8; 512];
     while let Ok(n) = socket.recv(&mut buf) {
         assert!(!String::from_utf8_lossy(&buf[..n]).contains("READY=1"), "READY sent for a missing port");
     }
 
     link.point_to(&pty);
-    let mut driver = DriverProcess::spawn_with_env(&args, link.dir(), &env);
+    let mut driver = spawn_driver(&args, link.dir(), &env);
     let seen = notify_until(&socket, "READY=1", Duration::from_secs(10));
-    assert!(seen.iter().any(|m| m.contains("READY=1")), "{seen:?}; stderr:\n{}", driver.stderr());
+    assert!(seen.iter().any(|m| m.contains("READY=1")), "{seen:?}; stderr:\n{}", driver.stderr_text());
     // WATCHDOG_USEC=200000: pings every 100 ms.
     let seen = notify_until(&socket, "WATCHDOG=1", Duration::from_secs(10));
     assert!(seen.iter().any(|m| m.contains("WATCHDOG=1")), "{seen:?}");
     driver.terminate();
     let seen = notify_until(&socket, "STOPPING=1", Duration::from_secs(10));
     assert!(seen.iter().any(|m| m.contains("STOPPING=1")), "{seen:?}");
-    assert_eq!(driver.wait_exit(Duration::from_secs(5)).and_then(|s| s.code()), Some(0));
+    assert_eq!(driver.wait_timeout(Duration::from_secs(5)).and_then(|s| s.code()), Some(0));
 }

@@ -1,19 +1,11 @@
 //! The real bus ports: what the driver publishes arrives, numbered; sending adds no
 //! allocation of ours to iceoryx2's.
 
-use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
-use lightseek_bus::{
-    Health, HealthState, LightFlags, LightSample, ProcessKind, ServiceNames, TopicSubscriber, create_node,
-};
+use lightseek_bus::{Health, HealthState, LightFlags, LightSample, ProcessKind};
+use lightseek_testkit::bus::{subscriber, test_node, unique_names};
+use lightseek_testkit::ok;
 use sensor_driver::bus::BusPorts;
 use sensor_driver::sink::Sink;
-
-fn ok<T, E: std::fmt::Display>(r: Result<T, E>) -> T {
-    match r {
-        Ok(v) => v,
-        Err(e) => panic!("{e}"),
-    }
-}
 
 fn light(device_seq: u32) -> LightSample {
     LightSample {
@@ -30,10 +22,10 @@ fn light(device_seq: u32) -> LightSample {
 
 #[test]
 fn samples_and_health_arrive_numbered_and_sends_allocate_at_most_what_iceoryx2_does() {
-    let names = ok(ServiceNames::unique("lightseek-test-sd-unit"));
-    let node = ok(create_node("sensor-driver-unit", SignalHandlingMode::Disabled));
-    let light_sub = ok(TopicSubscriber::<LightSample>::open(&node, names.light()));
-    let health_sub = ok(TopicSubscriber::<Health>::open(&node, names.health(ProcessKind::SensorDriver)));
+    let names = unique_names("lightseek-test-sd-unit");
+    let node = test_node("sensor-driver-unit");
+    let light_sub = subscriber(&node, names.light());
+    let health_sub = subscriber(&node, names.health(ProcessKind::SensorDriver));
     let mut ports = ok(BusPorts::open(&names));
 
     ok(ports.sample(light(0)));
@@ -44,7 +36,7 @@ fn samples_and_health_arrive_numbered_and_sends_allocate_at_most_what_iceoryx2_d
     }
     let n = lightseek_testkit::allocations_during(|| {
         for i in 1..=10 {
-            let _ = ports.sample(light(i));
+            ok(ports.sample(light(i)));
         }
     });
     while let Some(s) = ok(light_sub.receive()) {
@@ -62,7 +54,7 @@ fn samples_and_health_arrive_numbered_and_sends_allocate_at_most_what_iceoryx2_d
 
 #[test]
 fn a_second_driver_on_the_same_prefix_is_refused() {
-    let names = ok(ServiceNames::unique("lightseek-test-sd-unit"));
+    let names = unique_names("lightseek-test-sd-unit");
     let _first = ok(BusPorts::open(&names));
     let second = BusPorts::open(&names);
     let e = second.err().map(|e| e.to_string()).unwrap_or_default();
