@@ -1,11 +1,12 @@
-//! The `motor-bridge` binary: command line and config, then [`motor_bridge::bridge::run`].
+//! The `motor-bridge` binary: its command line and the runtime's process skeleton around
+//! [`motor_bridge::bridge::run`].
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::Parser;
-use lightseek_runtime::{Exit, Shutdown, load_config, logging};
-use motor_bridge::config::{Config, Mode, Overrides};
+use lightseek_runtime::{ConfigError, Process, Reported, Shutdown, Systemd};
+use motor_bridge::config::{Config, Mode, Overrides, Settings};
 
 /// Drives the TurtleBot3 wheels from `WheelCommand` (Dynamixel Protocol 2.0 on a serial
 /// port) and publishes `WheelState`. Zeroes the wheels when commands stop; zero and torque
@@ -34,36 +35,43 @@ struct Cli {
     log_level: Option<String>,
 }
 
-fn main() -> ExitCode {
-    let cli = Cli::parse();
-    let mut config: Config = match load_config(cli.config.as_deref()) {
-        Ok(c) => c,
-        Err(e) => return config_error(&e),
-    };
-    config.apply(Overrides {
-        port: cli.port,
-        mode: cli.mode,
-        prefix: cli.prefix,
-        cmd_timeout_ms: cli.cmd_timeout_ms,
-        log_level: cli.log_level,
-    });
-    let settings = match config.validate() {
-        Ok(s) => s,
-        Err(e) => return config_error(&e),
-    };
-    logging::init(&settings.log_level);
-    let shutdown = match Shutdown::install() {
-        Ok(s) => s,
-        Err(e) => {
-            tracing::error!("{e}");
-            return Exit::Fault.into();
-        }
-    };
-    motor_bridge::bridge::run(&settings, &shutdown).into()
+/// The bridge for the runtime's process skeleton.
+struct MotorBridge;
+
+impl Process for MotorBridge {
+    type Cli = Cli;
+    type Config = Config;
+    type Valid = Settings;
+    /// `bridge::run` logs its own failures and returns the exit code.
+    type Error = Reported;
+
+    fn config_path(cli: &Cli) -> Option<&Path> {
+        cli.config.as_deref()
+    }
+
+    fn apply_cli(config: &mut Config, cli: &Cli) {
+        config.apply(Overrides {
+            port: cli.port.clone(),
+            mode: cli.mode,
+            prefix: cli.prefix.clone(),
+            cmd_timeout_ms: cli.cmd_timeout_ms,
+            log_level: cli.log_level.clone(),
+        });
+    }
+
+    fn validate(config: Config, _cli: &Cli) -> Result<Settings, ConfigError> {
+        config.validate()
+    }
+
+    fn log_level(settings: &Settings) -> &str {
+        &settings.log_level
+    }
+
+    fn run(settings: Settings, shutdown: &Shutdown, _systemd: &mut Systemd) -> Result<(), Reported> {
+        motor_bridge::bridge::run(&settings, shutdown).into_result()
+    }
 }
 
-fn config_error(e: &dyn std::fmt::Display) -> ExitCode {
-    // Logging is not set up yet (its level is part of the config).
-    eprintln!("motor-bridge: {e}");
-    Exit::Config.into()
+fn main() -> ExitCode {
+    lightseek_runtime::main::<MotorBridge>()
 }
