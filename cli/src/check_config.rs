@@ -65,16 +65,19 @@ pub fn check(kind: Kind, origin: &str, text: &str) -> Result<String> {
             let s = cfg.validate()?;
             Ok(format!("motor-bridge config, {} mode on {}", s.mode.name(), s.port.display()))
         }
+        #[cfg(feature = "dev")]
         Kind::Preset => {
             let p = lightseek_sim::Preset::parse(origin, text)?;
             Ok(format!("preset `{}`", p.name))
         }
+        #[cfg(not(feature = "dev"))]
+        Kind::Preset => crate::check_controller::check(origin, text),
     }
 }
 
 pub fn run(args: &Args) -> Result<()> {
-    let text = std::fs::read_to_string(&args.file)
-        .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", args.file.display()))?;
+    let text =
+        std::fs::read_to_string(&args.file).map_err(|e| anyhow::anyhow!("cannot read {}: {e}", args.file.display()))?;
     let origin = args.file.display().to_string();
     let Some(kind) = args.kind.or_else(|| guess(&args.file, &text)) else {
         bail!("{origin}: cannot tell what this file configures; pass --kind daemon|sensor-driver|motor-bridge|preset");

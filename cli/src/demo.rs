@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
-use lightseek::stack::{MotorMode, Proc, Stack, StackConfig};
+use lightseek::stack::{Proc, Stack, StackConfig};
 use lightseek::truth::{self, TruthRow};
 use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
 use lightseek_bus::{EscTelemetry, Health, ProcessKind, ServiceNames, TopicSubscriber, create_node};
@@ -13,6 +13,7 @@ use lightseek_core::Design;
 use lightseek_runtime::Shutdown;
 use lightseek_sim::TraceRow;
 use lightseek_sim::plot::{self, Series};
+use lightseek_tb3::MotorKind;
 use serde::Serialize;
 
 #[derive(clap::Args)]
@@ -30,8 +31,8 @@ pub struct Args {
     #[arg(long)]
     design: Option<Design>,
     /// Motor device the simulated robot exposes.
-    #[arg(long, value_enum, default_value_t = MotorMode::Opencr)]
-    motor: MotorMode,
+    #[arg(long, default_value_t = MotorKind::Opencr)]
+    motor: MotorKind,
     /// Sensor noise seed.
     #[arg(long)]
     seed: Option<u64>,
@@ -94,7 +95,7 @@ pub fn run(args: &Args) -> Result<()> {
         prefix: names.prefix().to_owned(),
         motor: args.motor,
         preset: args.preset.clone(),
-        design: args.design.map(|d| d.to_string()),
+        design: args.design,
         seed: args.seed,
         start_heading_rad: args.heading,
         faults: None,
@@ -103,21 +104,17 @@ pub fn run(args: &Args) -> Result<()> {
     };
     let node = create_node("lightseek-demo", SignalHandlingMode::Disabled)?;
     let telemetry_sub = TopicSubscriber::open(&node, names.telemetry())?;
-    let health_subs: Vec<(ProcessKind, TopicSubscriber<Health>)> = [
-        ProcessKind::SensorDriver,
-        ProcessKind::Daemon,
-        ProcessKind::MotorBridge,
-        ProcessKind::Sim,
-    ]
-    .into_iter()
-    .map(|k| TopicSubscriber::open(&node, names.health(k)).map(|s| (k, s)))
-    .collect::<Result<_, _>>()?;
+    let health_subs: Vec<(ProcessKind, TopicSubscriber<Health>)> =
+        [ProcessKind::SensorDriver, ProcessKind::Daemon, ProcessKind::MotorBridge, ProcessKind::Sim]
+            .into_iter()
+            .map(|k| TopicSubscriber::open(&node, names.health(k)).map(|s| (k, s)))
+            .collect::<Result<_, _>>()?;
 
     println!(
         "lightseek demo: {} ({}), motor {}, {:.0} s; logs in {}",
         args.preset,
         args.design.map_or("preset design".to_owned(), |d| d.to_string()),
-        args.motor.as_str(),
+        args.motor.name(),
         args.duration,
         cfg.run_dir.display()
     );
@@ -143,7 +140,9 @@ pub fn run(args: &Args) -> Result<()> {
                 if h.fault != 0 && !r.faults_seen.contains(&h.fault) {
                     r.faults_seen.push(h.fault);
                 }
-                let names = lightseek_bus::payload::counters::names(ProcessKind::from_code(h.process).unwrap_or(ProcessKind::Sim));
+                let names = lightseek_bus::payload::counters::names(
+                    ProcessKind::from_code(h.process).unwrap_or(ProcessKind::Sim),
+                );
                 r.counters = names.iter().zip(h.counters).map(|(n, v)| ((*n).to_owned(), v)).collect();
             }
         }
@@ -186,12 +185,15 @@ pub fn run(args: &Args) -> Result<()> {
     let overruns = telemetry.last().map_or(0, |t| t.overruns);
     let trace = merge(&rows, &telemetry);
     write_trace(&args.out.join("trace.csv"), &rows, &trace)?;
-    let series = [Series { label: format!("{} (processes)", args.design.map_or("gekf".into(), |d| d.to_string())), trace: &lightseek_sim::Trace { rows: trace } }];
+    let series = [Series {
+        label: format!("{} (processes)", args.design.map_or("gekf".into(), |d| d.to_string())),
+        trace: &lightseek_sim::Trace { rows: trace },
+    }];
     plot::write_all(&args.out, &series, 1.1)?;
     let summary = DemoSummary {
         preset: args.preset.clone(),
         design: args.design.map_or("preset".into(), |d| d.to_string()),
-        motor: args.motor.as_str(),
+        motor: args.motor.name(),
         judgement,
         overruns,
         processes: health_subs.iter().map(|(k, _)| proc_name(*k)).zip(reports).collect(),
@@ -242,7 +244,7 @@ fn merge(rows: &[TruthRow], telemetry: &[EscTelemetry]) -> Vec<TraceRow> {
             while i + 1 < telemetry.len() && telemetry[i + 1].t_ns <= r.mono_ns {
                 i += 1;
             }
-            let mut row = r.to_trace_row();
+            let mut row = truth::to_trace_row(r);
             if let Some(t) = telemetry.get(i).filter(|t| t.t_ns <= r.mono_ns) {
                 row.a_x = t.a_x;
                 row.a_y = t.a_y;
@@ -258,14 +260,29 @@ fn merge(rows: &[TruthRow], telemetry: &[EscTelemetry]) -> Vec<TraceRow> {
 }
 
 fn write_trace(path: &Path, rows: &[TruthRow], trace: &[TraceRow]) -> Result<()> {
-    let mut w = std::io::BufWriter::new(std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?);
-    writeln!(w, "{},a_x,a_y,grad_x,grad_y,j_x,j_y", truth::REQUIRED.join(","))?;
+    let mut w =
+        std::io::BufWriter::new(std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?);
+    writeln!(w, "{},a_x,a_y,grad_x,grad_y,j_x,j_y", truth::COLUMNS[..10].join(","))?;
     for (r, t) in rows.iter().zip(trace) {
         writeln!(
             w,
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            r.t, r.mono_ns, r.x, r.y, r.theta, r.src_x, r.src_y, r.light, r.cmd_v, r.cmd_w, t.a_x, t.a_y, t.grad_x,
-            t.grad_y, t.j_x, t.j_y
+            r.t,
+            r.mono_ns,
+            r.x,
+            r.y,
+            r.theta,
+            r.src_x,
+            r.src_y,
+            r.light,
+            r.cmd_v,
+            r.cmd_w,
+            t.a_x,
+            t.a_y,
+            t.grad_x,
+            t.grad_y,
+            t.j_x,
+            t.j_y
         )?;
     }
     w.flush()?;

@@ -1,19 +1,33 @@
-//! `lightseek`: the user-facing command.
+//! `lightseek`: the user-facing command. The robot's build (`--no-default-features`) has the
+//! operations commands only; the laptop's (default feature `dev`) adds the developer tools.
 
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+#[cfg(feature = "dev")]
 mod bench;
 mod check_config;
+#[cfg(not(feature = "dev"))]
+mod check_controller;
+#[cfg(feature = "dev")]
 mod demo;
+mod dev_gate;
+#[cfg(feature = "dev")]
 mod simulate;
+#[cfg(feature = "dev")]
 mod soak;
 mod status;
+#[cfg(feature = "dev")]
 mod sweep;
 
 #[derive(Parser)]
 #[command(name = "lightseek", version, about = "Model-free light-source seeking for the TurtleBot3: ESC + GEKF")]
+#[cfg_attr(
+    not(feature = "dev"),
+    command(after_help = "This is the robot's build: simulate, sweep, demo, bench and soak are in the laptop's \
+                          (the default features).")
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -21,30 +35,45 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    #[cfg(feature = "dev")]
     Bench(Box<bench::Args>),
     /// Validate a config file (lightseekd, sensor-driver, motor-bridge or a preset) before anything moves.
     CheckConfig(check_config::Args),
     /// Run the whole process stack against the simulated TB3 (fake devices on ptys) and report.
+    #[cfg(feature = "dev")]
     Demo(Box<demo::Args>),
     /// Kill random processes of a loopback run N times (restarting them) and report stop latencies and leaks.
+    #[cfg(feature = "dev")]
     Soak(Box<soak::Args>),
     /// Show the live bus: each topic's rate and sample age, each process' health.
     Status(status::Args),
     /// Run one offline simulation of a preset (no processes, faster than real time).
+    #[cfg(feature = "dev")]
     Simulate(simulate::Args),
     /// Search controller parameters on the TB3 plant, ranked by the worst case.
+    #[cfg(feature = "dev")]
     Sweep(Box<sweep::Args>),
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let args: Vec<std::ffi::OsString> = std::env::args_os().collect();
+    if let Some(msg) = dev_gate::refused(&args, dev_gate::HAS_DEV) {
+        eprintln!("error: {msg}");
+        return ExitCode::from(2);
+    }
+    let cli = Cli::parse_from(args);
     let result = match cli.command {
+        #[cfg(feature = "dev")]
         Command::Bench(a) => bench::run(&a),
         Command::CheckConfig(a) => check_config::run(&a),
+        #[cfg(feature = "dev")]
         Command::Demo(a) => demo::run(&a),
+        #[cfg(feature = "dev")]
         Command::Simulate(a) => simulate::run(&a),
+        #[cfg(feature = "dev")]
         Command::Soak(a) => soak::run(&a),
         Command::Status(a) => status::run(&a),
+        #[cfg(feature = "dev")]
         Command::Sweep(a) => sweep::run(&a),
     };
     match result {

@@ -35,16 +35,14 @@ pub struct Args {
 
 pub fn run(args: &Args) -> Result<()> {
     let preset = Preset::load(&args.preset)?;
-    let designs: Vec<Option<Design>> = if args.compare {
-        vec![Some(Design::Classic), Some(Design::Gekf)]
-    } else {
-        vec![args.design]
-    };
+    let designs: Vec<Option<Design>> =
+        if args.compare { vec![Some(Design::Classic), Some(Design::Gekf)] } else { vec![args.design] };
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
     let mut results = Vec::new();
     for design in designs {
         let start = Instant::now();
-        let r = lightseek_sim::run(&preset, &RunOptions { design, duration_s: args.duration, ..RunOptions::default() })?;
+        let r =
+            lightseek_sim::run(&preset, &RunOptions { design, duration_s: args.duration, ..RunOptions::default() })?;
         let wall_s = start.elapsed().as_secs_f64();
         println!("{} (simulated {:.0} s in {:.3} s)", r.summary.human(), r.summary.duration_s, wall_s);
         results.push(r);
@@ -54,19 +52,16 @@ pub fn run(args: &Args) -> Result<()> {
         let suffix = if single { String::new() } else { format!("_{}", r.design) };
         let csv = args.out.join(format!("trace{suffix}.csv"));
         let file = std::fs::File::create(&csv).with_context(|| format!("creating {}", csv.display()))?;
-        r.trace
-            .write_csv(std::io::BufWriter::new(file))
-            .with_context(|| format!("writing {}", csv.display()))?;
+        r.trace.write_csv(std::io::BufWriter::new(file)).with_context(|| format!("writing {}", csv.display()))?;
     }
     let summaries: Vec<_> = results.iter().map(|r| &r.summary).collect();
-    let json = if single { serde_json::to_string_pretty(&summaries[0])? } else { serde_json::to_string_pretty(&summaries)? };
+    let json =
+        if single { serde_json::to_string_pretty(&summaries[0])? } else { serde_json::to_string_pretty(&summaries)? };
     let path = args.out.join("summary.json");
     std::fs::write(&path, json + "\n").with_context(|| format!("writing {}", path.display()))?;
     if !args.no_plots {
-        let series: Vec<Series<'_>> = results
-            .iter()
-            .map(|r| Series { label: r.design.to_string(), trace: &r.trace })
-            .collect();
+        let series: Vec<Series<'_>> =
+            results.iter().map(|r| Series { label: r.design.to_string(), trace: &r.trace }).collect();
         let files = plot::write_all(&args.out, &series, args.bound_p)?;
         println!("wrote {} figures, trace and summary.json to {}", files.len(), args.out.display());
     }

@@ -7,9 +7,10 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
-use lightseek::stack::{MotorMode, Proc, Stack, StackConfig};
+use lightseek::stack::{Proc, Stack, StackConfig};
 use lightseek::truth::{self, resume_latency_ms, stop_latency_ms};
 use lightseek_bus::{ServiceNames, monotonic_ns};
+use lightseek_tb3::MotorKind;
 use rand::Rng;
 use rand::SeedableRng;
 use serde::Serialize;
@@ -25,8 +26,8 @@ pub struct Args {
     /// Seconds a killed process stays down before its restart (systemd's RestartSec=).
     #[arg(long, default_value_t = 1.0)]
     restart_delay: f64,
-    #[arg(long, value_enum, default_value_t = MotorMode::Opencr)]
-    motor: MotorMode,
+    #[arg(long, default_value_t = MotorKind::Opencr)]
+    motor: MotorKind,
     /// Seed of the choice of victims.
     #[arg(long, default_value_t = 1)]
     seed: u64,

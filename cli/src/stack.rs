@@ -7,23 +7,11 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
+use lightseek_core::Design;
+/// The motor device kind [`StackConfig`] takes (lightseek-tb3's one enum), re-exported so the
+/// loopback tests need no extra dependency.
+pub use lightseek_tb3::MotorKind;
 use thiserror::Error;
-
-/// The motor device the simulated robot exposes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum MotorMode {
-    Opencr,
-    Xl430,
-}
-
-impl MotorMode {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            MotorMode::Opencr => "opencr",
-            MotorMode::Xl430 => "xl430",
-        }
-    }
-}
 
 /// The processes of the stack, in start order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -56,9 +44,11 @@ pub struct StackConfig {
     pub run_dir: PathBuf,
     /// Bus prefix; unique per run so runs can share a machine.
     pub prefix: String,
-    pub motor: MotorMode,
+    /// The motor device the simulated robot exposes (and the bridge drives).
+    pub motor: MotorKind,
     pub preset: String,
-    pub design: Option<String>,
+    /// The controller design lightseekd runs; `None`: the preset's.
+    pub design: Option<Design>,
     pub seed: Option<u64>,
     pub start_heading_rad: Option<f64>,
     /// tb3-sim fault schedule, `T:kind:DUR,...`.
@@ -97,7 +87,7 @@ impl StackConfig {
             Proc::Sim => {
                 c.arg("--light-port").arg(self.light_port());
                 c.arg("--motor-port").arg(self.motor_port());
-                c.arg("--motor").arg(self.motor.as_str());
+                c.arg("--motor").arg(self.motor.name());
                 c.arg("--preset").arg(&self.preset);
                 c.arg("--truth-csv").arg(self.truth_csv());
                 if let Some(s) = self.seed {
@@ -114,15 +104,15 @@ impl StackConfig {
                 }
             }
             Proc::MotorBridge => {
-                c.arg("--port").arg(self.motor_port()).arg("--mode").arg(self.motor.as_str());
+                c.arg("--port").arg(self.motor_port()).arg("--mode").arg(self.motor.name());
             }
             Proc::SensorDriver => {
                 c.arg("--port").arg(self.light_port());
             }
             Proc::Daemon => {
                 c.arg("--preset").arg(&self.preset);
-                if let Some(d) = &self.design {
-                    c.arg("--design").arg(d);
+                if let Some(d) = self.design {
+                    c.arg("--design").arg(d.to_string());
                 }
             }
         }

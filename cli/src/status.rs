@@ -100,9 +100,8 @@ pub fn run(args: &Args) -> Result<()> {
             format!("v {:+.3} m/s, w {:+.3} rad/s, {:?}", c.linear_mps, c.angular_radps, c.flags)
         });
         writeln!(out, "{}", s[1].line("wheel_cmd", args.window, now, &cmd_extra))?;
-        let state_extra = last_state.map_or(String::new(), |w| {
-            format!("ticks {}/{}, {:?}", w.left_ticks, w.right_ticks, w.flags)
-        });
+        let state_extra =
+            last_state.map_or(String::new(), |w| format!("ticks {}/{}, {:?}", w.left_ticks, w.right_ticks, w.flags));
         writeln!(out, "{}", s[2].line("wheel_state", args.window, now, &state_extra))?;
         let tel_extra = last_tel.map_or(String::new(), |t| {
             format!("a ({:.3}, {:.3}), overruns {}, tick {} ns", t.a_x, t.a_y, t.overruns, t.tick_cost_ns)
@@ -115,8 +114,12 @@ pub fn run(args: &Args) -> Result<()> {
                 Some(h) => {
                     let state = HealthState::from_code(h.state).map_or("?".to_owned(), |s| format!("{s:?}"));
                     let names = counters::names(*kind);
-                    let cs: Vec<String> =
-                        names.iter().zip(h.counters).filter(|(_, v)| *v != 0).map(|(n, v)| format!("{n}={v}")).collect();
+                    let cs: Vec<String> = names
+                        .iter()
+                        .zip(h.counters)
+                        .filter(|(_, v)| *v != 0)
+                        .map(|(n, v)| format!("{n}={v}"))
+                        .collect();
                     writeln!(
                         out,
                         "    {:<14} {state:<9} fault {:<20} age {:>6.0} ms  {}",

@@ -64,20 +64,33 @@ fn fmt_opt(v: Option<f64>) -> String {
 }
 
 fn write_csv(path: &PathBuf, outcomes: &[Outcome]) -> Result<()> {
-    let mut f = std::io::BufWriter::new(
-        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?,
-    );
-    writeln!(f, "omega_radps,c,a0,lambda_per_s,alpha,hpf_h_radps,sensor_offset_m,runs,converged,worst_converge_s,median_converge_s,worst_residual_ptp_m,median_residual_ptp_m,worst_final_distance_m,peak_demand_ratio,exceeds_limits")?;
+    let mut f =
+        std::io::BufWriter::new(std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?);
+    writeln!(
+        f,
+        "omega_radps,c,a0,lambda_per_s,alpha,hpf_h_radps,sensor_offset_m,runs,converged,worst_converge_s,median_converge_s,worst_residual_ptp_m,median_residual_ptp_m,worst_final_distance_m,peak_demand_ratio,exceeds_limits"
+    )?;
     for o in outcomes {
         let c = &o.candidate;
         writeln!(
             f,
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            c.omega_radps, c.c, c.a0, c.lambda_per_s, c.alpha, c.hpf_h_radps, c.sensor_offset_m, o.runs, o.converged,
+            c.omega_radps,
+            c.c,
+            c.a0,
+            c.lambda_per_s,
+            c.alpha,
+            c.hpf_h_radps,
+            c.sensor_offset_m,
+            o.runs,
+            o.converged,
             o.worst_converge_s.map_or(String::new(), |t| t.to_string()),
             o.median_converge_s.map_or(String::new(), |t| t.to_string()),
-            o.worst_residual_ptp_m, o.median_residual_ptp_m, o.worst_final_distance_m,
-            o.peak_demand_ratio, o.exceeds_limits
+            o.worst_residual_ptp_m,
+            o.median_residual_ptp_m,
+            o.worst_final_distance_m,
+            o.peak_demand_ratio,
+            o.exceeds_limits
         )?;
     }
     f.flush()?;
@@ -113,9 +126,21 @@ pub fn run(args: &Args) -> Result<()> {
             let c = &o.candidate;
             println!(
                 "  w={:<5} c={:<5} a0={:<6} lam={:<6} alpha={:<6} h={:<5} d={:<5} | {}/{} settled, worst {} s, median {} s | p-p {:.3}/{:.3} m | final <= {:.3} m | demand {:.0} %{}",
-                c.omega_radps, c.c, c.a0, c.lambda_per_s, c.alpha, c.hpf_h_radps, c.sensor_offset_m, o.converged, o.runs,
-                fmt_opt(o.worst_converge_s), fmt_opt(o.median_converge_s), o.worst_residual_ptp_m,
-                o.median_residual_ptp_m, o.worst_final_distance_m, 100.0 * o.peak_demand_ratio,
+                c.omega_radps,
+                c.c,
+                c.a0,
+                c.lambda_per_s,
+                c.alpha,
+                c.hpf_h_radps,
+                c.sensor_offset_m,
+                o.converged,
+                o.runs,
+                fmt_opt(o.worst_converge_s),
+                fmt_opt(o.median_converge_s),
+                o.worst_residual_ptp_m,
+                o.median_residual_ptp_m,
+                o.worst_final_distance_m,
+                100.0 * o.peak_demand_ratio,
                 if o.exceeds_limits { " REJECTED (exceeds limits)" } else { "" }
             );
         }

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use lightseek::stack::{MotorMode, StackConfig};
+use lightseek::stack::{MotorKind, StackConfig};
 use lightseek_bus::ServiceNames;
 
 /// `target/<profile>`, where cargo put the workspace's binaries next to the test's `deps/`.
@@ -13,7 +13,7 @@ pub fn bin_dir() -> PathBuf {
 }
 
 /// A stack configuration with its own bus prefix and run directory.
-pub fn stack_config(name: &str, preset: &str, motor: MotorMode) -> StackConfig {
+pub fn stack_config(name: &str, preset: &str, motor: MotorKind) -> StackConfig {
     let names = ServiceNames::unique(&format!("ls-e2e-{name}")).unwrap_or_else(|e| panic!("prefix: {e}"));
     let run_dir = std::env::temp_dir().join(names.prefix());
     StackConfig {

@@ -3,7 +3,7 @@
 
 use std::time::{Duration, Instant};
 
-use lightseek::stack::{MotorMode, Proc, Stack};
+use lightseek::stack::{MotorKind, Proc, Stack};
 use lightseek::truth::{self, TruthRow, is_stopped, resume_latency_ms, stop_latency_ms};
 use lightseek_bus::monotonic_ns;
 use lightseek_tests::{logs, stack_config};
@@ -26,7 +26,7 @@ fn finish(mut stack: Stack, cfg: &lightseek::stack::StackConfig) -> Vec<TruthRow
 
 #[test]
 fn every_link_of_the_safety_chain_stops_the_wheels_when_its_upstream_process_dies() {
-    let cfg = stack_config("kill", "tb3", MotorMode::Opencr);
+    let cfg = stack_config("kill", "tb3", MotorKind::Opencr);
     let mut stack = Stack::start(cfg.clone()).unwrap_or_else(|e| panic!("{e}\n{}", logs(&cfg)));
     wait(&mut stack, Duration::from_secs(8), &cfg);
     let mut events = Vec::new();
@@ -62,7 +62,7 @@ fn every_link_of_the_safety_chain_stops_the_wheels_when_its_upstream_process_die
 
 #[test]
 fn a_bad_sensor_stops_the_robot_and_good_input_brings_it_back() {
-    let mut cfg = stack_config("sensor-faults", "tb3", MotorMode::Opencr);
+    let mut cfg = stack_config("sensor-faults", "tb3", MotorKind::Opencr);
     // (start s, kind, duration s): each window the robot must stop, and resume after.
     let faults = [(8.0, "garbage", 2.0), (14.0, "nan", 2.0), (20.0, "freeze", 3.0), (27.0, "disconnect", 2.0)];
     cfg.faults = Some(faults.iter().map(|(t, k, d)| format!("{t}:{k}:{d}")).collect::<Vec<_>>().join(","));
@@ -89,7 +89,7 @@ fn a_bad_sensor_stops_the_robot_and_good_input_brings_it_back() {
 
 #[test]
 fn a_bad_motor_link_is_survived_and_never_gets_a_wrong_value() {
-    let mut cfg = stack_config("motor-faults", "tb3", MotorMode::Opencr);
+    let mut cfg = stack_config("motor-faults", "tb3", MotorKind::Opencr);
     cfg.faults = Some("6:motor-crc:2,11:motor-silent:2,16:motor-wrong-id:2".to_owned());
     let mut stack = Stack::start(cfg.clone()).unwrap_or_else(|e| panic!("{e}\n{}", logs(&cfg)));
     wait(&mut stack, Duration::from_secs(24), &cfg);

@@ -3,14 +3,14 @@
 
 use std::time::{Duration, Instant};
 
-use lightseek::stack::{MotorMode, Stack};
+use lightseek::stack::{MotorKind, Stack};
 use lightseek::truth;
 use lightseek_tests::{logs, stack_config};
 
 const RADIUS_M: f64 = 0.15;
 
 /// Runs the stack for `secs` and returns the ground truth.
-fn mission(name: &str, preset: &str, motor: MotorMode, secs: u64) -> (Vec<truth::TruthRow>, String) {
+fn mission(name: &str, preset: &str, motor: MotorKind, secs: u64) -> (Vec<truth::TruthRow>, String) {
     let cfg = stack_config(name, preset, motor);
     let mut stack = Stack::start(cfg.clone()).unwrap_or_else(|e| panic!("{e}\n{}", logs(&cfg)));
     let end = Instant::now() + Duration::from_secs(secs);
@@ -42,19 +42,19 @@ fn assert_found(rows: &[truth::TruthRow], logs: &str, what: &str) {
 
 #[test]
 fn finds_the_lamp_through_the_opencr() {
-    let (rows, logs) = mission("opencr", "tb3", MotorMode::Opencr, 75);
+    let (rows, logs) = mission("opencr", "tb3", MotorKind::Opencr, 75);
     assert_found(&rows, &logs, "opencr");
 }
 
 #[test]
 fn finds_the_lamp_driving_the_xl430s_directly() {
-    let (rows, logs) = mission("xl430", "tb3", MotorMode::Xl430, 75);
+    let (rows, logs) = mission("xl430", "tb3", MotorKind::Xl430, 75);
     assert_found(&rows, &logs, "xl430");
 }
 
 #[test]
 fn follows_a_lamp_that_moves() {
-    let (rows, logs) = mission("moving", "tb3-moving", MotorMode::Opencr, 88);
+    let (rows, logs) = mission("moving", "tb3-moving", MotorKind::Opencr, 88);
     let before: Vec<_> = rows.iter().copied().filter(|r| r.t < 44.0).collect();
     let after: Vec<_> = rows.iter().copied().filter(|r| r.t >= 46.0).collect();
     assert!(before.last().is_some_and(|r| r.distance() < 0.3), "not near the first position before the jump\n{logs}");

@@ -6,7 +6,7 @@ use std::os::unix::fs::PermissionsExt;
 use std::path::Path;
 use std::time::Duration;
 
-use lightseek::stack::{MotorMode, Stack};
+use lightseek::stack::{MotorKind, Stack};
 use lightseek_tests::{logs, stack_config};
 
 fn world_writable(dir: &Path, out: &mut BTreeSet<String>) {
@@ -28,7 +28,7 @@ fn world_writable(dir: &Path, out: &mut BTreeSet<String>) {
 
 #[test]
 fn a_run_creates_nothing_world_writable() {
-    let cfg = stack_config("perm", "tb3", MotorMode::Opencr);
+    let cfg = stack_config("perm", "tb3", MotorKind::Opencr);
     let mut stack = Stack::start(cfg.clone()).unwrap_or_else(|e| panic!("{e}\n{}", logs(&cfg)));
     std::thread::sleep(Duration::from_secs(3));
     let mut found = BTreeSet::new();

@@ -6,10 +6,11 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::{Result, anyhow};
-use lightseek::stack::{MotorMode, Proc, Stack, StackConfig};
+use lightseek::stack::{Proc, Stack, StackConfig};
 use lightseek_bus::ServiceNames;
 use lightseek_core::{ControllerParams, Esc, Measurement};
 use lightseek_runtime::Shutdown;
+use lightseek_tb3::MotorKind;
 use serde_json::{Value, json};
 
 use super::e2e::{self, Probe};
@@ -114,7 +115,7 @@ pub fn stack_run(
         bin_dir: bin_dir.to_path_buf(),
         run_dir,
         prefix: names.prefix().to_owned(),
-        motor: MotorMode::Opencr,
+        motor: MotorKind::Opencr,
         preset: "tb3".to_owned(),
         design: None,
         seed: Some(1),
