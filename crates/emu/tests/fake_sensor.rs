@@ -1,11 +1,12 @@
 //! The fake sensor's lines: banner, samples, and each light fault's effect on the stream.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a panic is the failure report
 
+use lightseek_emu::sensor::{Emitted, FakeSensor, GARBAGE_LEN, LightFaults, MAX_OUTPUT_LEN};
 use lightseek_lux::{ParserConfig, Record, parse_line};
-use tb3_sim::fake_sensor::{Emitted, FakeSensor, GARBAGE_LEN, LightFaults, MAX_OUTPUT_LEN};
 
 fn emit(s: &mut FakeSensor, t: f64, v: f64, f: LightFaults) -> Option<Vec<u8>> {
     let mut out = [0u8; MAX_OUTPUT_LEN];
-    match s.emit(t, v, f, &mut out) {
+    match s.emit(t, v, f, &mut out).expect("formats") {
         Emitted::Nothing => None,
         Emitted::Bytes(n) => Some(out[..n].to_vec()),
     }
@@ -22,8 +23,10 @@ fn sample(line: &[u8]) -> (u32, u32, f64) {
 fn banner_then_numbered_samples_on_the_device_clock() {
     let mut s = FakeSensor::new(50.0, 0.0, 1);
     let mut out = [0u8; MAX_OUTPUT_LEN];
-    let n = s.banner(&mut out);
-    assert!(matches!(parse_line(&out[..n], &ParserConfig::default()), Ok(Record::Boot { rate_hz, .. }) if rate_hz == 50.0));
+    let n = s.banner(&mut out).expect("banner");
+    assert!(
+        matches!(parse_line(&out[..n], &ParserConfig::default()), Ok(Record::Boot { rate_hz, .. }) if rate_hz == 50.0)
+    );
     let a = emit(&mut s, 0.0, 105.5, LightFaults::default()).expect("line");
     let b = emit(&mut s, 0.02, 106.25, LightFaults::default()).expect("line");
     assert!(a.starts_with(b"$LUX,0,0,105.50*") && a.ends_with(b"\r\n"), "{:?}", String::from_utf8_lossy(&a));
@@ -59,4 +62,13 @@ fn reboot_restarts_seq_and_clock() {
     s.reboot(3.0);
     assert_eq!(s.next_seq(), 0);
     assert_eq!(sample(&emit(&mut s, 3.5, 1.0, LightFaults::default()).expect("line")), (0, 500, 1.0));
+}
+
+#[test]
+fn a_non_finite_reading_is_an_error_not_a_line() {
+    let mut s = FakeSensor::new(50.0, 0.0, 1);
+    let mut out = [0u8; MAX_OUTPUT_LEN];
+    assert!(s.emit(0.0, f64::NAN, LightFaults::default(), &mut out).is_err());
+    assert_eq!(s.next_seq(), 1, "its sequence number is used up");
+    assert!(FakeSensor::new(f64::INFINITY, 0.0, 1).banner(&mut out).is_err());
 }

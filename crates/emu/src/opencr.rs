@@ -1,0 +1,204 @@
+//! The fake OpenCR board (TurtleBot3 firmware): Dynamixel id 200 answering Ping, Read and
+//! Write on its control table, turning the twist command into wheel speeds like the firmware
+//! ([`crate::firmware`]), and zeroing the command when the heartbeat byte stops changing for
+//! 500 ms.
+
+use lightseek_dxl::device::{ControlTable, Device, TableError, WrittenRange};
+use lightseek_dxl::instruction::PingReply;
+use lightseek_dxl::table::{Item, opencr};
+use lightseek_dxl::{DeviceError, Handled, Instruction, InstructionPacket, handle};
+use lightseek_tb3::{MotorKind, Twist, WheelSpeeds};
+
+use crate::device::{MotorDevice, MotorTruth, PresentWheels};
+use crate::error::EmuError;
+use crate::firmware;
+
+/// Firmware version the board reports at address 6.
+pub const FIRMWARE_VERSION: u8 = 5;
+/// Heartbeat stall after which the firmware zeroes the command.
+pub const HEARTBEAT_TIMEOUT_NS: u64 = 500_000_000;
+
+/// The board's control table.
+pub type OpencrTable = ControlTable<{ opencr::TABLE_LEN }>;
+
+fn table_error(item: &Item) -> impl FnOnce(TableError) -> EmuError {
+    let item = item.name;
+    move |source| EmuError::Table { device: "OpenCR", item, source }
+}
+
+/// The board.
+#[derive(Debug, Clone)]
+pub struct FakeOpencr {
+    table: OpencrTable,
+    boot_ns: u64,
+    now_ns: u64,
+    last_heartbeat: u8,
+    last_heartbeat_change_ns: u64,
+    /// The firmware starts "not connected" (heartbeat never seen) and zeroes while so.
+    connected: bool,
+    /// The command in force (already clamped); zero while not connected.
+    goal: Twist,
+    heartbeat_timeouts: u64,
+}
+
+impl FakeOpencr {
+    /// A board that booted at `now_ns`, torque on, battery full.
+    ///
+    /// # Errors
+    /// [`EmuError::Table`] if the control-table layout cannot hold the boot values.
+    pub fn new(now_ns: u64) -> Result<Self, EmuError> {
+        let mut table = OpencrTable::from_items(opencr::ITEMS).map_err(table_error(&opencr::MODEL_NUMBER))?;
+        let u8_items = [
+            (opencr::FIRMWARE_VERSION, FIRMWARE_VERSION),
+            (opencr::ID_ITEM, opencr::ID),
+            (opencr::BAUD_RATE, 3),
+            // The firmware enables the wheels' torque at boot.
+            (opencr::MOTOR_TORQUE_ENABLE, 1),
+        ];
+        for (item, value) in u8_items {
+            table.set_u8(item.address, value).map_err(table_error(&item))?;
+        }
+        let u32_items = [(opencr::BATTERY_VOLTAGE, 1200), (opencr::BATTERY_PERCENTAGE, 10_000)];
+        for (item, value) in u32_items {
+            table.set_u32(item.address, value).map_err(table_error(&item))?;
+        }
+        table.set_u16(opencr::MODEL_NUMBER.address, opencr::MODEL).map_err(table_error(&opencr::MODEL_NUMBER))?;
+        Ok(Self {
+            table,
+            boot_ns: now_ns,
+            now_ns,
+            last_heartbeat: 0,
+            last_heartbeat_change_ns: now_ns,
+            connected: false,
+            goal: Twist::ZERO,
+            heartbeat_timeouts: 0,
+        })
+    }
+
+    /// The control table.
+    pub fn table(&self) -> &OpencrTable {
+        &self.table
+    }
+
+    /// The device's own view of its table (access rights ignored): for a test that presets
+    /// an item the bus cannot write, such as a wrong model number.
+    pub fn table_mut(&mut self) -> &mut OpencrTable {
+        &mut self.table
+    }
+
+    /// Times the heartbeat watchdog zeroed the command.
+    pub fn heartbeat_timeouts(&self) -> u64 {
+        self.heartbeat_timeouts
+    }
+
+    fn torque_on(&self) -> bool {
+        self.table.get_u8(opencr::MOTOR_TORQUE_ENABLE.address).is_some_and(|t| t != 0)
+    }
+
+    fn zeroed(&self) -> bool {
+        !self.connected || !self.torque_on()
+    }
+
+    fn after_write(&mut self, address: u16, len: usize) {
+        if opencr::HEARTBEAT.overlaps(address, len) {
+            let beat = self.table.get_u8(opencr::HEARTBEAT.address).unwrap_or(0);
+            if beat != self.last_heartbeat {
+                self.last_heartbeat = beat;
+                self.last_heartbeat_change_ns = self.now_ns;
+                self.connected = true;
+            }
+        }
+        let command = opencr::CMD_VELOCITY_LINEAR_X.overlaps(address, len)
+            || opencr::CMD_VELOCITY_ANGULAR_Z.overlaps(address, len);
+        if command && self.connected {
+            let linear = self.table.get_i32(opencr::CMD_VELOCITY_LINEAR_X.address).unwrap_or(0);
+            let angular = self.table.get_i32(opencr::CMD_VELOCITY_ANGULAR_Z.address).unwrap_or(0);
+            self.goal = firmware::commanded_twist(linear, angular);
+        }
+    }
+}
+
+impl Device for FakeOpencr {
+    fn id(&self) -> u8 {
+        opencr::ID
+    }
+
+    fn ping_reply(&self) -> PingReply {
+        PingReply {
+            model_number: self.table.get_u16(opencr::MODEL_NUMBER.address).unwrap_or(0),
+            firmware_version: FIRMWARE_VERSION,
+        }
+    }
+
+    fn read(&mut self, address: u16, out: &mut [u8]) -> Result<(), DeviceError> {
+        self.table.bus_read(address, out)
+    }
+
+    fn write(&mut self, address: u16, data: &[u8]) -> Result<(), DeviceError> {
+        self.table.bus_write(address, data)?;
+        self.after_write(address, data.len());
+        Ok(())
+    }
+
+    fn supports(&self, instruction: Instruction) -> bool {
+        matches!(instruction, Instruction::PING | Instruction::READ | Instruction::WRITE)
+    }
+}
+
+impl MotorDevice for FakeOpencr {
+    fn kind(&self) -> MotorKind {
+        MotorKind::Opencr
+    }
+
+    fn handle(&mut self, packet: &InstructionPacket<'_>, now_ns: u64, out: &mut [u8]) -> Result<Handled, EmuError> {
+        // The watchdog first, so a heartbeat arriving late does not revive a timed-out command.
+        MotorDevice::tick(self, now_ns)?;
+        Ok(handle(packet, core::slice::from_mut(self), out)?)
+    }
+
+    fn tick(&mut self, now_ns: u64) -> Result<(), EmuError> {
+        self.now_ns = now_ns;
+        if self.connected && now_ns.saturating_sub(self.last_heartbeat_change_ns) >= HEARTBEAT_TIMEOUT_NS {
+            self.connected = false;
+            self.goal = Twist::ZERO;
+            self.heartbeat_timeouts += 1;
+        }
+        // The firmware's millis() is a wrapping u32.
+        let millis = (now_ns.saturating_sub(self.boot_ns) / 1_000_000) as u32;
+        self.table.set_u32(opencr::MILLIS.address, millis).map_err(table_error(&opencr::MILLIS))
+    }
+
+    fn wheel_command(&self) -> WheelSpeeds {
+        if self.zeroed() {
+            return WheelSpeeds::default();
+        }
+        let (left, right) = firmware::wheel_goal_raw(self.goal);
+        firmware::raw_to_wheels(left, right)
+    }
+
+    fn truth(&self) -> MotorTruth {
+        let zeroed = self.zeroed();
+        MotorTruth { command: if zeroed { Twist::ZERO } else { self.goal }, zeroed }
+    }
+
+    fn update_present(&mut self, present: PresentWheels) -> Result<(), EmuError> {
+        let items = [
+            (opencr::PRESENT_VELOCITY_LEFT, present.left_velocity_raw),
+            (opencr::PRESENT_VELOCITY_RIGHT, present.right_velocity_raw),
+            (opencr::PRESENT_POSITION_LEFT, present.left_ticks),
+            (opencr::PRESENT_POSITION_RIGHT, present.right_ticks),
+        ];
+        for (item, value) in items {
+            self.table.set_i32(item.address, value).map_err(table_error(&item))?;
+        }
+        Ok(())
+    }
+
+    fn is_command(&self, range: WrittenRange) -> bool {
+        opencr::CMD_VELOCITY_LINEAR_X.overlaps(range.address, usize::from(range.len))
+    }
+
+    fn watchdog_events(&self) -> u64 {
+        self.heartbeat_timeouts
+    }
+}
