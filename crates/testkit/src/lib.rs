@@ -8,6 +8,7 @@
 //! - [`wait`]: [`wait_until`] a condition holds, naming it when it does not;
 //! - [`or_panic`]: [`ok`] and [`OrPanic`], unwrapping with the error's message;
 //! - [`lock`]: a cross-process lock for tests that must not overlap;
+//! - [`temp`]: [`temp_dir`], a named temp dir removed on drop;
 //! - [`alloc_count`]: a counting allocator, to assert "no allocation per tick".
 
 pub mod alloc_count;
@@ -17,8 +18,10 @@ pub mod lock;
 pub mod or_panic;
 pub mod process;
 pub mod pty;
+pub mod temp;
 pub mod wait;
 
 pub use alloc_count::{CountingAlloc, allocations_during};
 pub use or_panic::{OrPanic, ok};
+pub use temp::temp_dir;
 pub use wait::{Deadline, POLL, try_wait_until, wait_until};
