@@ -1,35 +1,29 @@
 //! The real lightseekd process on the bus: commands while samples flow, zero with a stale flag
 //! when they stop, resume when they return, a stop command on SIGTERM, and exit codes.
 
-use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
-use lightseek_bus::{
-    CommandFlags, LightSample, ServiceNames, TopicPublisher, TopicSubscriber, WheelCommand, create_node, monotonic_ns,
-};
+use lightseek_bus::{CommandFlags, LightSample, TopicPublisher, TopicSubscriber, WheelCommand, monotonic_ns};
+use lightseek_testkit::bus::{SubscriberExt, TestBus};
+use lightseek_testkit::process::{Finished, Output, Spawn, TestProcess};
+use lightseek_testkit::{ok, temp_dir};
 
-fn spawn(prefix: &str) -> Child {
-    Command::new(env!("CARGO_BIN_EXE_lightseekd"))
+fn spawn(prefix: &str) -> TestProcess {
+    Spawn::bin("lightseekd")
         .args(["--prefix", prefix, "--rate-hz", "100", "--log-level", "warn"])
-        .stdout(Stdio::null())
+        .stdout(Output::Null)
+        .stderr(Output::Inherit)
         .spawn()
-        .unwrap()
 }
 
-fn terminate(child: &mut Child) -> Option<i32> {
-    // SAFETY: plain kill(2) on our own child's pid.
-    unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
-    let deadline = Instant::now() + Duration::from_secs(5);
-    while Instant::now() < deadline {
-        if let Some(status) = child.try_wait().unwrap() {
-            return status.code();
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    let _ = child.kill();
-    let _ = child.wait();
-    None
+/// SIGTERM, and the exit code within 5 s (`None`: it had to be killed).
+fn terminate(child: &mut TestProcess) -> Option<i32> {
+    child.stop(Duration::from_secs(5)).and_then(|s| s.code())
+}
+
+/// `lightseekd` with `args`, run to its exit.
+fn run<S: AsRef<std::ffi::OsStr>>(args: impl IntoIterator<Item = S>) -> Finished {
+    Spawn::bin("lightseekd").args(args).run(Duration::from_secs(30))
 }
 
 /// Publishes samples every 20 ms for `dur` and collects the commands seen meanwhile.
@@ -50,11 +44,9 @@ fn feed(
             let mut s = LightSample::zeroed();
             s.t_read_ns = monotonic_ns();
             s.value = 100.0 + 30.0 * (*t * 0.9).sin();
-            light.send(s).unwrap();
+            ok(light.send(s));
         }
-        while let Some(c) = cmds.receive().unwrap() {
-            out.push((Instant::now(), c));
-        }
+        out.extend(cmds.drain().into_iter().map(|c| (Instant::now(), c)));
         std::thread::sleep(Duration::from_millis(2));
     }
     out
@@ -62,11 +54,10 @@ fn feed(
 
 #[test]
 fn commands_stop_when_light_stops_and_resume_when_it_returns() {
-    let names = ServiceNames::unique("ls-daemon-test").unwrap();
-    let node = create_node("daemon-test", SignalHandlingMode::Disabled).unwrap();
-    let light = TopicPublisher::open(&node, names.light()).unwrap();
-    let cmds = TopicSubscriber::open(&node, names.wheel_cmd()).unwrap();
-    let mut child = spawn(names.prefix());
+    let bus = TestBus::new("ls-daemon-test");
+    let light = bus.publish(bus.names().light());
+    let cmds = bus.subscribe(bus.names().wheel_cmd());
+    let mut child = spawn(bus.prefix());
     let mut t = 0.0;
 
     // Wait for the daemon's first command (it is stale until samples arrive).
@@ -102,25 +93,24 @@ fn commands_stop_when_light_stops_and_resume_when_it_returns() {
     assert!(resumed.iter().any(|(_, c)| !c.is_zero_speed()), "did not resume");
 
     assert_eq!(terminate(&mut child), Some(0));
-    let last = std::iter::from_fn(|| cmds.receive().unwrap()).last().expect("a final command");
+    let last = cmds.drain().into_iter().last().expect("a final command");
     assert!(last.is_zero_speed() && last.flags.contains(CommandFlags::STOPPED), "{last:?}");
 }
 
 #[test]
 fn bad_configuration_exits_2_naming_the_problem() {
-    let dir = std::env::temp_dir().join(format!("lightseekd-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let cfg = dir.join("bad.toml");
-    for (text, needle) in [("rate_hz = 5000.0\n", "rate_hz"), ("rate_hzz = 100.0\n", "rate_hzz"), ("preset = \"seed-sim\"\n", "TB3")] {
+    let dir = temp_dir("lightseekd-test");
+    let cfg = dir.path().join("bad.toml");
+    for (text, needle) in
+        [("rate_hz = 5000.0\n", "rate_hz"), ("rate_hzz = 100.0\n", "rate_hzz"), ("preset = \"seed-sim\"\n", "TB3")]
+    {
         std::fs::write(&cfg, text).unwrap();
-        let out = Command::new(env!("CARGO_BIN_EXE_lightseekd")).arg("--config").arg(&cfg).output().unwrap();
-        assert_eq!(out.status.code(), Some(2), "{text}");
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert!(err.contains(needle), "{text}: {err}");
+        let out = run([std::ffi::OsStr::new("--config"), cfg.as_os_str()]);
+        assert_eq!(out.code(), Some(2), "{text}");
+        assert!(out.stderr.contains(needle), "{text}: {}", out.stderr);
     }
-    let out = Command::new(env!("CARGO_BIN_EXE_lightseekd")).args(["--preset", "nope"]).output().unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    let out = Command::new(env!("CARGO_BIN_EXE_lightseekd")).arg("--help").output().unwrap();
-    assert!(out.status.success() && String::from_utf8_lossy(&out.stdout).contains("--rate-hz"));
-    let _ = std::fs::remove_dir_all(&dir);
+    let out = run(["--preset", "nope"]);
+    assert_eq!(out.code(), Some(2));
+    let out = run(["--help"]);
+    assert!(out.status.success() && out.stdout.contains("--rate-hz"));
 }
