@@ -50,10 +50,8 @@ pub fn check(kind: Kind, origin: &str, text: &str) -> Result<String> {
     match kind {
         Kind::Daemon => {
             let cfg: lightseekd::config::DaemonConfig = parse_config(origin, text)?;
-            cfg.validate()?;
-            let now = lightseek_bus::monotonic_ns();
-            lightseekd::run::control_setup(&cfg, now).map_err(|e| anyhow::anyhow!("{origin}: {e}"))?;
-            Ok(format!("lightseekd config, preset `{}` at {} Hz", cfg.preset, cfg.rate_hz))
+            let valid = cfg.validate().map_err(|e| anyhow::anyhow!("{origin}: {e}"))?;
+            Ok(format!("lightseekd config, {} at {} Hz", valid.source(), valid.rate_hz()))
         }
         Kind::SensorDriver => {
             let cfg: sensor_driver::config::FileConfig = parse_config(origin, text)?;

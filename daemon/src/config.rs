@@ -1,34 +1,55 @@
-//! lightseekd's configuration: TOML file, then command-line overrides, then validation.
+//! lightseekd's configuration as written: the TOML file, then the command-line flags over it
+//! ([`DaemonConfig::apply_cli`]). [`DaemonConfig::validate`](crate::valid) turns it into the
+//! [`ValidDaemonConfig`](crate::valid::ValidDaemonConfig) the loop runs on.
+//!
+//! The controller comes either from a preset (`preset = "tb3"`, the default) or from a
+//! `[controller]` table in this file, never both. The daemon-level keys `design`, `rate_hz`,
+//! `sample_timeout_ms` and `frozen_timeout_ms` override the controller's values when given
+//! (`rate_hz` always: the controller's `dt_s` is the loop period).
 
 use std::path::PathBuf;
 
+use lightseek_control::ControllerConfig;
 use lightseek_core::Design;
-use lightseek_runtime::ConfigError;
 use lightseek_runtime::rt::RtSettings;
 use serde::{Deserialize, Serialize};
+
+/// The preset used when the file names neither a preset nor a `[controller]`.
+pub const DEFAULT_PRESET: &str = "tb3";
+
+/// The loop rate when `rate_hz` is not given.
+pub const DEFAULT_RATE_HZ: f64 = 100.0;
 
 /// The whole file. Every key is optional.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct DaemonConfig {
-    /// Controller preset: a built-in name (`tb3`, ...) or a path to a preset TOML file. The
-    /// daemon uses its controller parameters and the TB3 geometry and limits.
-    pub preset: String,
-    /// Overrides the preset's design (`gekf`, `classic`, `decay`).
+    /// Controller preset: a built-in name (`tb3`, ...) or a path to a preset TOML file (or to
+    /// a file with only `[controller]`). Only its `[controller]` is used. Default
+    /// [`DEFAULT_PRESET`] when `controller` is absent too; an error when both are given.
+    pub preset: Option<String>,
+    /// Overrides the controller's `esc.design`.
     pub design: Option<Design>,
-    /// Tick rate, 1..=1000 Hz.
+    /// Tick rate, 1..=1000 Hz; the controller's `dt_s` becomes `1 / rate_hz`.
     pub rate_hz: f64,
-    /// Stop the robot when no new light sample arrived for this long. Default: three sensor
-    /// periods of the preset.
+    /// Overrides the controller's `sample_timeout_s`: stop the robot when no new light sample
+    /// arrived for this long.
     pub sample_timeout_ms: Option<f64>,
-    /// Stop the robot when the light value has not changed at all for this long (a frozen
-    /// sensor); 0 turns the check off.
-    pub frozen_timeout_ms: f64,
-    pub bus: BusConfig,
-    pub rt: RtSettings,
+    /// Overrides the controller's `frozen_timeout_s`: stop the robot when the light value has
+    /// not changed at all for this long (a frozen sensor); 0 turns the check off.
+    pub frozen_timeout_ms: Option<f64>,
+    /// Tracing filter (`RUST_LOG` wins).
     pub log_level: String,
+    /// The bus.
+    pub bus: BusConfig,
+    /// Real-time settings (SCHED_FIFO, mlockall, CPU pinning).
+    pub rt: RtSettings,
+    /// The controller's keys in this file, instead of a preset.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub controller: Option<ControllerConfig>,
 }
 
+/// `[bus]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct BusConfig {
@@ -45,14 +66,15 @@ impl Default for BusConfig {
 impl Default for DaemonConfig {
     fn default() -> Self {
         DaemonConfig {
-            preset: "tb3".to_owned(),
+            preset: None,
             design: None,
-            rate_hz: 100.0,
+            rate_hz: DEFAULT_RATE_HZ,
             sample_timeout_ms: None,
-            frozen_timeout_ms: 1000.0,
+            frozen_timeout_ms: None,
+            log_level: "info".to_owned(),
             bus: BusConfig::default(),
             rt: RtSettings::default(),
-            log_level: "info".to_owned(),
+            controller: None,
         }
     }
 }
@@ -64,7 +86,7 @@ pub struct Cli {
     /// TOML configuration file.
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Controller preset name or path (overrides `preset`).
+    /// Controller preset name or path (replaces the file's `preset` or `[controller]`).
     #[arg(long)]
     pub preset: Option<String>,
     /// Controller design: gekf, classic or decay (overrides `design`).
@@ -94,10 +116,12 @@ pub struct Cli {
 }
 
 impl DaemonConfig {
-    /// Applies the command line on top of the file.
-    pub fn with_overrides(mut self, cli: &Cli) -> Self {
+    /// Writes each flag that was given over the key it overrides. `--preset` replaces the
+    /// file's controller source, whether that was `preset` or `[controller]`.
+    pub fn apply_cli(&mut self, cli: &Cli) {
         if let Some(p) = &cli.preset {
-            self.preset.clone_from(p);
+            self.preset = Some(p.clone());
+            self.controller = None;
         }
         if cli.design.is_some() {
             self.design = cli.design;
@@ -121,30 +145,5 @@ impl DaemonConfig {
         if let Some(l) = &cli.log_level {
             self.log_level.clone_from(l);
         }
-        self
-    }
-
-    /// Checks the daemon's own keys (the preset checks its own).
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        if !(self.rate_hz.is_finite() && (1.0..=1000.0).contains(&self.rate_hz)) {
-            return Err(ConfigError::invalid("rate_hz", self.rate_hz, "must be within 1..=1000 Hz"));
-        }
-        if let Some(t) = self.sample_timeout_ms {
-            lightseek_runtime::config::positive("sample_timeout_ms", t)?;
-        }
-        if !(self.frozen_timeout_ms.is_finite() && self.frozen_timeout_ms >= 0.0) {
-            return Err(ConfigError::invalid("frozen_timeout_ms", self.frozen_timeout_ms, "must be finite and >= 0"));
-        }
-        if let Some(p) = self.rt.fifo_priority
-            && !(1..=99).contains(&p)
-        {
-            return Err(ConfigError::invalid("rt.fifo_priority", p, "must be within 1..=99"));
-        }
-        lightseek_bus::ServiceNames::new(&self.bus.prefix)
-            .map_err(|e| ConfigError::invalid("bus.prefix", format!("{:?}", self.bus.prefix), e.to_string()))?;
-        if self.preset.is_empty() {
-            return Err(ConfigError::invalid("preset", "\"\"", "must name a preset or a file"));
-        }
-        Ok(())
     }
 }

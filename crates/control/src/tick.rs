@@ -149,8 +149,7 @@ impl Control {
         }
         let frozen = self.frozen_timeout_ns > 0
             && self.unchanged_since.is_some_and(|(_, since)| now_ns.saturating_sub(since) > self.frozen_timeout_ns);
-        let stale =
-            frozen || self.last_sample_t_ns.is_none_or(|t| now_ns.saturating_sub(t) > self.sample_timeout_ns);
+        let stale = frozen || self.last_sample_t_ns.is_none_or(|t| now_ns.saturating_sub(t) > self.sample_timeout_ns);
         let stale_changed = (stale != self.stale).then_some(stale);
         if stale && !self.stale {
             // The next sample after a gap must not be differenced against the last good one.

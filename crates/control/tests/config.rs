@@ -1,5 +1,6 @@
 //! `[controller]` validation: every error names the dotted key, limits may tighten the
 //! Burger's but never widen them, and the defaults are the Burger and 3 sample periods.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a panic is the failure report
 
 use lightseek_control::{ControllerConfig, ControllerConfigError, DriveConfig, presets};
 use lightseek_tb3::{DiffDriveGeometry, DriveLimits};

@@ -1,5 +1,6 @@
 //! The control tick without I/O: stale input, resume, NaN, limits, repeated samples.
 //! (Moved from `daemon/tests/control.rs` with the tick; every assertion kept.)
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a panic is the failure report
 
 use lightseek_bus::{CommandFlags, LightFlags, LightSample, WheelState};
 use lightseek_control::{Control, ControllerConfig, presets};

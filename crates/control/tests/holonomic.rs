@@ -1,5 +1,6 @@
 //! The point robot through the same tick: the planar demand is the command, the wheel command
 //! stays zero, wheel states are ignored, and stale input stops it like the robot.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a panic is the failure report
 
 use lightseek_bus::{CommandFlags, LightSample, TelemetryFlags, WheelState};
 use lightseek_control::{Control, DriveConfig, presets};

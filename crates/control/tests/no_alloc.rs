@@ -1,4 +1,5 @@
 //! The control tick allocates nothing: counted with a global allocator.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a panic is the failure report
 
 use lightseek_bus::{LightSample, WheelState};
 use lightseek_control::{Control, presets};

@@ -1,5 +1,6 @@
 //! The preset loader: built-in names, paths, a file with only `[controller]`, other tables
 //! ignored, and every shipped preset's controller valid.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a panic is the failure report
 
 use lightseek_control::{DriveConfig, PresetError, presets};
 

@@ -1,0 +1,103 @@
+//! The daemon's per-tick work without the bus and without a clock: [`DaemonLoop::step`] keeps
+//! the newest light sample and wheel state received, runs the control tick on them, tracks
+//! stale input, overruns and tick cost for telemetry and health. The real loop
+//! ([`crate::run`]) calls it with what each tick received; tests and the simulator's
+//! equivalence test call it with what they choose, at the times they choose.
+
+use lightseek_bus::payload::{counters, fault};
+use lightseek_bus::{EscTelemetry, Health, HealthState, LightSample, ProcessKind, TelemetryFlags, WheelState};
+use lightseek_control::{Control, TickOutput};
+
+use crate::valid::ValidDaemonConfig;
+
+/// The daemon's state between ticks, bus and clock excluded.
+#[derive(Debug)]
+pub struct DaemonLoop {
+    control: Control,
+    light: Option<LightSample>,
+    wheels: Option<WheelState>,
+    stale: bool,
+    overruns: u64,
+    max_cost_ns: u64,
+}
+
+impl DaemonLoop {
+    /// The controller of `cfg` (at the daemon's period, overrides applied), with `t0_ns` as
+    /// t = 0 of its clock.
+    pub fn new(cfg: &ValidDaemonConfig, t0_ns: u64) -> Self {
+        DaemonLoop {
+            control: Control::new(cfg.controller(), t0_ns),
+            light: None,
+            wheels: None,
+            stale: true,
+            overruns: 0,
+            max_cost_ns: 0,
+        }
+    }
+
+    /// One tick at `now_ns`. `light` and `wheels` are what the bus delivered since the last
+    /// tick (its newest sample; `None` when nothing new came): the loop keeps the newest of
+    /// each and hands it to [`Control::tick`] every tick, which tells repeats by `seq`.
+    ///
+    /// The output's `command.t_ns` and the telemetry's timing fields are left for the caller
+    /// to stamp when it publishes ([`DaemonLoop::account`]).
+    pub fn step(&mut self, now_ns: u64, light: Option<LightSample>, wheels: Option<WheelState>) -> TickOutput {
+        if light.is_some() {
+            self.light = light;
+        }
+        if wheels.is_some() {
+            self.wheels = wheels;
+        }
+        let out = self.control.tick(now_ns, self.light.as_ref(), self.wheels.as_ref());
+        if let Some(s) = out.stale_changed {
+            self.stale = s;
+        }
+        out
+    }
+
+    /// Records a tick's timing into its telemetry: the overruns so far (`overruns`, from the
+    /// schedule), the tick's cost, and the OVERRUN flag when this tick missed periods.
+    pub fn account(&mut self, telemetry: &mut EscTelemetry, overruns: u64, missed: u64, cost_ns: u64) {
+        self.overruns = overruns;
+        self.max_cost_ns = self.max_cost_ns.max(cost_ns);
+        telemetry.overruns = overruns;
+        telemetry.tick_cost_ns = cost_ns;
+        if missed > 0 {
+            telemetry.flags.insert(TelemetryFlags::OVERRUN);
+        }
+    }
+
+    /// True while the light input is stale (no sample yet, too old, or frozen).
+    pub fn is_stale(&self) -> bool {
+        self.stale
+    }
+
+    /// The control tick's state.
+    pub fn control(&self) -> &Control {
+        &self.control
+    }
+
+    /// Largest tick cost seen.
+    pub fn max_cost_ns(&self) -> u64 {
+        self.max_cost_ns
+    }
+
+    /// The health sample for `now_ns`; `commands` is how many commands were published.
+    pub fn health(&self, commands: u64, now_ns: u64) -> Health {
+        let c = self.control.counters();
+        let state = if self.stale { HealthState::Degraded } else { HealthState::Running };
+        let mut h = Health::new(ProcessKind::Daemon, state);
+        h.t_ns = now_ns;
+        h.fault = if self.stale { fault::INPUT_STALE } else { fault::NONE };
+        use counters::daemon as d;
+        h.counters[d::TICKS] = c.ticks;
+        h.counters[d::OVERRUNS] = self.overruns;
+        h.counters[d::GEKF_UPDATES] = c.gekf_updates;
+        h.counters[d::STALE_TICKS] = c.stale_ticks;
+        h.counters[d::FILTER_RESETS] = self.control.esc().counters().filter_resets;
+        h.counters[d::COMMANDS_PUBLISHED] = commands;
+        h.counters[d::SAMPLES_RECEIVED] = c.samples_received;
+        h.counters[d::MAX_TICK_COST_NS] = self.max_cost_ns;
+        h
+    }
+}

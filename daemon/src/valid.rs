@@ -1,0 +1,234 @@
+//! [`DaemonConfig::validate`]: the daemon's keys checked, the controller resolved (preset or
+//! `[controller]`), the daemon-level overrides applied, the controller validated. The result,
+//! [`ValidDaemonConfig`], is what [`crate::run`] takes; nothing else builds one.
+//!
+//! Which value wins, for each controller setting the daemon also has a key for:
+//! - `rate_hz` (default 100) always sets the controller's `dt_s` (to the loop period), and
+//!   raises its `sample_period_s` to that period if the sensor is expected faster than the loop;
+//! - `sample_timeout_ms`, when given, replaces `controller.sample_timeout_s`; otherwise that
+//!   key, otherwise 3 x the controller's own `sample_period_s`;
+//! - `frozen_timeout_ms`, when given, replaces `controller.frozen_timeout_s` (default 1 s);
+//! - `design`, when given, replaces `controller.esc.design`;
+//! - a command-line flag wins over the file's key.
+
+use lightseek_bus::ServiceNames;
+use lightseek_control::{ControllerConfig, ControllerConfigError, PresetError, ValidControllerConfig, presets};
+use lightseek_runtime::rt::RtSettings;
+
+use crate::config::{DEFAULT_PRESET, DaemonConfig};
+
+/// Why a daemon config is refused; every variant names the key to fix.
+#[derive(Debug, thiserror::Error)]
+pub enum DaemonConfigError {
+    /// A daemon-level key breaks a rule.
+    #[error("invalid config: `{key}` = {value}: {rule}")]
+    Invalid {
+        /// The dotted TOML key.
+        key: &'static str,
+        /// The value, rendered.
+        value: String,
+        /// What it must be.
+        rule: String,
+    },
+    /// Both a preset and a `[controller]` table: which one is meant is unclear.
+    #[error(
+        "`preset` = {preset:?} and a `[controller]` table are both given: name a preset or write the \
+         controller's keys, not both"
+    )]
+    BothControllerSources {
+        /// The preset named.
+        preset: String,
+    },
+    /// The preset cannot be found, read or parsed.
+    #[error("`preset`: {0}")]
+    Preset(#[source] PresetError),
+    /// The controller (from the preset or `[controller]`) breaks a rule; the error names the
+    /// `controller.*` key, or `rate_hz` when the loop period is what does not fit.
+    #[error("{source_name}: {error}")]
+    Controller {
+        /// `preset `tb3`` or `[controller]`: where the controller came from.
+        source_name: String,
+        /// The rule it broke.
+        error: ControllerConfigError,
+    },
+    /// The controller drives a holonomic point robot; the daemon commands a TB3's wheels.
+    #[error(
+        "{source_name}: `controller.drive.kind` = \"holonomic\": lightseekd drives the wheels of a TB3, \
+         the controller's drive must be \"diff-drive\" (a TB3 preset such as tb3 or tb3-moving)"
+    )]
+    NotDiffDrive {
+        /// Where the controller came from.
+        source_name: String,
+    },
+}
+
+impl DaemonConfigError {
+    /// The dotted key the error is about, for tools that point at it.
+    pub fn key(&self) -> &str {
+        match self {
+            DaemonConfigError::Invalid { key, .. } => key,
+            DaemonConfigError::BothControllerSources { .. } | DaemonConfigError::Preset(_) => "preset",
+            DaemonConfigError::Controller { error, .. } => &error.key,
+            DaemonConfigError::NotDiffDrive { .. } => "controller.drive.kind",
+        }
+    }
+
+    fn invalid(key: &'static str, value: impl std::fmt::Display, rule: impl Into<String>) -> Self {
+        DaemonConfigError::Invalid { key, value: value.to_string(), rule: rule.into() }
+    }
+}
+
+/// Where the controller came from.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ControllerSource {
+    /// A preset, by name or path.
+    Preset(String),
+    /// The `[controller]` table of the daemon's file.
+    Inline,
+}
+
+impl std::fmt::Display for ControllerSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ControllerSource::Preset(name) => write!(f, "preset `{name}`"),
+            ControllerSource::Inline => f.write_str("[controller]"),
+        }
+    }
+}
+
+/// A daemon config that passed [`DaemonConfig::validate`]; nothing else builds one.
+#[derive(Debug, Clone)]
+pub struct ValidDaemonConfig {
+    controller: ValidControllerConfig,
+    source: ControllerSource,
+    rate_hz: f64,
+    period_ns: u64,
+    names: ServiceNames,
+    rt: RtSettings,
+    log_level: String,
+}
+
+impl ValidDaemonConfig {
+    /// The controller as the loop runs it: `dt_s` is the loop period, the daemon's overrides
+    /// applied.
+    pub fn controller(&self) -> &ValidControllerConfig {
+        &self.controller
+    }
+
+    /// Where the controller came from.
+    pub fn source(&self) -> &ControllerSource {
+        &self.source
+    }
+
+    /// Tick rate.
+    pub fn rate_hz(&self) -> f64 {
+        self.rate_hz
+    }
+
+    /// Tick period, `1 / rate_hz` rounded to the nanosecond.
+    pub fn period_ns(&self) -> u64 {
+        self.period_ns
+    }
+
+    /// The bus services under the configured prefix.
+    pub fn names(&self) -> &ServiceNames {
+        &self.names
+    }
+
+    /// Real-time settings to apply.
+    pub fn rt(&self) -> &RtSettings {
+        &self.rt
+    }
+
+    /// The tracing filter to start with.
+    pub fn log_level(&self) -> &str {
+        &self.log_level
+    }
+}
+
+impl DaemonConfig {
+    /// Checks every key, resolves and validates the controller; errors name the key.
+    pub fn validate(&self) -> Result<ValidDaemonConfig, DaemonConfigError> {
+        if !(self.rate_hz.is_finite() && (1.0..=1000.0).contains(&self.rate_hz)) {
+            return Err(DaemonConfigError::invalid("rate_hz", self.rate_hz, "must be within 1..=1000 Hz"));
+        }
+        if let Some(t) = self.sample_timeout_ms
+            && !(t.is_finite() && t > 0.0)
+        {
+            return Err(DaemonConfigError::invalid("sample_timeout_ms", t, "must be finite and > 0"));
+        }
+        if let Some(t) = self.frozen_timeout_ms
+            && !(t.is_finite() && t >= 0.0)
+        {
+            return Err(DaemonConfigError::invalid("frozen_timeout_ms", t, "must be finite and >= 0"));
+        }
+        if let Some(p) = self.rt.fifo_priority
+            && !(1..=99).contains(&p)
+        {
+            return Err(DaemonConfigError::invalid("rt.fifo_priority", p, "must be within 1..=99"));
+        }
+        let names = ServiceNames::new(&self.bus.prefix)
+            .map_err(|e| DaemonConfigError::invalid("bus.prefix", format!("{:?}", self.bus.prefix), e.to_string()))?;
+
+        let (source, controller) = self.controller_source()?;
+        let period_ns = (1e9 / self.rate_hz).round() as u64;
+        let controller = self.with_overrides(controller, period_ns);
+        let source_name = source.to_string();
+        if controller.drive.is_holonomic() {
+            return Err(DaemonConfigError::NotDiffDrive { source_name });
+        }
+        let controller = controller.validate().map_err(|mut error| {
+            if error.key == "controller.dt_s" {
+                // The daemon set dt_s from rate_hz: that is the key to change.
+                error.key = "rate_hz".to_owned();
+                error.value = format!("{} (controller.dt_s = {})", self.rate_hz, error.value);
+            }
+            DaemonConfigError::Controller { source_name, error }
+        })?;
+        Ok(ValidDaemonConfig {
+            controller,
+            source,
+            rate_hz: self.rate_hz,
+            period_ns,
+            names,
+            rt: self.rt,
+            log_level: self.log_level.clone(),
+        })
+    }
+
+    /// The preset's controller or the inline one (default: the [`DEFAULT_PRESET`]).
+    fn controller_source(&self) -> Result<(ControllerSource, ControllerConfig), DaemonConfigError> {
+        match (&self.preset, &self.controller) {
+            (Some(preset), Some(_)) => Err(DaemonConfigError::BothControllerSources { preset: preset.clone() }),
+            (None, Some(inline)) => Ok((ControllerSource::Inline, inline.clone())),
+            (Some(name), None) if name.is_empty() => {
+                Err(DaemonConfigError::invalid("preset", "\"\"", "must name a preset or a file"))
+            }
+            (preset, None) => {
+                let name = preset.as_deref().unwrap_or(DEFAULT_PRESET);
+                let controller = presets::load_controller(name).map_err(DaemonConfigError::Preset)?;
+                Ok((ControllerSource::Preset(name.to_owned()), controller))
+            }
+        }
+    }
+
+    /// The daemon-level keys over the controller's (see the module docs for which wins).
+    fn with_overrides(&self, mut c: ControllerConfig, period_ns: u64) -> ControllerConfig {
+        if let Some(d) = self.design {
+            c.esc.design = d;
+        }
+        // The default timeout counts periods of the sensor the controller expects, before the
+        // sample period is raised to the loop's.
+        c.sample_timeout_s = Some(match self.sample_timeout_ms {
+            Some(ms) => ms * 1e-3,
+            None => c.effective_sample_timeout_s(),
+        });
+        if let Some(ms) = self.frozen_timeout_ms {
+            c.frozen_timeout_s = ms * 1e-3;
+        }
+        // The controller's dt is the loop's period, whatever the preset was tuned at.
+        c.dt_s = period_ns as f64 * 1e-9;
+        c.sample_period_s = c.sample_period_s.max(c.dt_s);
+        c
+    }
+}

@@ -1,0 +1,179 @@
+//! The daemon's config: a preset or `[controller]` (never both), the daemon-level keys over
+//! the controller's, and validation into the ValidDaemonConfig the loop runs on.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a panic is the failure report
+
+use lightseek_control::{ControllerConfig, DriveConfig, presets};
+use lightseek_core::Design;
+use lightseek_tb3::{DiffDriveGeometry, DriveLimits};
+use lightseekd::{Cli, ControllerSource, DaemonConfig, DaemonConfigError, ValidDaemonConfig};
+
+fn parse(text: &str) -> DaemonConfig {
+    toml::from_str(text).unwrap()
+}
+
+fn valid(text: &str) -> ValidDaemonConfig {
+    parse(text).validate().unwrap_or_else(|e| panic!("{text}: {e}"))
+}
+
+fn error(text: &str) -> DaemonConfigError {
+    parse(text).validate().expect_err(text)
+}
+
+/// The tb3 preset's `[controller]`, as a daemon file would carry it inline, after `extra`.
+fn inline_tb3(extra: &str) -> String {
+    inline(extra, presets::load_controller("tb3").unwrap())
+}
+
+fn inline(extra: &str, controller: ControllerConfig) -> String {
+    #[derive(serde::Serialize)]
+    struct File {
+        controller: ControllerConfig,
+    }
+    format!("{extra}\n{}", toml::to_string(&File { controller }).unwrap())
+}
+
+#[test]
+fn no_file_means_the_tb3_preset_at_100_hz() {
+    let v = DaemonConfig::default().validate().unwrap();
+    assert_eq!(v.source(), &ControllerSource::Preset("tb3".into()));
+    assert_eq!(v.rate_hz(), 100.0);
+    assert_eq!(v.period_ns(), 10_000_000);
+    assert_eq!(v.names().prefix(), "lightseek");
+    assert_eq!(v.log_level(), "info");
+    let c = v.controller();
+    assert_eq!(c.dt_s(), 0.01);
+    assert_eq!(c.sample_timeout_ns(), 60_000_000, "3 periods of the 50 Hz sensor the tb3 preset expects");
+    assert_eq!(c.frozen_timeout_ns(), 1_000_000_000);
+    assert_eq!(*c.drive(), DriveConfig::TB3_BURGER);
+    let tb3 = presets::load_controller("tb3").unwrap();
+    assert_eq!(c.config().esc, tb3.esc);
+    assert_eq!(c.config().gekf, tb3.gekf);
+}
+
+#[test]
+fn a_named_preset_and_an_inline_controller_give_the_same_controller() {
+    let named = valid("preset = \"tb3\"\n");
+    let inline = valid(&inline_tb3(""));
+    assert_eq!(inline.source(), &ControllerSource::Inline);
+    assert_eq!(named.controller().config(), inline.controller().config());
+    assert_eq!(named.controller().sample_timeout_ns(), inline.controller().sample_timeout_ns());
+}
+
+#[test]
+fn preset_and_controller_together_are_refused() {
+    let e = error(&inline_tb3("preset = \"tb3\""));
+    assert!(matches!(e, DaemonConfigError::BothControllerSources { .. }), "{e}");
+    assert_eq!(e.key(), "preset");
+    assert!(e.to_string().contains("[controller]") && e.to_string().contains("preset"), "{e}");
+}
+
+#[test]
+fn the_command_line_preset_replaces_the_files_controller() {
+    let mut cfg = parse(&inline_tb3(""));
+    let cli = <Cli as clap::Parser>::parse_from(["lightseekd", "--preset", "tb3-moving", "--rate-hz", "50"]);
+    cfg.apply_cli(&cli);
+    let v = cfg.validate().unwrap();
+    assert_eq!(v.source(), &ControllerSource::Preset("tb3-moving".into()));
+    assert_eq!(v.rate_hz(), 50.0);
+}
+
+#[test]
+fn daemon_keys_override_the_controllers() {
+    // The controller asks for its own timeouts and a classic design; the daemon's keys win.
+    let mut own = presets::load_controller("tb3").unwrap();
+    own.sample_timeout_s = Some(0.5);
+    own.frozen_timeout_s = 2.0;
+    let text = inline(
+        "design = \"classic\"\nsample_timeout_ms = 100.0\nfrozen_timeout_ms = 0.0\nrate_hz = 200.0",
+        own.clone(),
+    );
+    let v = valid(&text);
+    let c = v.controller();
+    assert_eq!(c.config().esc.design, Design::Classic);
+    assert_eq!(c.sample_timeout_ns(), 100_000_000);
+    assert_eq!(c.frozen_timeout_ns(), 0);
+    assert_eq!(c.dt_s(), 0.005, "dt_s is the loop period");
+    assert_eq!(v.period_ns(), 5_000_000);
+    // Without the daemon's keys, the controller's own values hold.
+    let c = valid(&inline("", own)).controller().clone();
+    assert_eq!(c.sample_timeout_ns(), 500_000_000);
+    assert_eq!(c.frozen_timeout_ns(), 2_000_000_000);
+}
+
+#[test]
+fn a_slow_loop_raises_the_sample_period_but_not_the_default_timeout() {
+    // At 20 Hz the loop is slower than the 50 Hz sensor: one sample per tick is used, and the
+    // stale timeout still counts periods of the sensor the controller expects.
+    let v = valid("rate_hz = 20.0\n");
+    assert_eq!(v.controller().dt_s(), 0.05);
+    assert_eq!(v.controller().sample_period_s(), 0.05);
+    assert_eq!(v.controller().sample_timeout_ns(), 60_000_000);
+}
+
+#[test]
+fn every_error_names_its_key() {
+    for (text, key) in [
+        ("rate_hz = 5000.0\n", "rate_hz"),
+        ("rate_hz = 0.5\n", "rate_hz"),
+        // 1 Hz is far too slow for the tb3 preset's 3.1 s dither period: rate_hz is the key to change.
+        ("rate_hz = 1.0\n", "rate_hz"),
+        ("sample_timeout_ms = -5.0\n", "sample_timeout_ms"),
+        ("frozen_timeout_ms = -1.0\n", "frozen_timeout_ms"),
+        ("[rt]\nfifo_priority = 0\n", "rt.fifo_priority"),
+        ("[bus]\nprefix = \"bad prefix/\"\n", "bus.prefix"),
+        ("preset = \"\"\n", "preset"),
+        ("preset = \"nope\"\n", "preset"),
+        ("preset = \"seed-sim\"\n", "controller.drive.kind"),
+    ] {
+        let e = error(text);
+        assert_eq!(e.key(), key, "{text}: {e}");
+        assert!(e.to_string().contains(key.rsplit('.').next().unwrap()), "{text}: {e}");
+    }
+    let e = error("preset = \"seed-sim\"\n");
+    assert!(e.to_string().contains("TB3"), "{e}");
+    let e = error("rate_hz = 1.0\n");
+    assert!(e.to_string().contains("dither period"), "{e}");
+}
+
+#[test]
+fn inline_controller_errors_name_the_controller_key() {
+    let mut c = presets::load_controller("tb3").unwrap();
+    c.esc.c = -3.0;
+    let e = error(&inline("", c));
+    assert_eq!(e.key(), "controller.esc.c");
+    assert!(e.to_string().contains("[controller]"), "{e}");
+    let mut c = presets::load_controller("tb3").unwrap();
+    c.drive = DriveConfig::DiffDrive {
+        geometry: DiffDriveGeometry::TB3_BURGER,
+        limits: DriveLimits { max_linear_mps: 0.5, ..DriveLimits::TB3_BURGER },
+        ticks_per_rev: 4096,
+    };
+    let e = error(&inline("", c));
+    assert_eq!(e.key(), "controller.drive.limits.max_linear_mps", "{e}");
+    let text = inline_tb3("").replace("[controller.esc]", "[controller.esc]\nkc = 1.0");
+    let e = toml::from_str::<DaemonConfig>(&text).unwrap_err();
+    assert!(e.to_string().contains("kc"), "{e}");
+}
+
+#[test]
+fn a_preset_file_path_works() {
+    let dir = std::env::temp_dir().join(format!("lightseekd-config-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // A file with only [controller] is a preset for the daemon.
+    let path = dir.join("gains.toml");
+    std::fs::write(&path, inline_tb3("")).unwrap();
+    let v = valid(&format!("preset = {:?}\n", path.to_str().unwrap()));
+    assert_eq!(v.source(), &ControllerSource::Preset(path.to_str().unwrap().into()));
+    let e = error(&format!("preset = {:?}\n", dir.join("missing.toml").to_str().unwrap()));
+    assert_eq!(e.key(), "preset");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_deployed_example_is_valid() {
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../deploy/config/lightseekd.toml")).unwrap();
+    let v = valid(&text);
+    assert_eq!(v.source(), &ControllerSource::Preset("tb3".into()));
+    assert_eq!(v.rate_hz(), 100.0);
+}
