@@ -10,7 +10,24 @@ use lightseek_control::{Control, TickOutput};
 
 use crate::valid::ValidDaemonConfig;
 
-/// The daemon's state between ticks, bus and clock excluded.
+/// The daemon's state between ticks, bus and clock excluded: the entry point for running
+/// exactly the daemon's per-tick code path without a bus and without real time.
+///
+/// ```
+/// use lightseek_bus::{CommandFlags, LightSample};
+/// use lightseekd::{DaemonConfig, DaemonLoop};
+///
+/// let cfg = DaemonConfig { preset: Some("tb3".into()), ..Default::default() }.validate().unwrap();
+/// let mut daemon = DaemonLoop::new(&cfg, 0);
+/// let mut sample = LightSample::zeroed();
+/// (sample.seq, sample.t_read_ns, sample.value) = (1, 5_000_000, 120.0);
+/// // Each tick gets what the bus delivered since the last one (None: nothing new).
+/// let out = daemon.step(10_000_000, Some(sample), None);
+/// assert!(!out.command.flags.contains(CommandFlags::STALE_INPUT));
+/// // 100 ms later with nothing new, the kept sample is stale: the command is zero.
+/// let out = daemon.step(110_000_000, None, None);
+/// assert!(out.command.is_zero_speed() && out.command.flags.contains(CommandFlags::STALE_INPUT));
+/// ```
 #[derive(Debug)]
 pub struct DaemonLoop {
     control: Control,

@@ -170,10 +170,20 @@ fn a_preset_file_path_works() {
 }
 
 #[test]
-fn the_deployed_example_is_valid() {
+fn the_deployed_example_is_valid_with_its_preset_and_with_its_inline_controller() {
     let text =
         std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../deploy/config/lightseekd.toml")).unwrap();
     let v = valid(&text);
     assert_eq!(v.source(), &ControllerSource::Preset("tb3".into()));
     assert_eq!(v.rate_hz(), 100.0);
+    // Uncomment the example [controller] and drop the preset line: the same controller.
+    let start = text.find("# [controller]").unwrap();
+    let inline: String = text[start..].lines().map(|l| format!("{}\n", l.strip_prefix("# ").unwrap_or(l))).collect();
+    let head = text[..start].replace("preset = \"tb3\"", "");
+    let w = valid(&format!("{head}{inline}"));
+    assert_eq!(w.source(), &ControllerSource::Inline);
+    let tb3 = presets::load_controller("tb3").unwrap();
+    assert_eq!(w.controller().config().esc, tb3.esc);
+    assert_eq!(w.controller().config().gekf, tb3.gekf);
+    assert_eq!(w.controller().sample_timeout_ns(), v.controller().sample_timeout_ns());
 }

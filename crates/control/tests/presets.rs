@@ -66,9 +66,8 @@ fn every_builtin_controller_is_valid() {
     for name in presets::builtin_names() {
         let cfg = presets::load_controller(name).unwrap_or_else(|e| panic!("{name}: {e}"));
         cfg.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
-        if name.starts_with("tb3") {
-            assert!(!cfg.drive.is_holonomic(), "{name} drives a TurtleBot3");
-        }
+        // The seed's presets drive its point robot; the TB3 ones a TurtleBot3.
+        assert_eq!(cfg.drive.is_holonomic(), name.starts_with("seed-"), "{name}: {:?}", cfg.drive);
     }
 }
 
