@@ -1,14 +1,18 @@
 //! Node creation and service lifetime.
 
+use std::time::Duration;
+
 use lightseek_bus::iceoryx2::prelude::{Config, SignalHandlingMode};
 use lightseek_bus::node::{NodeError, data_service_exists, event_service_exists};
 use lightseek_bus::{ProcessKind, TopicPublisher, TopicSubscriber, create_node, create_waitset};
 
-use crate::common::{names, node, ok};
+use lightseek_testkit::bus::{test_node as node, unique_names};
+use lightseek_testkit::process::{Output, Spawn};
+use lightseek_testkit::{ok, try_wait_until};
 
 #[test]
 fn services_disappear_when_their_nodes_are_dropped() {
-    let n = names();
+    let n = unique_names("lightseek-test");
     let cfg = Config::global_config();
     assert!(!ok(data_service_exists(cfg, n.light())));
     {
@@ -62,37 +66,32 @@ fn child_publisher_killed_by_parent() {
     // for the token anywhere in a line.
     println!("LIGHTSEEK_CHILD_READY");
     let mut line = String::new();
-    let _ = std::io::stdin().read_line(&mut line); // blocks until SIGKILL
+    // Blocks until SIGKILL; an error (stdin gone) ends the helper just the same.
+    drop(std::io::stdin().read_line(&mut line));
 }
 
 #[test]
 fn a_killed_publisher_is_reported_dead_and_its_slot_is_freed() {
-    use std::io::{BufRead, BufReader};
-    use std::process::{Command, Stdio};
-
-    let n = names();
+    let n = unique_names("lightseek-test");
     let rx = node("rx");
     let sub = ok(TopicSubscriber::open(&rx, n.light()));
 
-    let exe = ok(std::env::current_exe());
-    let mut child = ok(Command::new(exe)
+    let mut child = Spawn::path(ok(std::env::current_exe()))
         .args(["--exact", "node::child_publisher_killed_by_parent", "--ignored", "--nocapture", "--test-threads=1"])
         .env(CHILD_PREFIX_ENV, n.prefix())
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn());
-    let ready = match child.stdout.take() {
-        Some(out) => BufReader::new(out).lines().map_while(Result::ok).any(|l| l.contains("LIGHTSEEK_CHILD_READY")),
-        None => false,
-    };
-    // Blocking read above ends at the token or at the child's exit; no timing involved.
-    assert!(ready, "child publisher never became ready");
+        .stdin_piped()
+        .stderr(Output::Null)
+        .spawn();
+    // The wait ends at the token or at the child's exit; the bound only guards a hang.
+    let token = "LIGHTSEEK_CHILD_READY";
+    try_wait_until(Duration::from_secs(60), Duration::from_millis(2), || {
+        child.stdout_text().contains(token) || !child.is_running()
+    });
+    assert!(child.stdout_text().contains(token), "child publisher never became ready");
     let e = ok(sub.take_events());
     assert_eq!((e.publisher_connected, e.samples_sent), (1, 1), "{e:?}");
 
-    ok(child.kill()); // SIGKILL: no destructors, the node is left behind dead
-    let _ = ok(child.wait());
+    child.kill(); // SIGKILL: no destructors, the node is left behind dead
 
     // The slot is still taken by the dead publisher until someone cleans up; opening the
     // service (as a restarted driver would) does that and then succeeds.

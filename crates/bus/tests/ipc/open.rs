@@ -8,11 +8,12 @@ use lightseek_bus::open::{
 };
 use lightseek_bus::{Health, HealthState, LightSample, ProcessKind, TopicPublisher, WheelCommand, events, qos};
 
-use crate::common::{names, node, ok};
+use lightseek_testkit::bus::{test_node as node, unique_names};
+use lightseek_testkit::ok;
 
 #[test]
 fn services_are_created_with_the_qos_table() {
-    let n = names();
+    let n = unique_names("lightseek-test");
     let a = node("a");
     let data = ok(open::open_data_service(&a, n.wheel_cmd()));
     let cfg = data.static_config();
@@ -39,7 +40,7 @@ fn services_are_created_with_the_qos_table() {
 
 #[test]
 fn per_topic_shorthands_open_raw_ports() {
-    let n = names();
+    let n = unique_names("lightseek-test");
     let a = node("a");
     let b = node("b");
     let listener = ok(open_light_listener(&b, &n));
@@ -57,7 +58,7 @@ fn per_topic_shorthands_open_raw_ports() {
 
 #[test]
 fn a_second_publisher_is_refused_with_the_service_name() {
-    let n = names();
+    let n = unique_names("lightseek-test");
     let a = node("a");
     let b = node("b");
     let _first = ok(open_wheel_cmd_publisher(&a, &n));
@@ -73,7 +74,7 @@ fn a_second_publisher_is_refused_with_the_service_name() {
 
 #[test]
 fn a_different_payload_type_on_the_same_name_is_refused() {
-    let n = names();
+    let n = unique_names("lightseek-test");
     let a = node("a");
     let _light = ok(open_light_subscriber(&a, &n));
     let wrong = a.service_builder(n.light().data_name()).publish_subscribe::<WheelCommand>().open_or_create();
@@ -112,7 +113,7 @@ struct ForeignLightSample {
 
 #[test]
 fn the_type_name_not_the_rust_type_decides_compatibility() {
-    let n = names();
+    let n = unique_names("lightseek-test");
     let a = node("a");
     let b = node("b");
     let publisher = ok(TopicPublisher::open(&a, n.light()));
@@ -143,7 +144,7 @@ fn the_type_name_not_the_rust_type_decides_compatibility() {
 
 #[test]
 fn wheel_cmd_overflow_keeps_the_two_newest() {
-    let n = names();
+    let n = unique_names("lightseek-test");
     let a = node("a");
     let b = node("b");
     let sub = ok(open_wheel_cmd_subscriber(&b, &n));
@@ -159,7 +160,7 @@ fn wheel_cmd_overflow_keeps_the_two_newest() {
 
 #[test]
 fn subscriber_buffer_above_the_maximum_is_refused() {
-    let n = names();
+    let n = unique_names("lightseek-test");
     let a = node("a");
     let too_big = open::open_subscriber_with_buffer(&a, n.wheel_cmd(), 3);
     assert!(matches!(too_big, Err(OpenError::Subscriber { .. })), "{too_big:?}");
@@ -169,7 +170,7 @@ fn subscriber_buffer_above_the_maximum_is_refused() {
 
 #[test]
 fn health_history_reaches_a_late_subscriber_light_history_does_not() {
-    let n = names();
+    let n = unique_names("lightseek-test");
     let a = node("a");
     let b = node("b");
     let health_pub = ok(open_health_publisher(&a, &n, ProcessKind::Daemon));
@@ -189,7 +190,7 @@ fn health_history_reaches_a_late_subscriber_light_history_does_not() {
 
 #[test]
 fn health_services_are_separate_per_process() {
-    let n = names();
+    let n = unique_names("lightseek-test");
     let a = node("a");
     let _d = ok(open_health_publisher(&a, &n, ProcessKind::Daemon));
     // Each process has its own service, so one publisher each is allowed.

@@ -8,7 +8,8 @@ use lightseek_bus::{
     TopicPublisher, TopicSubscriber, WheelCommand, WheelState, WheelStateFlags, names::Endpoint, payload::counters,
 };
 
-use crate::common::{names, node, ok};
+use lightseek_testkit::bus::{test_node as node, unique_names};
+use lightseek_testkit::{Deadline, ok};
 
 /// Generous bound for a wake-up that should be immediate; only reached on failure.
 const WAKE_TIMEOUT: Duration = Duration::from_secs(10);
@@ -34,7 +35,7 @@ fn round_trip<T: Topic + PartialEq>(endpoint: &Endpoint<T>, value: T) -> T {
 
 #[test]
 fn light_sample_round_trip() {
-    let n = names();
+    let n = unique_names("lightseek-test");
     let sent = LightSample {
         seq: 999, // overwritten by the publisher
         t_read_ns: 123_456_789_012,
@@ -51,7 +52,7 @@ fn light_sample_round_trip() {
 
 #[test]
 fn wheel_command_round_trip() {
-    let n = names();
+    let n = unique_names("lightseek-test");
     let sent = WheelCommand {
         seq: 0,
         t_ns: 2_000_000_001,
@@ -70,7 +71,7 @@ fn wheel_command_round_trip() {
 
 #[test]
 fn wheel_state_round_trip() {
-    let n = names();
+    let n = unique_names("lightseek-test");
     let sent = WheelState {
         seq: 0,
         t_ns: 3_000_000_000,
@@ -89,7 +90,7 @@ fn wheel_state_round_trip() {
 
 #[test]
 fn esc_telemetry_round_trip() {
-    let n = names();
+    let n = unique_names("lightseek-test");
     let sent = EscTelemetry {
         seq: 0,
         t_ns: 10,
@@ -118,7 +119,7 @@ fn esc_telemetry_round_trip() {
 
 #[test]
 fn health_round_trip_for_every_process() {
-    let n = names();
+    let n = unique_names("lightseek-test");
     for process in ProcessKind::ALL {
         let mut sent = Health::new(process, HealthState::Running);
         sent.t_ns = 5;
@@ -133,7 +134,7 @@ fn health_round_trip_for_every_process() {
 
 #[test]
 fn seq_counts_up_and_receive_preserves_order() {
-    let n = names();
+    let n = unique_names("lightseek-test");
     let rx = node("rx");
     let tx = node("tx");
     let sub = ok(TopicSubscriber::open(&rx, n.light()));
@@ -148,7 +149,7 @@ fn seq_counts_up_and_receive_preserves_order() {
 
 #[test]
 fn receive_latest_keeps_the_newest() {
-    let n = names();
+    let n = unique_names("lightseek-test");
     let rx = node("rx");
     let tx = node("tx");
     let sub = ok(TopicSubscriber::open(&rx, n.wheel_state()));
@@ -164,7 +165,7 @@ fn receive_latest_keeps_the_newest() {
 
 #[test]
 fn subscriber_sees_publisher_connect_and_disconnect() {
-    let n = names();
+    let n = unique_names("lightseek-test");
     let rx = node("rx");
     let sub = ok(TopicSubscriber::open(&rx, n.wheel_cmd()));
     assert!(ok(sub.take_events()).is_empty());
@@ -181,7 +182,7 @@ fn subscriber_sees_publisher_connect_and_disconnect() {
 
 #[test]
 fn notify_wakes_a_blocked_listener_in_another_thread() {
-    let n = names();
+    let n = unique_names("lightseek-test");
     let rx = node("rx");
     let sub = ok(TopicSubscriber::open(&rx, n.light()));
     let (go_tx, go_rx) = mpsc::channel::<()>();
@@ -194,14 +195,14 @@ fn notify_wakes_a_blocked_listener_in_another_thread() {
         let publisher = ok(TopicPublisher::open(&tx, names.light()));
         ok(publisher.send(LightSample { value: 42.0, ..LightSample::zeroed() }));
         // Stay alive until the main thread has seen the sample, then drop (disconnect).
-        let _ = go_rx.recv_timeout(WAKE_TIMEOUT);
+        go_rx.recv_timeout(WAKE_TIMEOUT).ok();
     });
 
     let mut seen = lightseek_bus::EventSummary::default();
-    let woken_by = std::time::Instant::now() + WAKE_TIMEOUT;
+    let woken_by = Deadline::after(WAKE_TIMEOUT);
     while seen.samples_sent == 0 {
-        assert!(std::time::Instant::now() < woken_by, "listener not woken within {WAKE_TIMEOUT:?}");
-        let e = ok(sub.wait_events(woken_by.saturating_duration_since(std::time::Instant::now())));
+        assert!(!woken_by.passed(), "listener not woken within {WAKE_TIMEOUT:?}");
+        let e = ok(sub.wait_events(woken_by.remaining()));
         seen.samples_sent += e.samples_sent;
         seen.publisher_connected += e.publisher_connected;
     }
@@ -209,12 +210,12 @@ fn notify_wakes_a_blocked_listener_in_another_thread() {
     let sample = ok(sub.receive());
     assert_eq!(sample.map(|s| (s.seq, s.value)), Some((1, 42.0)));
 
-    let _ = go_tx.send(());
+    go_tx.send(()).unwrap();
     // A wake may carry no event (or only late ones): keep waiting, up to the timeout overall.
-    let deadline = std::time::Instant::now() + WAKE_TIMEOUT;
+    let deadline = Deadline::after(WAKE_TIMEOUT);
     let mut gone = lightseek_bus::EventSummary::default();
-    while !gone.publisher_gone() && std::time::Instant::now() < deadline {
-        let e = ok(sub.wait_events(deadline.saturating_duration_since(std::time::Instant::now())));
+    while !gone.publisher_gone() && !deadline.passed() {
+        let e = ok(sub.wait_events(deadline.remaining()));
         gone.publisher_disconnected += e.publisher_disconnected;
         gone.publisher_dead += e.publisher_dead;
     }
@@ -224,7 +225,7 @@ fn notify_wakes_a_blocked_listener_in_another_thread() {
 
 #[test]
 fn wait_events_times_out_empty_without_a_publisher() {
-    let n = names();
+    let n = unique_names("lightseek-test");
     let rx = node("rx");
     let sub = ok(TopicSubscriber::open(&rx, n.telemetry()));
     let t0 = lightseek_bus::monotonic_ns();
@@ -235,7 +236,7 @@ fn wait_events_times_out_empty_without_a_publisher() {
 
 #[test]
 fn samples_sent_before_the_publisher_left_stay_readable_once_connected() {
-    let n = names();
+    let n = unique_names("lightseek-test");
     let rx = node("rx");
     let sub = ok(TopicSubscriber::open(&rx, n.light()));
     {
