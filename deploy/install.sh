@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
 # Installs lightseek on the robot's Raspberry Pi (or into --root for a staged image):
-# service user, binaries, /etc/lightseek configs, systemd units, udev rules. Idempotent:
+# service user, binaries (the three daemons and the ops-only `lightseek`, as
+# scripts/cross-build.sh builds them with the deploy profile), /etc/lightseek configs,
+# systemd units, udev rules. Idempotent:
 # running it again updates binaries and units and keeps edited configs. --uninstall undoes it.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 repo="$(cd "$here/.." && pwd)"
 root="/"
-bin_dir="$repo/target/aarch64-unknown-linux-gnu/release"
+bin_dir="$repo/target/aarch64-unknown-linux-gnu/deploy"
 motor="opencr"
 systemctl_on=1
 uninstall=0
@@ -60,6 +62,12 @@ fi
 for b in $bins; do
   [ -x "$bin_dir/$b" ] || { echo "missing $bin_dir/$b: build first (scripts/cross-build.sh) or pass --bin-dir"; exit 1; }
 done
+# The robot gets the ops tool only (status, check-config). A lightseek built with the default
+# features has the laptop's developer commands, linking the simulator and tb3-sim: refused.
+if grep -qa 'lightseek bench --quick' "$bin_dir/lightseek"; then
+  echo "$bin_dir/lightseek is a laptop build (developer commands): build the robot's with scripts/cross-build.sh"
+  exit 1
+fi
 
 # One unprivileged user for every process: iceoryx2 services are only openable by their owner.
 if [ "$root" = "/" ]; then

@@ -1,6 +1,10 @@
 #!/usr/bin/env bash
-# Cross-builds lightseek for the robot's Raspberry Pi (64-bit OS, aarch64-unknown-linux-gnu).
-#   scripts/cross-build.sh            release binaries in target/aarch64-unknown-linux-gnu/release
+# Cross-builds lightseek for the robot's Raspberry Pi (64-bit OS, aarch64-unknown-linux-gnu)
+# with the `deploy` profile (release without debug info), into
+# target/aarch64-unknown-linux-gnu/deploy: the three daemons, the ops-only `lightseek`
+# (status, check-config: built without the `dev` feature) and tb3-sim (for
+# scripts/qemu-loopback.sh; not installed on the robot).
+#   scripts/cross-build.sh            the binaries
 #   scripts/cross-build.sh --test     also run the core crates' tests under qemu-user
 # Installs what it needs: the rustup target, Debian's gcc-aarch64-linux-gnu (linker and the
 # sysroot bindgen needs for iceoryx2) and qemu-user-static.
@@ -27,5 +31,8 @@ if [ "${1:-}" = "--test" ]; then
   LIGHTSEEK_NO_PTY=1 cargo test --target "$target" -p lightseek-core -p lightseek-dxl -p lightseek-lux -p lightseek-world --quiet
   shift
 fi
-cargo build --release --target "$target" --bins -p lightseekd -p sensor-driver -p motor-bridge -p lightseek -p tb3-sim "$@"
-echo "aarch64 binaries: target/$target/release/{lightseekd,sensor-driver,motor-bridge,lightseek,tb3-sim}"
+# --no-default-features applies to every package named: it leaves out lightseek's developer
+# commands and changes nothing for the others (they have no default features).
+cargo build --profile deploy --target "$target" --no-default-features --bins \
+  -p lightseekd -p sensor-driver -p motor-bridge -p lightseek -p tb3-sim "$@"
+echo "aarch64 binaries: target/$target/deploy/{lightseekd,sensor-driver,motor-bridge,lightseek,tb3-sim}"

@@ -9,7 +9,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 target_dir="${CARGO_TARGET_DIR:-target}"
-arm="$target_dir/aarch64-unknown-linux-gnu/release"
+arm="$target_dir/aarch64-unknown-linux-gnu/deploy"
 host="${HOST_BIN_DIR:-target/release}"
 secs="${1:-20}"
 for b in lightseekd sensor-driver motor-bridge tb3-sim; do
