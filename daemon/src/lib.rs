@@ -6,7 +6,7 @@
 //! - [`daemon_loop`]: [`DaemonLoop::step`], the per-tick input handling without bus or clock,
 //!   the entry point for tests that drive the daemon's own code path;
 //! - [`schedule`]: absolute deadlines and overrun accounting, without a clock;
-//! - [`run`]: the loop on the bus;
+//! - [`mod@run`]: the loop on the bus;
 //! - [`process`]: [`Lightseekd`], the daemon on the runtime's process skeleton.
 
 pub mod config;

@@ -1,6 +1,6 @@
 //! [`DaemonConfig::validate`]: the daemon's keys checked, the controller resolved (preset or
 //! `[controller]`), the daemon-level overrides applied, the controller validated. The result,
-//! [`ValidDaemonConfig`], is what [`crate::run`] takes; nothing else builds one.
+//! [`ValidDaemonConfig`], is what [`crate::run()`] takes; nothing else builds one.
 //!
 //! Which value wins, for each controller setting the daemon also has a key for:
 //! - `rate_hz` (default 100) always sets the controller's `dt_s` (to the loop period), and
