@@ -8,13 +8,13 @@ use lightseek_bus::{
     Health, HealthState, Ipc, ProcessKind, TopicPublisher, TopicSubscriber, WheelCommand, WheelState, WheelStateFlags,
     create_node,
 };
-use lightseek_core::DiffDriveGeometry;
 use lightseek_runtime::{Exit, Shutdown, Systemd, monotonic_ns, sleep_until_ns};
 use tracing::{debug, error, info, warn};
 
 use crate::command::{CommandWatchdog, Decision};
 use crate::config::Settings;
-use crate::driver::{ConnectError, Driver, Readback};
+use crate::device::{ConnectError, MotorDevice, Readback};
+use crate::driver::driver;
 use crate::health::{self, BridgeCounters, Status};
 use crate::link::{Link, LinkError};
 use crate::transport::SerialTransport;
@@ -53,7 +53,8 @@ fn open_bus(settings: &Settings) -> anyhow::Result<BusPorts> {
     })
 }
 
-type SerialDriver = Driver<Option<SerialTransport>>;
+/// The configured driver on the serial port (`None` while the port is closed).
+type SerialDriver = Box<dyn MotorDevice<Option<SerialTransport>>>;
 
 /// Runs the bridge until a stop is requested or the bus fails; returns the exit code.
 pub fn run(settings: &Settings, shutdown: &Shutdown) -> Exit {
@@ -74,7 +75,7 @@ pub fn run(settings: &Settings, shutdown: &Shutdown) -> Exit {
         }
     };
     let link = Link::new(Some(transport), Duration::from_nanos(settings.reply_timeout_ns));
-    let mut driver = Driver::new(settings.mode, link, settings.limits);
+    let mut driver = driver(settings.mode, link, settings.limits);
     if let Err(e) = connect_at_startup(&mut driver, shutdown) {
         error!("{} on serial port {port} failed its device check: {e}", settings.mode.name());
         return Exit::Device;
@@ -152,7 +153,7 @@ impl<'s> Loop<'s> {
         Self {
             settings,
             driver,
-            watchdog: CommandWatchdog::new(settings.cmd_timeout_ns, DiffDriveGeometry::TB3_BURGER, settings.limits),
+            watchdog: CommandWatchdog::new(settings.cmd_timeout_ns, settings.mode, settings.limits),
             connection: Connection::Up,
             counters: BridgeCounters::default(),
             failed_cycles: 0,

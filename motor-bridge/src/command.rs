@@ -1,10 +1,34 @@
 //! What the wheels get this cycle: the newest command if it is fresh and sane, clamped to
 //! the limits, otherwise zero. Pure (time is passed in), so every rule has a unit test.
+//!
+//! The command carries the daemon's motion twice, as a twist and as wheel speeds computed
+//! with the daemon's geometry. Each path takes the form its device takes (the OpenCR the
+//! twist, the XL430 pair the wheel speeds), so the bridge never converts one into the other
+//! with a geometry of its own. The limits are checked on both forms of the chosen one; the
+//! form a path does not send is derived with the Burger's geometry (the OpenCR firmware's
+//! own), only to check the wheel or body limits.
 
 use lightseek_bus::{CommandFlags, WheelCommand};
-use lightseek_core::kinematics::{
-    DiffDriveGeometry, DriveCommand, DriveLimits, WheelSpeeds, saturate, wheels_to_twist,
-};
+use lightseek_tb3::{DiffDriveGeometry, DriveLimits, MotorKind, Twist, WheelSpeeds, twist_to_wheels, wheels_to_twist};
+
+/// A command that is safe to send: finite and within the limits. `twist` and `wheels` are
+/// the same motion; the OpenCR gets the twist, the XL430 pair the wheel speeds.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Drive {
+    /// Body twist (the OpenCR path).
+    pub twist: Twist,
+    /// Wheel speeds, forward positive (the XL430 path).
+    pub wheels: WheelSpeeds,
+}
+
+/// How [`clamp`] changed a command.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Clamped {
+    /// Zero instead: a value was not finite (or overflowed on the way).
+    pub rejected: bool,
+    /// The factor the motion was scaled by to fit the limits (1 = within them).
+    pub scale: f64,
+}
 
 /// Why the wheels are commanded to zero by the watchdog.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -35,7 +59,7 @@ impl StaleReason {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Decision {
     /// Finite and within the limits (zero when stale or refused).
-    pub drive: DriveCommand,
+    pub drive: Drive,
     /// `seq` of the command this is derived from; 0 when the watchdog zeroed the wheels.
     pub seq: u64,
     /// `Some` when the watchdog zeroed the wheels.
@@ -56,7 +80,7 @@ pub struct Decision {
 #[derive(Debug, Clone)]
 pub struct CommandWatchdog {
     timeout_ns: u64,
-    geometry: DiffDriveGeometry,
+    kind: MotorKind,
     limits: DriveLimits,
     newest: Option<Received>,
     stale: bool,
@@ -71,9 +95,10 @@ struct Received {
 }
 
 impl CommandWatchdog {
-    /// Starts zeroed ("never received"), which is not counted as a transition.
-    pub fn new(timeout_ns: u64, geometry: DiffDriveGeometry, limits: DriveLimits) -> Self {
-        Self { timeout_ns, geometry, limits, newest: None, stale: true, gone: false, last_seq_decided: 0 }
+    /// Starts zeroed ("never received"), which is not counted as a transition; `kind` is the
+    /// path whose form of the command counts.
+    pub fn new(timeout_ns: u64, kind: MotorKind, limits: DriveLimits) -> Self {
+        Self { timeout_ns, kind, limits, newest: None, stale: true, gone: false, last_seq_decided: 0 }
     }
 
     /// The publisher left: the held command is dropped at once rather than at the timeout.
@@ -105,7 +130,7 @@ impl CommandWatchdog {
         let was_stale = self.stale;
         self.stale = stale_reason.is_some();
         let mut decision = Decision {
-            drive: DriveCommand::default(),
+            drive: Drive::default(),
             seq: 0,
             stale: stale_reason,
             rejected: false,
@@ -121,29 +146,60 @@ impl CommandWatchdog {
         decision.seq = command.seq;
         decision.is_new = command.seq != self.last_seq_decided;
         self.last_seq_decided = command.seq;
-        let (drive, rejected) = clamp(&command, &self.geometry, &self.limits);
+        let (drive, clamped) = clamp(&command, self.kind, &self.limits);
         decision.drive = drive;
-        decision.rejected = rejected;
-        decision.saturated = drive.scale < 1.0 && !rejected;
+        decision.rejected = clamped.rejected;
+        decision.saturated = clamped.scale < 1.0 && !clamped.rejected;
         decision
     }
 }
 
-/// The safe version of one command: a deliberate stop (`STOPPED`, `STALE_INPUT`) is zero,
-/// a non-finite wheel speed is zero (`true` = rejected), anything else is the wheel speeds
-/// as a twist, scaled down (direction kept) to the limits. Twist and wheel speeds of the
-/// result are the same motion, so the OpenCR (twist) and XL430 (wheels) paths agree.
-pub fn clamp(command: &WheelCommand, geometry: &DiffDriveGeometry, limits: &DriveLimits) -> (DriveCommand, bool) {
+/// The safe version of one command for the `kind` path: a deliberate stop (`STOPPED`,
+/// `STALE_INPUT`) is zero; a command with any non-finite speed is zero and rejected;
+/// anything else is the path's form of the command (OpenCR: the twist, XL430: the wheel
+/// speeds), scaled down (direction kept) so that neither form exceeds a limit.
+pub fn clamp(command: &WheelCommand, kind: MotorKind, limits: &DriveLimits) -> (Drive, Clamped) {
+    const REJECTED: Clamped = Clamped { rejected: true, scale: 0.0 };
     if command.flags.intersects(CommandFlags::STOPPED | CommandFlags::STALE_INPUT) {
-        return (DriveCommand { scale: 1.0, ..DriveCommand::default() }, false);
+        return (Drive::default(), Clamped { rejected: false, scale: 1.0 });
     }
-    if !(command.left_radps.is_finite() && command.right_radps.is_finite()) {
-        return (DriveCommand { refused: true, ..DriveCommand::default() }, true);
+    let speeds = [command.linear_mps, command.angular_radps, command.left_radps, command.right_radps];
+    if !speeds.iter().all(|v| v.is_finite()) {
+        return (Drive::default(), REJECTED);
     }
-    let wheels = WheelSpeeds { left_radps: command.left_radps, right_radps: command.right_radps };
-    let drive = saturate(wheels_to_twist(wheels, geometry), geometry, limits);
-    // saturate refuses what overflows to infinity on the way (e.g. 1e308 rad/s).
-    (drive, drive.refused)
+    // The Burger's geometry, only for the form this path does not send (see the module doc).
+    let burger = DiffDriveGeometry::TB3_BURGER;
+    let demand = match kind {
+        MotorKind::Opencr => {
+            let twist = Twist { linear_mps: command.linear_mps, angular_radps: command.angular_radps };
+            Drive { twist, wheels: twist_to_wheels(twist, &burger) }
+        }
+        MotorKind::Xl430 => {
+            let wheels = WheelSpeeds { left_radps: command.left_radps, right_radps: command.right_radps };
+            Drive { twist: wheels_to_twist(wheels, &burger), wheels }
+        }
+    };
+    let ratio = [
+        demand.twist.linear_mps.abs() / limits.max_linear_mps,
+        demand.twist.angular_radps.abs() / limits.max_angular_radps,
+        demand.wheels.left_radps.abs() / limits.max_wheel_radps,
+        demand.wheels.right_radps.abs() / limits.max_wheel_radps,
+    ]
+    .into_iter()
+    .fold(0.0_f64, f64::max);
+    // Finite inputs can still overflow on the way (1e308 rad/s): refuse rather than guess.
+    if !ratio.is_finite() {
+        return (Drive::default(), REJECTED);
+    }
+    let scale = if ratio > 1.0 { 1.0 / ratio } else { 1.0 };
+    let drive = Drive {
+        twist: Twist { linear_mps: demand.twist.linear_mps * scale, angular_radps: demand.twist.angular_radps * scale },
+        wheels: WheelSpeeds {
+            left_radps: demand.wheels.left_radps * scale,
+            right_radps: demand.wheels.right_radps * scale,
+        },
+    };
+    (drive, Clamped { rejected: false, scale })
 }
 
 #[cfg(test)]
@@ -151,14 +207,26 @@ mod tests {
     use super::*;
 
     const MS: u64 = 1_000_000;
-    const G: DiffDriveGeometry = DiffDriveGeometry::TB3_BURGER;
     const L: DriveLimits = DriveLimits::TB3_BURGER;
+    const XL430: MotorKind = MotorKind::Xl430;
+    const OPENCR: MotorKind = MotorKind::Opencr;
 
+    /// A command as the daemon sends it: the wheel speeds and the same motion as a twist.
     fn cmd(seq: u64, t_ns: u64, left: f64, right: f64) -> WheelCommand {
-        WheelCommand { seq, t_ns, left_radps: left, right_radps: right, ..WheelCommand::zeroed() }
+        let wheels = WheelSpeeds { left_radps: left, right_radps: right };
+        let twist = wheels_to_twist(wheels, &DiffDriveGeometry::TB3_BURGER);
+        WheelCommand {
+            seq,
+            t_ns,
+            left_radps: left,
+            right_radps: right,
+            linear_mps: twist.linear_mps,
+            angular_radps: twist.angular_radps,
+            ..WheelCommand::zeroed()
+        }
     }
 
-    fn within_limits(d: &DriveCommand) -> bool {
+    fn within_limits(d: &Drive) -> bool {
         let eps = 1e-9;
         d.twist.linear_mps.abs() <= L.max_linear_mps + eps
             && d.twist.angular_radps.abs() <= L.max_angular_radps + eps
@@ -168,24 +236,44 @@ mod tests {
 
     #[test]
     fn a_fresh_command_in_range_passes_unchanged() {
-        let mut w = CommandWatchdog::new(200 * MS, G, L);
-        w.receive(cmd(7, 1000 * MS, 2.0, 3.0), 1001 * MS);
-        let d = w.decide(1010 * MS);
-        assert_eq!(d.stale, None);
-        assert_eq!(d.seq, 7);
-        assert!(d.became_fresh && d.is_new && !d.rejected && !d.saturated);
-        assert!((d.drive.wheels.left_radps - 2.0).abs() < 1e-12);
-        assert!((d.drive.wheels.right_radps - 3.0).abs() < 1e-12);
-        // v = r (wl + wr) / 2, w = r (wr - wl) / L
-        assert!((d.drive.twist.linear_mps - 0.033 * 2.5).abs() < 1e-12);
-        assert!((d.drive.twist.angular_radps - 0.033 * 1.0 / 0.160).abs() < 1e-12);
-        // Same command next cycle: not new any more.
-        assert!(!w.decide(1030 * MS).is_new);
+        for kind in MotorKind::ALL {
+            let mut w = CommandWatchdog::new(200 * MS, kind, L);
+            w.receive(cmd(7, 1000 * MS, 2.0, 3.0), 1001 * MS);
+            let d = w.decide(1010 * MS);
+            assert_eq!(d.stale, None);
+            assert_eq!(d.seq, 7);
+            assert!(d.became_fresh && d.is_new && !d.rejected && !d.saturated);
+            assert!((d.drive.wheels.left_radps - 2.0).abs() < 1e-12, "{kind}");
+            assert!((d.drive.wheels.right_radps - 3.0).abs() < 1e-12, "{kind}");
+            // v = r (wl + wr) / 2, w = r (wr - wl) / L
+            assert!((d.drive.twist.linear_mps - 0.033 * 2.5).abs() < 1e-12, "{kind}");
+            assert!((d.drive.twist.angular_radps - 0.033 * 1.0 / 0.160).abs() < 1e-12, "{kind}");
+            // Same command next cycle: not new any more.
+            assert!(!w.decide(1030 * MS).is_new);
+        }
+    }
+
+    #[test]
+    fn each_path_takes_its_own_form_of_the_command() {
+        // A daemon with another geometry: its twist and wheel speeds disagree under the
+        // Burger's. The OpenCR gets the daemon's twist, the XL430 pair its wheel speeds.
+        let mut c = cmd(1, 0, 2.0, 2.0);
+        c.linear_mps = 0.05;
+        c.angular_radps = 0.5;
+        let (d, clamped) = clamp(&c, OPENCR, &L);
+        assert_eq!(d.twist, Twist { linear_mps: 0.05, angular_radps: 0.5 });
+        assert_eq!(clamped, Clamped { rejected: false, scale: 1.0 });
+        let (d, _) = clamp(&c, XL430, &L);
+        assert_eq!(d.wheels, WheelSpeeds { left_radps: 2.0, right_radps: 2.0 });
+        // A publisher that fills only the twist moves the OpenCR and leaves the XL430 still.
+        let twist_only = WheelCommand { linear_mps: 0.1, ..WheelCommand::zeroed() };
+        assert_eq!(clamp(&twist_only, OPENCR, &L).0.twist.linear_mps, 0.1);
+        assert_eq!(clamp(&twist_only, XL430, &L).0, Drive::default());
     }
 
     #[test]
     fn the_watchdog_zeroes_after_the_timeout_once() {
-        let mut w = CommandWatchdog::new(200 * MS, G, L);
+        let mut w = CommandWatchdog::new(200 * MS, XL430, L);
         let d = w.decide(0);
         assert_eq!(d.stale, Some(StaleReason::NeverReceived));
         assert!(!d.became_stale, "starting zeroed is not a transition");
@@ -203,7 +291,7 @@ mod tests {
 
     #[test]
     fn an_old_timestamp_is_stale_even_if_just_received() {
-        let mut w = CommandWatchdog::new(200 * MS, G, L);
+        let mut w = CommandWatchdog::new(200 * MS, OPENCR, L);
         w.receive(cmd(3, 100 * MS, 1.0, 1.0), 400 * MS);
         assert_eq!(w.decide(401 * MS).stale, Some(StaleReason::OldTimestamp));
         // t_ns 0 means "no timestamp": only the arrival time counts.
@@ -213,7 +301,7 @@ mod tests {
 
     #[test]
     fn publisher_gone_zeroes_at_once() {
-        let mut w = CommandWatchdog::new(200 * MS, G, L);
+        let mut w = CommandWatchdog::new(200 * MS, XL430, L);
         w.receive(cmd(1, 10 * MS, 3.0, 3.0), 10 * MS);
         assert!(w.decide(20 * MS).stale.is_none());
         w.publisher_gone();
@@ -224,7 +312,7 @@ mod tests {
 
     #[test]
     fn stop_flags_give_zero_but_are_not_watchdog_zeroings() {
-        let mut w = CommandWatchdog::new(200 * MS, G, L);
+        let mut w = CommandWatchdog::new(200 * MS, OPENCR, L);
         for flags in [CommandFlags::STOPPED, CommandFlags::STALE_INPUT] {
             let mut c = cmd(5, 10 * MS, 4.0, -4.0);
             c.flags = flags;
@@ -232,40 +320,47 @@ mod tests {
             let d = w.decide(20 * MS);
             assert_eq!(d.stale, None);
             assert_eq!(d.seq, 5);
-            assert_eq!(d.drive.wheels, WheelSpeeds::default());
+            assert_eq!(d.drive, Drive::default());
             assert!(!d.rejected);
         }
     }
 
     #[test]
     fn non_finite_commands_are_rejected_as_zero() {
-        for (l, r) in [(f64::NAN, 1.0), (1.0, f64::INFINITY), (f64::NEG_INFINITY, f64::NAN), (f64::MAX, f64::MAX)] {
-            let (d, rejected) = clamp(&cmd(1, 0, l, r), &G, &L);
-            assert!(rejected, "({l}, {r})");
-            assert_eq!(d.wheels, WheelSpeeds::default());
-            assert_eq!(d.twist.linear_mps, 0.0);
-            assert_eq!(d.twist.angular_radps, 0.0);
+        for kind in MotorKind::ALL {
+            for (l, r) in [(f64::NAN, 1.0), (1.0, f64::INFINITY), (f64::NEG_INFINITY, f64::NAN), (f64::MAX, f64::MAX)] {
+                let (d, clamped) = clamp(&cmd(1, 0, l, r), kind, &L);
+                assert!(clamped.rejected, "{kind} ({l}, {r})");
+                assert_eq!(d, Drive::default());
+            }
+            // A non-finite twist is as bad as a non-finite wheel speed, whichever form is sent.
+            let c =
+                WheelCommand { angular_radps: f64::NAN, left_radps: 1.0, right_radps: 1.0, ..WheelCommand::zeroed() };
+            assert!(clamp(&c, kind, &L).1.rejected, "{kind}");
         }
     }
 
     #[test]
     fn huge_commands_are_scaled_down_keeping_direction() {
         let cases = [(100.0, 100.0), (-50.0, -50.0), (-30.0, 30.0), (1e6, 2e6), (7.0, 6.0), (1e300, -1e300)];
-        for (l, r) in cases {
-            let (d, rejected) = clamp(&cmd(1, 0, l, r), &G, &L);
-            assert!(!rejected, "({l}, {r})");
-            assert!(within_limits(&d), "({l}, {r}) -> {d:?}");
-            assert!(d.scale < 1.0);
-            // Direction kept: the ratio of the wheel speeds is unchanged.
-            let demand = (l.atan2(r) * 1e9).round();
-            let got = (d.wheels.left_radps.atan2(d.wheels.right_radps) * 1e9).round();
-            assert_eq!(demand, got, "({l}, {r}) -> {d:?}");
+        for kind in MotorKind::ALL {
+            for (l, r) in cases {
+                let (d, clamped) = clamp(&cmd(1, 0, l, r), kind, &L);
+                assert!(!clamped.rejected, "{kind} ({l}, {r})");
+                assert!(within_limits(&d), "{kind} ({l}, {r}) -> {d:?}");
+                assert!(clamped.scale < 1.0);
+                // Direction kept: the ratio of the wheel speeds is unchanged.
+                let demand = (l.atan2(r) * 1e9).round();
+                let got = (d.wheels.left_radps.atan2(d.wheels.right_radps) * 1e9).round();
+                assert_eq!(demand, got, "{kind} ({l}, {r}) -> {d:?}");
+            }
         }
-        // Straight ahead at 100 rad/s: the linear limit binds first (0.22 m/s = 6.667 rad/s
-        // per wheel is above the 6.355 rad/s wheel limit, so the wheel limit binds).
-        let (d, _) = clamp(&cmd(1, 0, 100.0, 100.0), &G, &L);
-        assert!((d.wheels.left_radps - 6.355).abs() < 1e-9, "{d:?}");
-        let mut w = CommandWatchdog::new(200 * MS, G, L);
+        // Straight ahead at 100 rad/s: 0.22 m/s would be 6.667 rad/s per wheel, above the
+        // wheel limit (265 x 0.229 rpm = 6.35492 rad/s), so the wheel limit binds.
+        let (d, _) = clamp(&cmd(1, 0, 100.0, 100.0), XL430, &L);
+        assert!((d.wheels.left_radps - L.max_wheel_radps).abs() < 1e-9, "{d:?}");
+        assert!((L.max_wheel_radps - 6.35492).abs() < 1e-5);
+        let mut w = CommandWatchdog::new(200 * MS, XL430, L);
         w.receive(cmd(9, 0, 100.0, 100.0), 0);
         assert!(w.decide(0).saturated);
     }

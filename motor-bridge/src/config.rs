@@ -4,30 +4,9 @@
 use std::path::PathBuf;
 
 use lightseek_bus::ServiceNames;
-use lightseek_core::DriveLimits;
 use lightseek_runtime::ConfigError;
+use lightseek_tb3::{DriveLimits, MotorKind};
 use serde::Deserialize;
-
-/// Which device sits on the serial port.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "lowercase")]
-pub enum Mode {
-    /// The OpenCR board (Dynamixel id 200) running the TurtleBot3 firmware: twist commands.
-    #[default]
-    Opencr,
-    /// Two XL430-W250 servos (ids 1 left, 2 right) on a U2D2: wheel velocity commands.
-    Xl430,
-}
-
-impl Mode {
-    /// The name used in the config file and on the command line.
-    pub const fn name(self) -> &'static str {
-        match self {
-            Self::Opencr => "opencr",
-            Self::Xl430 => "xl430",
-        }
-    }
-}
 
 /// `[serial]`.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -86,8 +65,11 @@ impl Default for LimitsConfig {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Config {
+    /// `[serial]`.
     pub serial: SerialConfig,
-    pub mode: Mode,
+    /// Which device sits on the serial port: `opencr` (the OpenCR board, id 200, twist
+    /// commands) or `xl430` (two XL430-W250 servos, ids 1 left and 2 right, wheel speeds).
+    pub mode: MotorKind,
     /// Longest time between device cycles when no command arrives (a new command starts a
     /// cycle at once).
     pub period_ms: u64,
@@ -97,7 +79,9 @@ pub struct Config {
     pub reply_timeout_ms: u64,
     /// Consecutive failed cycles after which the port is closed and reopened.
     pub reconnect_after_failed_cycles: u32,
+    /// `[bus]`.
     pub bus: BusConfig,
+    /// `[limits]`.
     pub limits: LimitsConfig,
     /// tracing filter (`info`, `debug`, `motor_bridge=trace`, ...); `RUST_LOG` wins.
     pub log_level: String,
@@ -107,7 +91,7 @@ impl Default for Config {
     fn default() -> Self {
         Self {
             serial: SerialConfig::default(),
-            mode: Mode::default(),
+            mode: MotorKind::default(),
             period_ms: 20,
             cmd_timeout_ms: 200,
             reply_timeout_ms: 20,
@@ -121,9 +105,10 @@ impl Default for Config {
 
 /// Command-line values that replace file values when given.
 #[derive(Debug, Clone, Default, PartialEq)]
+#[allow(missing_docs)] // each field overrides the `Config` key of the same name
 pub struct Overrides {
     pub port: Option<PathBuf>,
-    pub mode: Option<Mode>,
+    pub mode: Option<MotorKind>,
     pub prefix: Option<String>,
     pub cmd_timeout_ms: Option<u64>,
     pub log_level: Option<String>,
@@ -132,15 +117,25 @@ pub struct Overrides {
 /// A checked configuration, in the units the loop uses.
 #[derive(Debug, Clone)]
 pub struct Settings {
+    /// `serial.port`.
     pub port: PathBuf,
+    /// `serial.baud`.
     pub baud: u32,
-    pub mode: Mode,
+    /// `mode`: the motor path.
+    pub mode: MotorKind,
+    /// `period_ms`.
     pub period_ns: u64,
+    /// `cmd_timeout_ms`.
     pub cmd_timeout_ns: u64,
+    /// `reply_timeout_ms`.
     pub reply_timeout_ns: u64,
+    /// `reconnect_after_failed_cycles`.
     pub reconnect_after_failed_cycles: u32,
+    /// The bus services under `bus.prefix`.
     pub names: ServiceNames,
+    /// `[limits]`, within the Burger's.
     pub limits: DriveLimits,
+    /// `log_level`.
     pub log_level: String,
 }
 
@@ -247,7 +242,7 @@ mod tests {
         };
         assert_eq!(s.port, PathBuf::from("/dev/opencr"));
         assert_eq!(s.baud, 1_000_000);
-        assert_eq!(s.mode, Mode::Opencr);
+        assert_eq!(s.mode, MotorKind::Opencr);
         assert_eq!(s.period_ns, 20_000_000);
         assert_eq!(s.cmd_timeout_ns, 200_000_000);
         assert_eq!(s.reply_timeout_ns, 20_000_000);
@@ -276,12 +271,12 @@ mod tests {
             Ok(c) => c,
             Err(e) => panic!("{e}"),
         };
-        assert_eq!(c.mode, Mode::Xl430);
+        assert_eq!(c.mode, MotorKind::Xl430);
         assert_eq!(c.limits.max_linear_mps, 0.1);
         assert_eq!(c.limits.max_angular_radps, 2.84);
         c.apply(Overrides {
             port: Some(PathBuf::from("/tmp/pty")),
-            mode: Some(Mode::Opencr),
+            mode: Some(MotorKind::Opencr),
             prefix: Some("other".into()),
             cmd_timeout_ms: Some(150),
             log_level: None,
@@ -292,7 +287,7 @@ mod tests {
         };
         assert_eq!(s.port, PathBuf::from("/tmp/pty"));
         assert_eq!(s.baud, 57600);
-        assert_eq!(s.mode, Mode::Opencr);
+        assert_eq!(s.mode, MotorKind::Opencr);
         assert_eq!(s.period_ns, 10_000_000);
         assert_eq!(s.cmd_timeout_ns, 150_000_000);
         assert_eq!(s.reply_timeout_ns, 5_000_000);

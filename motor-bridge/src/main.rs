@@ -6,7 +6,8 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use lightseek_runtime::{ConfigError, Process, Reported, Shutdown, Systemd};
-use motor_bridge::config::{Config, Mode, Overrides, Settings};
+use lightseek_tb3::MotorKind;
+use motor_bridge::config::{Config, Overrides, Settings};
 
 /// Drives the TurtleBot3 wheels from `WheelCommand` (Dynamixel Protocol 2.0 on a serial
 /// port) and publishes `WheelState`. Zeroes the wheels when commands stop; zero and torque
@@ -21,9 +22,9 @@ struct Cli {
     /// Serial port (config `serial.port`, default /dev/opencr).
     #[arg(long, value_name = "PATH")]
     port: Option<PathBuf>,
-    /// Device on the port (config `mode`, default opencr).
-    #[arg(long, value_enum)]
-    mode: Option<Mode>,
+    /// Device on the port: opencr or xl430 (config `mode`, default opencr).
+    #[arg(long, value_name = "KIND")]
+    mode: Option<MotorKind>,
     /// Bus service prefix (config `bus.prefix`, default lightseek).
     #[arg(long, value_name = "PREFIX")]
     prefix: Option<String>,

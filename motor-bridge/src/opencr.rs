@@ -2,11 +2,13 @@
 //! 150, the heartbeat byte at 19 every 100 ms (the firmware's own watchdog), present
 //! velocity and position read back as 16 bytes at 128.
 
-use lightseek_core::kinematics::{DriveCommand, DriveLimits};
+use lightseek_dxl::command::opencr_twist_raw;
 use lightseek_dxl::table::opencr;
 use lightseek_dxl::{instruction, units};
+use lightseek_tb3::DriveLimits;
 
-use crate::driver::{ConnectError, Readback};
+use crate::command::Drive;
+use crate::device::{ConnectError, MotorDevice, Readback};
 use crate::link::{Link, LinkError};
 use crate::transport::Transport;
 
@@ -23,33 +25,10 @@ pub struct OpenCr<T> {
     next_heartbeat_ns: u64,
 }
 
-/// The raw (linear x, angular z) the firmware gets for `drive`, in m/s x100 and rad/s x100,
-/// never beyond the limits (rounding cannot step over them: the bound is floored).
-pub fn raw_command(drive: &DriveCommand, limits: &DriveLimits) -> (i32, i32) {
-    let max_linear = bound(limits.max_linear_mps * units::OPENCR_CMD_SCALE);
-    let max_angular = bound(limits.max_angular_radps * units::OPENCR_CMD_SCALE);
-    let linear = units::linear_mps_to_cmd(drive.twist.linear_mps).unwrap_or(0).clamp(-max_linear, max_linear);
-    let angular = units::angular_radps_to_cmd(drive.twist.angular_radps).unwrap_or(0).clamp(-max_angular, max_angular);
-    (linear, angular)
-}
-
-/// Largest raw magnitude not above `limit_raw` (a tiny tolerance absorbs 0.22 x 100 = 22.000000000000004).
-pub(crate) fn bound(limit_raw: f64) -> i32 {
-    let floored = (limit_raw + 1e-9).floor();
-    if floored.is_finite() && floored >= 0.0 { floored.min(f64::from(i32::MAX)) as i32 } else { 0 }
-}
-
 impl<T: Transport> OpenCr<T> {
+    /// The driver on `link`; it never commands beyond `limits`.
     pub fn new(link: Link<T>, limits: DriveLimits) -> Self {
         Self { link, limits, heartbeat: 0, next_heartbeat_ns: 0 }
-    }
-
-    pub fn link(&self) -> &Link<T> {
-        &self.link
-    }
-
-    pub fn link_mut(&mut self) -> &mut Link<T> {
-        &mut self.link
     }
 
     fn write(&mut self, address: u16, data: &[u8]) -> Result<(), LinkError> {
@@ -63,12 +42,18 @@ impl<T: Transport> OpenCr<T> {
         self.write(opencr::CMD_VELOCITY_ADDRESS, &payload)
     }
 
+    fn write_heartbeat(&mut self, beat: u8) -> Result<(), LinkError> {
+        self.write(opencr::HEARTBEAT.address, &[beat])
+    }
+}
+
+impl<T: Transport> MotorDevice<T> for OpenCr<T> {
     /// Checks the model number, zeroes the command and enables torque. After a reconnect the
     /// zero goes out first, before anything else.
-    pub fn connect(&mut self, reconnect: bool) -> Result<(), ConnectError> {
-        if reconnect {
+    fn connect(&mut self, reconnect: bool) -> Result<(), ConnectError> {
+        if reconnect && let Err(e) = self.write_raw(0, 0) {
             // Best effort: the model check below reports a dead link.
-            let _ = self.write_raw(0, 0);
+            tracing::debug!("zero before the reconnect check failed: {e}");
         }
         let reply = self.link.transact(
             |b| instruction::read(b, opencr::ID, opencr::MODEL_NUMBER.address, opencr::MODEL_NUMBER.size),
@@ -88,19 +73,19 @@ impl<T: Transport> OpenCr<T> {
         Ok(())
     }
 
-    /// Writes the velocity command.
-    pub fn write_command(&mut self, drive: &DriveCommand) -> Result<(), LinkError> {
-        let (linear, angular) = raw_command(drive, &self.limits);
+    /// Writes the twist (the OpenCR path takes the command's twist, not its wheel speeds).
+    fn write_command(&mut self, drive: &Drive) -> Result<(), LinkError> {
+        let (linear, angular) = opencr_twist_raw(drive.twist, &self.limits);
         self.write_raw(linear, angular)
     }
 
     /// Bumps the heartbeat when due.
-    pub fn service(&mut self, now_ns: u64) -> Result<(), LinkError> {
+    fn service(&mut self, now_ns: u64, _after_failure: bool) -> Result<(), LinkError> {
         if now_ns < self.next_heartbeat_ns {
             return Ok(());
         }
         let beat = self.heartbeat.wrapping_add(1);
-        self.write(opencr::HEARTBEAT.address, &[beat])?;
+        self.write_heartbeat(beat)?;
         self.heartbeat = beat;
         let next = self.next_heartbeat_ns.saturating_add(HEARTBEAT_PERIOD_NS);
         // Fell behind (errors, overruns): restart the rhythm from now instead of bursting.
@@ -109,7 +94,7 @@ impl<T: Transport> OpenCr<T> {
     }
 
     /// Present velocity and position of both wheels.
-    pub fn read_state(&mut self) -> Result<Readback, LinkError> {
+    fn read_state(&mut self) -> Result<Readback, LinkError> {
         let reply = self.link.transact(
             |b| instruction::read(b, opencr::ID, opencr::PRESENT_VELOCITY_LEFT.address, STATE_LEN),
             opencr::ID,
@@ -124,10 +109,18 @@ impl<T: Transport> OpenCr<T> {
     }
 
     /// Zero velocity, then torque off; both are attempted.
-    pub fn stop(&mut self) -> Result<(), LinkError> {
+    fn stop(&mut self) -> Result<(), LinkError> {
         let zero = self.write_raw(0, 0);
         let torque = self.write(opencr::MOTOR_TORQUE_ENABLE.address, &[0]);
         zero.and(torque)
+    }
+
+    fn link(&self) -> &Link<T> {
+        &self.link
+    }
+
+    fn link_mut(&mut self) -> &mut Link<T> {
+        &mut self.link
     }
 }
 
@@ -135,9 +128,9 @@ impl<T: Transport> OpenCr<T> {
 mod tests {
     use super::*;
     use crate::transport::mem::MemTransport;
-    use lightseek_core::kinematics::{Twist, WheelSpeeds};
     use lightseek_dxl::device::ControlTable;
     use lightseek_dxl::{Packet, Parser, handle};
+    use lightseek_tb3::{Twist, WheelSpeeds};
     use std::cell::RefCell;
     use std::rc::Rc;
     use std::time::Duration;
@@ -171,23 +164,9 @@ mod tests {
         (OpenCr::new(Link::new(transport, Duration::from_millis(5)), DriveLimits::TB3_BURGER), table)
     }
 
-    fn drive(v: f64, w: f64) -> DriveCommand {
-        DriveCommand {
-            twist: Twist { linear_mps: v, angular_radps: w },
-            wheels: WheelSpeeds::default(),
-            scale: 1.0,
-            ..DriveCommand::default()
-        }
-    }
-
-    #[test]
-    fn raw_command_scales_rounds_and_never_exceeds_the_limits() {
-        let l = DriveLimits::TB3_BURGER;
-        assert_eq!(raw_command(&drive(0.1, -1.5), &l), (10, -150));
-        assert_eq!(raw_command(&drive(0.126, 0.004), &l), (13, 0));
-        assert_eq!(raw_command(&drive(0.22, 2.84), &l), (22, 284));
-        assert_eq!(raw_command(&drive(0.2249, -2.8449), &l), (22, -284));
-        assert_eq!(raw_command(&drive(f64::NAN, f64::INFINITY), &l), (0, 0));
+    /// A twist; the wheel speeds are left at zero, so the test shows the twist is used.
+    fn drive(v: f64, w: f64) -> Drive {
+        Drive { twist: Twist { linear_mps: v, angular_radps: w }, wheels: WheelSpeeds::default() }
     }
 
     #[test]
@@ -210,10 +189,10 @@ mod tests {
         assert!(d.write_command(&drive(0.15, -0.5)).is_ok());
         assert_eq!(table.borrow().get_i32(150), Some(15));
         assert_eq!(table.borrow().get_i32(170), Some(-50));
-        assert!(d.service(1_000).is_ok());
-        assert!(d.service(2_000).is_ok(), "not due yet");
+        assert!(d.service(1_000, false).is_ok());
+        assert!(d.service(2_000, true).is_ok(), "not due yet");
         assert_eq!(table.borrow().get_u8(19), Some(1));
-        assert!(d.service(1_000 + HEARTBEAT_PERIOD_NS).is_ok());
+        assert!(d.service(1_000 + HEARTBEAT_PERIOD_NS, false).is_ok());
         assert_eq!(table.borrow().get_u8(19), Some(2));
         let r = match d.read_state() {
             Ok(r) => r,

@@ -2,14 +2,15 @@
 //! wheel's drive mode reversed so both goal velocities are "forward positive", the servos'
 //! bus watchdog armed, Sync Write of goal velocity and Sync Read of velocity + position.
 
-use lightseek_core::kinematics::{DriveCommand, DriveLimits};
+use lightseek_dxl::command::xl430_goal_raw;
 use lightseek_dxl::instruction::{self, PingReply};
 use lightseek_dxl::table::xl430;
 use lightseek_dxl::units;
+use lightseek_tb3::DriveLimits;
 
-use crate::driver::{ConnectError, Readback};
+use crate::command::Drive;
+use crate::device::{ConnectError, MotorDevice, Readback};
 use crate::link::{Link, LinkError};
-use crate::opencr::bound;
 use crate::transport::Transport;
 
 /// Both wheels, in Sync Read answer order.
@@ -32,28 +33,10 @@ pub struct Xl430<T> {
     pub watchdog_clears: u64,
 }
 
-/// Raw goal velocities (0.229 rpm units) for `drive`'s wheel speeds, never beyond the limit.
-pub fn raw_goals(drive: &DriveCommand, limits: &DriveLimits) -> (i32, i32) {
-    let max = bound(limits.max_wheel_radps / velocity_unit_radps());
-    let raw = |w: f64| units::radps_to_velocity_raw(w).unwrap_or(0).clamp(-max, max);
-    (raw(drive.wheels.left_radps), raw(drive.wheels.right_radps))
-}
-
-fn velocity_unit_radps() -> f64 {
-    units::velocity_raw_to_radps(1)
-}
-
 impl<T: Transport> Xl430<T> {
+    /// The driver on `link`; it never commands beyond `limits`.
     pub fn new(link: Link<T>, limits: DriveLimits) -> Self {
         Self { link, limits, cycles_to_check: 0, watchdog_clears: 0 }
-    }
-
-    pub fn link(&self) -> &Link<T> {
-        &self.link
-    }
-
-    pub fn link_mut(&mut self) -> &mut Link<T> {
-        &mut self.link
     }
 
     fn write(&mut self, id: u8, address: u16, data: &[u8]) -> Result<(), LinkError> {
@@ -66,11 +49,43 @@ impl<T: Transport> Xl430<T> {
         self.link.send(|b| instruction::sync_write(b, xl430::GOAL_VELOCITY.address, xl430::GOAL_VELOCITY.size, entries))
     }
 
+    /// Checks the servos' bus watchdog every few cycles, or at once after a failed cycle, and
+    /// clears and re-arms it where it tripped. Returns how many wheels were cleared.
+    ///
+    /// # Errors
+    /// The failed transaction.
+    pub fn check_watchdogs(&mut self, after_failure: bool) -> Result<u32, LinkError> {
+        if !after_failure && self.cycles_to_check > 0 {
+            self.cycles_to_check -= 1;
+            return Ok(0);
+        }
+        self.link.send(|b| instruction::sync_read(b, xl430::BUS_WATCHDOG.address, 1, &IDS))?;
+        let mut tripped = [false; 2];
+        for (slot, id) in tripped.iter_mut().zip(IDS) {
+            *slot = self.link.receive(id, 1)?.data().first() == Some(&BUS_WATCHDOG_TRIPPED);
+        }
+        let mut cleared = 0;
+        for (was_tripped, id) in tripped.into_iter().zip(IDS) {
+            if was_tripped {
+                tracing::warn!(id, "XL430 bus watchdog had tripped; clearing and re-arming it");
+                self.write(id, xl430::BUS_WATCHDOG.address, &[0])?;
+                self.write(id, xl430::BUS_WATCHDOG.address, &[BUS_WATCHDOG_UNITS])?;
+                cleared += 1;
+                self.watchdog_clears += 1;
+            }
+        }
+        self.cycles_to_check = WATCHDOG_CHECK_CYCLES;
+        Ok(cleared)
+    }
+}
+
+impl<T: Transport> MotorDevice<T> for Xl430<T> {
     /// Pings both wheels (model check), then with torque off sets velocity mode and the drive
     /// direction, clears and arms the bus watchdog, zeroes the goal and enables torque.
-    pub fn connect(&mut self, reconnect: bool) -> Result<(), ConnectError> {
-        if reconnect {
-            let _ = self.sync_write_goals(0, 0);
+    fn connect(&mut self, reconnect: bool) -> Result<(), ConnectError> {
+        if reconnect && let Err(e) = self.sync_write_goals(0, 0) {
+            // Best effort: the pings below report a dead link.
+            tracing::debug!("zero before the reconnect check failed: {e}");
         }
         for id in IDS {
             let reply = self.link.transact(|b| instruction::ping(b, id), id, 3)?;
@@ -104,40 +119,20 @@ impl<T: Transport> Xl430<T> {
         Ok(())
     }
 
-    /// Sync Write of both goal velocities (no reply by protocol).
-    pub fn write_command(&mut self, drive: &DriveCommand) -> Result<(), LinkError> {
-        let (left, right) = raw_goals(drive, &self.limits);
+    /// Sync Write of both goal velocities (no reply by protocol): the XL430 path takes the
+    /// command's wheel speeds.
+    fn write_command(&mut self, drive: &Drive) -> Result<(), LinkError> {
+        let (left, right) = xl430_goal_raw(drive.wheels, &self.limits);
         self.sync_write_goals(left, right)
     }
 
-    /// Checks the servos' bus watchdog every few cycles, or at once after a failed cycle, and
-    /// clears and re-arms it where it tripped. Returns how many wheels were cleared.
-    pub fn service(&mut self, after_failure: bool) -> Result<u32, LinkError> {
-        if !after_failure && self.cycles_to_check > 0 {
-            self.cycles_to_check -= 1;
-            return Ok(0);
-        }
-        self.link.send(|b| instruction::sync_read(b, xl430::BUS_WATCHDOG.address, 1, &IDS))?;
-        let mut tripped = [false; 2];
-        for (slot, id) in tripped.iter_mut().zip(IDS) {
-            *slot = self.link.receive(id, 1)?.data().first() == Some(&BUS_WATCHDOG_TRIPPED);
-        }
-        let mut cleared = 0;
-        for (was_tripped, id) in tripped.into_iter().zip(IDS) {
-            if was_tripped {
-                tracing::warn!(id, "XL430 bus watchdog had tripped; clearing and re-arming it");
-                self.write(id, xl430::BUS_WATCHDOG.address, &[0])?;
-                self.write(id, xl430::BUS_WATCHDOG.address, &[BUS_WATCHDOG_UNITS])?;
-                cleared += 1;
-                self.watchdog_clears += 1;
-            }
-        }
-        self.cycles_to_check = WATCHDOG_CHECK_CYCLES;
-        Ok(cleared)
+    /// The bus-watchdog check ([`Xl430::check_watchdogs`]).
+    fn service(&mut self, _now_ns: u64, after_failure: bool) -> Result<(), LinkError> {
+        self.check_watchdogs(after_failure).map(|_| ())
     }
 
     /// Present velocity and position of both wheels (Sync Read, answered in id order).
-    pub fn read_state(&mut self) -> Result<Readback, LinkError> {
+    fn read_state(&mut self) -> Result<Readback, LinkError> {
         self.link.send(|b| instruction::sync_read(b, xl430::PRESENT_VELOCITY.address, STATE_LEN, &IDS))?;
         let left = self.link.receive(xl430::LEFT_ID, usize::from(STATE_LEN))?;
         let right = self.link.receive(xl430::RIGHT_ID, usize::from(STATE_LEN))?;
@@ -150,11 +145,19 @@ impl<T: Transport> Xl430<T> {
     }
 
     /// Zero goal velocity, then torque off on both; everything is attempted.
-    pub fn stop(&mut self) -> Result<(), LinkError> {
+    fn stop(&mut self) -> Result<(), LinkError> {
         let zero = self.sync_write_goals(0, 0);
         let left = self.write(xl430::LEFT_ID, xl430::TORQUE_ENABLE.address, &[0]);
         let right = self.write(xl430::RIGHT_ID, xl430::TORQUE_ENABLE.address, &[0]);
         zero.and(left).and(right)
+    }
+
+    fn link(&self) -> &Link<T> {
+        &self.link
+    }
+
+    fn link_mut(&mut self) -> &mut Link<T> {
+        &mut self.link
     }
 }
 
@@ -162,9 +165,9 @@ impl<T: Transport> Xl430<T> {
 mod tests {
     use super::*;
     use crate::transport::mem::MemTransport;
-    use lightseek_core::kinematics::{Twist, WheelSpeeds};
     use lightseek_dxl::device::ControlTable;
     use lightseek_dxl::{Packet, Parser, handle};
+    use lightseek_tb3::{Twist, WheelSpeeds};
     use std::cell::RefCell;
     use std::rc::Rc;
     use std::time::Duration;
@@ -200,22 +203,9 @@ mod tests {
         (Xl430::new(Link::new(transport, Duration::from_millis(5)), DriveLimits::TB3_BURGER), tables)
     }
 
-    fn wheels(l: f64, r: f64) -> DriveCommand {
-        DriveCommand {
-            twist: Twist::default(),
-            wheels: WheelSpeeds { left_radps: l, right_radps: r },
-            scale: 1.0,
-            ..DriveCommand::default()
-        }
-    }
-
-    #[test]
-    fn raw_goals_round_to_0_229_rpm_units_within_the_limit() {
-        let l = DriveLimits::TB3_BURGER;
-        // 1 rad/s = 9.5493 rpm = 41.7 units.
-        assert_eq!(raw_goals(&wheels(1.0, -1.0), &l), (42, -42));
-        assert_eq!(raw_goals(&wheels(6.355, -6.355), &l), (265, -265));
-        assert_eq!(raw_goals(&wheels(6.4, f64::NAN), &l), (265, 0));
+    /// Wheel speeds; the twist is left at zero, so the test shows the wheel speeds are used.
+    fn wheels(l: f64, r: f64) -> Drive {
+        Drive { twist: Twist::default(), wheels: WheelSpeeds { left_radps: l, right_radps: r } }
     }
 
     #[test]
@@ -254,8 +244,8 @@ mod tests {
             Err(e) => panic!("{e}"),
         }
         assert!(tables.borrow_mut()[1].set_u8(98, BUS_WATCHDOG_TRIPPED).is_ok());
-        assert!(matches!(d.service(false), Ok(0)), "not checked every cycle");
-        assert!(matches!(d.service(true), Ok(1)), "checked after a failure");
+        assert!(matches!(d.check_watchdogs(false), Ok(0)), "not checked every cycle");
+        assert!(matches!(d.check_watchdogs(true), Ok(1)), "checked after a failure");
         assert_eq!(tables.borrow()[1].get_u8(98), Some(BUS_WATCHDOG_UNITS));
         assert!(d.stop().is_ok());
         for t in tables.borrow().iter() {

@@ -5,11 +5,14 @@ mod common;
 
 use std::time::Duration;
 
-use common::{Bridge, Bus, FakeDevice, Fault, OrPanic, Rx, args, wait_until};
+use common::{Bus, FakeDevice, Rx, STOP, args, spawn_bridge, wait_until};
 use lightseek_bus::WheelStateFlags;
 use lightseek_bus::monotonic_ns;
 use lightseek_bus::payload::counters::motor_bridge as slot;
 use lightseek_dxl::table::opencr;
+use lightseek_emu::{FakeOpencr, MotorFaults};
+use lightseek_testkit::OrPanic;
+use lightseek_testkit::process::TestProcess;
 
 const S: Duration = Duration::from_secs(1);
 
@@ -23,10 +26,10 @@ fn velocity_writes(records: &[Rx]) -> Vec<(u64, (i32, i32))> {
     records.iter().filter_map(|r| r.opencr_velocity().map(|v| (r.t_ns, v))).collect()
 }
 
-fn started(device: &FakeDevice, bus: &Bus) -> Bridge {
-    let bridge = Bridge::spawn(device.dir(), &args(device, bus, "opencr"));
+fn started(device: &FakeDevice<FakeOpencr>, bus: &Bus) -> TestProcess {
+    let bridge = spawn_bridge(&args(device, bus, "opencr"));
     let ready = wait_until(5 * S, || device.records().iter().any(|r| r.is_write(149, &[1])));
-    assert!(ready, "no torque enable; log:\n{}", bridge.log());
+    assert!(ready, "no torque enable; log:\n{}", bridge.stderr_text());
     bridge
 }
 
@@ -49,7 +52,7 @@ fn connects_then_writes_commands_as_int32_x100_and_beats_the_heart() {
     // v = 0.1 m/s, w = 0.5 rad/s arrives as linear x = 10, angular z = 50.
     let (l, r) = wheels(0.1, 0.5);
     let seen = bus.pump(l, r, 5 * S, || velocity_writes(&device.records()).iter().any(|(_, v)| *v == (10, 50)));
-    assert!(seen, "command never written; log:\n{}", bridge.log());
+    assert!(seen, "command never written; log:\n{}", bridge.stderr_text());
     let (l, r) = wheels(-0.05, -1.2);
     let seen = bus.pump(l, r, 5 * S, || velocity_writes(&device.records()).iter().any(|(_, v)| *v == (-5, -120)));
     assert!(seen, "negative command never written");
@@ -80,7 +83,7 @@ fn connects_then_writes_commands_as_int32_x100_and_beats_the_heart() {
     let mean_ms = (beats[beats.len() - 1].0 - beats[0].0) / (n - 1) / 1_000_000;
     eprintln!("heartbeat: {n} beats, mean interval {mean_ms} ms");
     assert!((80..=130).contains(&mean_ms), "heartbeat interval {mean_ms} ms");
-    assert_eq!(bridge.stop().map(|s| s.code()), Some(Some(0)));
+    assert_eq!(bridge.stop(STOP).map(|s| s.code()), Some(Some(0)));
     // The last state says the torque is off, and only the last one.
     let states = bus.drain_states();
     let last = states.last().or_panic("no WheelState");
@@ -123,7 +126,7 @@ fn each_new_command_is_written_at_once_and_reported_with_its_first_write_time() 
     let last: Vec<u64> = states.iter().filter(|s| s.cmd_seq_applied == last_seq).map(|s| s.t_cmd_written_ns).collect();
     assert!(last.len() >= 3, "{} states for the last command", last.len());
     assert!(last.iter().all(|t| *t == last[0]), "re-sends moved the first write time: {last:?}");
-    assert_eq!(bridge.stop().map(|s| s.code()), Some(Some(0)));
+    assert_eq!(bridge.stop(STOP).map(|s| s.code()), Some(Some(0)));
 }
 
 #[test]
@@ -137,11 +140,11 @@ fn the_watchdog_zeroes_the_wheels_when_commands_stop() {
         last_sent_ns = monotonic_ns();
         velocity_writes(&device.records()).iter().any(|(_, v)| *v == (10, 0))
     });
-    assert!(moving, "never moving; log:\n{}", bridge.log());
+    assert!(moving, "never moving; log:\n{}", bridge.stderr_text());
     // The publisher stays alive but silent: only the timeout can zero the wheels.
     let zeroed =
         wait_until(3 * S, || velocity_writes(&device.records()).iter().any(|(t, v)| *t > last_sent_ns && *v == (0, 0)));
-    assert!(zeroed, "never zeroed; log:\n{}", bridge.log());
+    assert!(zeroed, "never zeroed; log:\n{}", bridge.stderr_text());
     let zero_ns =
         velocity_writes(&device.records()).iter().find(|(t, v)| *t > last_sent_ns && *v == (0, 0)).map(|(t, _)| *t);
     let latency_ms = (zero_ns.unwrap_or(0) - last_sent_ns) as f64 / 1e6;
@@ -158,7 +161,7 @@ fn the_watchdog_zeroes_the_wheels_when_commands_stop() {
     let last = states.last().or_panic("no WheelState");
     assert!(last.flags.contains(WheelStateFlags::WATCHDOG_ZEROED));
     assert_eq!(last.cmd_seq_applied, 0);
-    assert_eq!(bridge.stop().map(|s| s.code()), Some(Some(0)));
+    assert_eq!(bridge.stop(STOP).map(|s| s.code()), Some(Some(0)));
 }
 
 #[test]
@@ -167,8 +170,8 @@ fn a_departing_publisher_zeroes_the_wheels_without_waiting_for_the_timeout() {
     let mut bus = Bus::new();
     // A long timeout, so only the departure can explain a quick zero.
     let mut a = args(&device, &bus, "opencr");
-    a.extend(["--cmd-timeout-ms", "5000"]);
-    let mut bridge = Bridge::spawn(device.dir(), &a);
+    a.extend(["--cmd-timeout-ms", "5000"].map(String::from));
+    let mut bridge = spawn_bridge(&a);
     assert!(wait_until(5 * S, || device.records().iter().any(|r| r.is_write(149, &[1]))));
     let (l, r) = wheels(0.1, 0.0);
     assert!(bus.pump(l, r, 5 * S, || velocity_writes(&device.records()).iter().any(|(_, v)| *v == (10, 0))));
@@ -176,14 +179,14 @@ fn a_departing_publisher_zeroes_the_wheels_without_waiting_for_the_timeout() {
     bus.drop_publisher();
     let zeroed =
         wait_until(3 * S, || velocity_writes(&device.records()).iter().any(|(t, v)| *t > gone_ns && *v == (0, 0)));
-    assert!(zeroed, "not zeroed; log:\n{}", bridge.log());
+    assert!(zeroed, "not zeroed; log:\n{}", bridge.stderr_text());
     let zero_ns =
         velocity_writes(&device.records()).iter().find(|(t, v)| *t > gone_ns && *v == (0, 0)).map_or(0, |(t, _)| *t);
     let latency_ms = (zero_ns - gone_ns) as f64 / 1e6;
     eprintln!("publisher-gone latency: {latency_ms:.1} ms (timeout 5000 ms)");
     assert!(latency_ms < 1000.0, "{latency_ms} ms");
-    assert!(bridge.log().contains("command publisher left"));
-    assert_eq!(bridge.stop().map(|s| s.code()), Some(Some(0)));
+    assert!(bridge.stderr_text().contains("command publisher left"));
+    assert_eq!(bridge.stop(STOP).map(|s| s.code()), Some(Some(0)));
 }
 
 #[test]
@@ -225,8 +228,8 @@ fn nan_and_huge_commands_never_reach_the_device() {
     assert!(writes.iter().any(|(_, (l, a))| *l == 0 && *a > 0));
     let h = bus.health_where(3 * S, |h| h.counters[slot::COMMANDS_REJECTED] >= 3).or_panic("rejections not counted");
     eprintln!("commands rejected: {}", h.counters[slot::COMMANDS_REJECTED]);
-    assert!(bridge.alive());
-    assert_eq!(bridge.stop().map(|s| s.code()), Some(Some(0)));
+    assert!(bridge.is_running());
+    assert_eq!(bridge.stop(STOP).map(|s| s.code()), Some(Some(0)));
 }
 
 #[test]
@@ -236,14 +239,14 @@ fn crc_errors_timeouts_wrong_ids_and_error_bytes_are_counted_and_service_resumes
     let mut bridge = started(&device, &bus);
     let (l, r) = wheels(0.1, 0.0);
     assert!(bus.pump(l, r, 5 * S, || velocity_writes(&device.records()).iter().any(|(_, v)| *v == (10, 0))));
-    for fault in [Fault::BadCrc, Fault::Silent, Fault::WrongId, Fault::StatusError] {
+    for fault in [MotorFaults::BAD_CRC, MotorFaults::SILENT, MotorFaults::WRONG_ID, MotorFaults::STATUS_ERROR] {
         device.set_fault(fault);
-        let faulted = |d: &FakeDevice| d.records().iter().filter(|r| r.fault == fault).count();
+        let faulted = |d: &FakeDevice<FakeOpencr>| d.records().iter().filter(|r| r.fault == fault).count();
         assert!(bus.pump(l, r, 5 * S, || faulted(&device) >= 6), "{fault:?}: bridge stopped talking");
-        device.set_fault(Fault::None);
+        device.set_fault(MotorFaults::NONE);
         let before = device.record_count();
         assert!(bus.pump(l, r, 5 * S, || device.record_count() >= before + 9), "{fault:?}: no recovery");
-        assert!(bridge.alive(), "{fault:?}: bridge died; log:\n{}", bridge.log());
+        assert!(bridge.is_running(), "{fault:?}: bridge died; log:\n{}", bridge.stderr_text());
     }
     let h = bus
         .health_where(3 * S, |h| {
@@ -265,7 +268,7 @@ fn crc_errors_timeouts_wrong_ids_and_error_bytes_are_counted_and_service_resumes
         clean = bus.drain_states().last().is_some_and(|s| !s.flags.contains(WheelStateFlags::DEVICE_ERROR));
         clean
     }));
-    let log = bridge.log();
+    let log = bridge.stderr_text();
     assert!(
         log.contains("CRC")
             && log.contains("no reply")
@@ -273,7 +276,7 @@ fn crc_errors_timeouts_wrong_ids_and_error_bytes_are_counted_and_service_resumes
             && log.contains("ResultFail"),
         "{log}"
     );
-    assert_eq!(bridge.stop().map(|s| s.code()), Some(Some(0)));
+    assert_eq!(bridge.stop(STOP).map(|s| s.code()), Some(Some(0)));
 }
 
 #[test]
@@ -285,20 +288,20 @@ fn unplug_and_replug_reconnects_and_writes_zero_first() {
     assert!(bus.pump(l, r, 5 * S, || velocity_writes(&device.records()).iter().any(|(_, v)| *v == (10, 0))));
     device.unplug();
     let down = bus.health_where(5 * S, |h| h.fault == lightseek_bus::payload::fault::DEVICE_DISCONNECTED);
-    assert!(down.is_some(), "disconnect not reported; log:\n{}", bridge.log());
+    assert!(down.is_some(), "disconnect not reported; log:\n{}", bridge.stderr_text());
     // Reopening fails while unplugged (the path is gone); the bridge keeps trying.
-    assert!(wait_until(5 * S, || bridge.log().contains("reconnect failed")), "log:\n{}", bridge.log());
-    assert!(bridge.alive());
+    assert!(wait_until(5 * S, || bridge.stderr_text().contains("reconnect failed")), "log:\n{}", bridge.stderr_text());
+    assert!(bridge.is_running());
     let before = device.record_count();
     device.replug();
     let back = bus.health_where(10 * S, |h| h.counters[slot::RECONNECTS] >= 1);
-    assert!(back.is_some(), "no reconnect; log:\n{}", bridge.log());
+    assert!(back.is_some(), "no reconnect; log:\n{}", bridge.stderr_text());
     let records = device.records();
     let first = records.get(before).or_panic("nothing after replug");
     assert_eq!(first.opencr_velocity(), Some((0, 0)), "first write after reconnect must be zero: {first:?}");
     assert!(records[before..].iter().any(|r| r.is_write(149, &[1])), "torque re-enabled");
     assert!(bus.pump(l, r, 5 * S, || velocity_writes(&device.records()[before..]).iter().any(|(_, v)| *v == (10, 0))));
-    assert_eq!(bridge.stop().map(|s| s.code()), Some(Some(0)));
+    assert_eq!(bridge.stop(STOP).map(|s| s.code()), Some(Some(0)));
 }
 
 #[test]
@@ -311,9 +314,9 @@ fn sigterm_writes_zero_then_torque_off_and_exits_0() {
     // Connect the Health subscriber now: samples of a publisher gone before the first receive are lost.
     assert!(bus.health_where(3 * S, |h| h.state == lightseek_bus::HealthState::Running.code()).is_some());
     bus.send(l, r);
-    bridge.sigterm();
-    let status = bridge.wait(5 * S).or_panic("no exit after SIGTERM");
-    assert_eq!(status.code(), Some(0), "log:\n{}", bridge.log());
+    bridge.terminate();
+    let status = bridge.wait_timeout(5 * S).or_panic("no exit after SIGTERM");
+    assert_eq!(status.code(), Some(0), "log:\n{}", bridge.stderr_text());
     let writes: Vec<Rx> = device.records().into_iter().filter(|r| r.write().is_some()).collect();
     let n = writes.len();
     assert!(n >= 2);

@@ -5,22 +5,25 @@ mod common;
 
 use std::time::Duration;
 
-use common::{Bridge, Bus, FakeDevice, Fault, OrPanic, args};
+use common::{Bus, FakeDevice, args, spawn_bridge};
 use lightseek_dxl::table::opencr;
+use lightseek_emu::MotorFaults;
+use lightseek_testkit::OrPanic;
+use lightseek_testkit::process::TestProcess;
 
 const TIMEOUT: Duration = Duration::from_secs(10);
 
-fn exit_code(bridge: &mut Bridge) -> Option<i32> {
-    bridge.wait(TIMEOUT).or_panic("bridge did not exit").code()
+fn exit_code(bridge: &mut TestProcess) -> Option<i32> {
+    bridge.wait_timeout(TIMEOUT).or_panic("bridge did not exit").code()
 }
 
 #[test]
 fn a_wrong_model_number_exits_3() {
     let device = FakeDevice::opencr(0x1234);
     let bus = Bus::new();
-    let mut bridge = Bridge::spawn(device.dir(), &args(&device, &bus, "opencr"));
-    assert_eq!(exit_code(&mut bridge), Some(3), "log:\n{}", bridge.log());
-    let log = bridge.log();
+    let mut bridge = spawn_bridge(&args(&device, &bus, "opencr"));
+    assert_eq!(exit_code(&mut bridge), Some(3), "log:\n{}", bridge.stderr_text());
+    let log = bridge.stderr_text();
     assert!(log.contains("model number 0x1234, expected 0x5000"), "{log}");
     assert!(log.contains(device.path().to_str().or_panic("path")), "{log}");
     assert!(!device.records().iter().any(|r| r.is_write(149, &[1])), "torque enabled on a wrong device");
@@ -29,27 +32,27 @@ fn a_wrong_model_number_exits_3() {
 #[test]
 fn a_silent_device_exits_3() {
     let device = FakeDevice::opencr(opencr::MODEL);
-    device.set_fault(Fault::Silent);
+    device.set_fault(MotorFaults::SILENT);
     let bus = Bus::new();
-    let mut bridge = Bridge::spawn(device.dir(), &args(&device, &bus, "opencr"));
-    assert_eq!(exit_code(&mut bridge), Some(3), "log:\n{}", bridge.log());
-    assert!(bridge.log().contains("no reply from id 200"), "{}", bridge.log());
+    let mut bridge = spawn_bridge(&args(&device, &bus, "opencr"));
+    assert_eq!(exit_code(&mut bridge), Some(3), "log:\n{}", bridge.stderr_text());
+    assert!(bridge.stderr_text().contains("no reply from id 200"), "{}", bridge.stderr_text());
 }
 
 #[test]
 fn a_missing_port_exits_3_naming_it() {
-    let dir = tempfile::tempdir().or_panic("tempdir");
+    let dir = lightseek_testkit::temp_dir("motor-bridge-startup");
     let port = dir.path().join("no-such-port");
     let bus = Bus::new();
     let port_s = port.to_str().or_panic("path");
-    let mut bridge = Bridge::spawn(dir.path(), &["--port", port_s, "--prefix", bus.prefix()]);
-    assert_eq!(exit_code(&mut bridge), Some(3), "log:\n{}", bridge.log());
-    assert!(bridge.log().contains(&format!("cannot open serial port {port_s}")), "{}", bridge.log());
+    let mut bridge = spawn_bridge(&["--port", port_s, "--prefix", bus.prefix()]);
+    assert_eq!(exit_code(&mut bridge), Some(3), "log:\n{}", bridge.stderr_text());
+    assert!(bridge.stderr_text().contains(&format!("cannot open serial port {port_s}")), "{}", bridge.stderr_text());
 }
 
 #[test]
 fn bad_config_keys_and_values_exit_2_naming_the_key() {
-    let dir = tempfile::tempdir().or_panic("tempdir");
+    let dir = lightseek_testkit::temp_dir("motor-bridge-startup");
     let cases = [
         ("perod_ms = 5\n", "perod_ms"),
         ("[serial]\nbaud = 0\n", "serial.baud"),
@@ -59,14 +62,14 @@ fn bad_config_keys_and_values_exit_2_naming_the_key() {
     for (i, (text, key)) in cases.iter().enumerate() {
         let file = dir.path().join(format!("bad{i}.toml"));
         std::fs::write(&file, text).or_panic("write config");
-        let mut bridge = Bridge::spawn(dir.path(), &["--config", file.to_str().or_panic("path")]);
-        assert_eq!(exit_code(&mut bridge), Some(2), "{text}: log:\n{}", bridge.log());
-        assert!(bridge.log().contains(key), "{text}: {}", bridge.log());
+        let mut bridge = spawn_bridge(&["--config", file.to_str().or_panic("path")]);
+        assert_eq!(exit_code(&mut bridge), Some(2), "{text}: log:\n{}", bridge.stderr_text());
+        assert!(bridge.stderr_text().contains(key), "{text}: {}", bridge.stderr_text());
     }
-    let mut bridge = Bridge::spawn(dir.path(), &["--cmd-timeout-ms", "0"]);
+    let mut bridge = spawn_bridge(&["--cmd-timeout-ms", "0"]);
     assert_eq!(exit_code(&mut bridge), Some(2));
-    assert!(bridge.log().contains("`cmd_timeout_ms`"), "{}", bridge.log());
-    let mut bridge = Bridge::spawn(dir.path(), &["--config", "/nonexistent/bridge.toml"]);
+    assert!(bridge.stderr_text().contains("`cmd_timeout_ms`"), "{}", bridge.stderr_text());
+    let mut bridge = spawn_bridge(&["--config", "/nonexistent/bridge.toml"]);
     assert_eq!(exit_code(&mut bridge), Some(2));
-    assert!(bridge.log().contains("/nonexistent/bridge.toml"), "{}", bridge.log());
+    assert!(bridge.stderr_text().contains("/nonexistent/bridge.toml"), "{}", bridge.stderr_text());
 }

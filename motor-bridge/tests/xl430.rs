@@ -6,12 +6,14 @@ mod common;
 
 use std::time::Duration;
 
-use common::{Bridge, Bus, FakeDevice, Fault, OrPanic, Rx, args, wait_until};
+use common::{Bus, FakeDevice, Rx, STOP, args, spawn_bridge, wait_until};
 use lightseek_bus::WheelStateFlags;
 use lightseek_bus::monotonic_ns;
 use lightseek_bus::payload::counters::motor_bridge as slot;
 use lightseek_dxl::Instruction;
-use lightseek_dxl::table::xl430;
+use lightseek_emu::{FakeXl430Pair, MotorFaults};
+use lightseek_testkit::OrPanic;
+use lightseek_testkit::process::TestProcess;
 
 const S: Duration = Duration::from_secs(1);
 
@@ -19,10 +21,10 @@ fn goals(records: &[Rx]) -> Vec<(u64, (i32, i32))> {
     records.iter().filter_map(|r| r.xl430_goals().map(|g| (r.t_ns, g))).collect()
 }
 
-fn started(device: &FakeDevice, bus: &Bus) -> Bridge {
-    let bridge = Bridge::spawn(device.dir(), &args(device, bus, "xl430"));
+fn started(device: &FakeDevice<FakeXl430Pair>, bus: &Bus) -> TestProcess {
+    let bridge = spawn_bridge(&args(device, bus, "xl430"));
     let ready = wait_until(5 * S, || device.records().iter().any(|r| r.id == 2 && r.is_write(64, &[1])));
-    assert!(ready, "no torque enable on wheel 2; log:\n{}", bridge.log());
+    assert!(ready, "no torque enable on wheel 2; log:\n{}", bridge.stderr_text());
     bridge
 }
 
@@ -51,12 +53,15 @@ fn setup_then_sync_write_goals_with_signs_and_units_then_watchdog_zero() {
                 .or_panic(&format!("wheel {id}: no write {data:?} at {address} in order; {records:?}"));
         }
     }
-    let tables_ok = device.with_table(1, |t| (t.get_u8(10), t.get_u8(11), t.get_u8(98), t.get_u8(64)));
+    let tables_ok = device.with_device(|p| {
+        let t = p.wheels()[1].table();
+        (t.get_u8(10), t.get_u8(11), t.get_u8(98), t.get_u8(64))
+    });
     assert_eq!(tables_ok, (Some(0x05), Some(1), Some(10), Some(1)));
 
     // Left 2 rad/s, right -3 rad/s: 2 / (0.229 rpm) = 83.4 -> 83, -3 -> -125.1 -> -125.
     let seen = bus.pump(2.0, -3.0, 5 * S, || goals(&device.records()).iter().any(|(_, g)| *g == (83, -125)));
-    assert!(seen, "goals never written; log:\n{}", bridge.log());
+    assert!(seen, "goals never written; log:\n{}", bridge.stderr_text());
     // Forward on both: both positive (the right wheel's reversal is the servo's job).
     let mut last_sent_ns = 0;
     let seen = bus.pump(4.0, 4.0, 5 * S, || {
@@ -83,7 +88,7 @@ fn setup_then_sync_write_goals_with_signs_and_units_then_watchdog_zero() {
     let latency_ms = (zero_ns - last_sent_ns) as f64 / 1e6;
     eprintln!("xl430 watchdog latency: {latency_ms:.1} ms");
     assert!((150.0..500.0).contains(&latency_ms), "{latency_ms} ms");
-    assert_eq!(bridge.stop().map(|s| s.code()), Some(Some(0)));
+    assert_eq!(bridge.stop(STOP).map(|s| s.code()), Some(Some(0)));
 }
 
 #[test]
@@ -100,7 +105,7 @@ fn goals_never_exceed_the_velocity_limit() {
     for (_, (l, r)) in &all {
         assert!(l.abs() <= 265 && r.abs() <= 265, "({l}, {r}) beyond the limit");
     }
-    assert_eq!(bridge.stop().map(|s| s.code()), Some(Some(0)));
+    assert_eq!(bridge.stop(STOP).map(|s| s.code()), Some(Some(0)));
 }
 
 #[test]
@@ -109,17 +114,18 @@ fn a_tripped_bus_watchdog_is_cleared_and_rearmed() {
     let bus = Bus::new();
     let mut bridge = started(&device, &bus);
     let before = device.record_count();
-    device.with_table(1, |t| t.set_u8(xl430::BUS_WATCHDOG.address, 0xFF)).or_panic("trip");
+    // A real trip (watchdog item -1, goal zeroed, goals refused until cleared).
+    device.with_device(|p| p.wheels_mut()[1].trip_watchdog()).or_panic("trip");
     let cleared = wait_until(3 * S, || {
         let records = device.records();
         find(&records, before, |r| r.id == 2 && r.is_write(98, &[0]))
             .and_then(|i| find(&records, i, |r| r.id == 2 && r.is_write(98, &[10])))
             .is_some()
     });
-    assert!(cleared, "tripped watchdog not cleared; log:\n{}", bridge.log());
-    assert_eq!(device.with_table(1, |t| t.get_u8(98)), Some(10));
-    assert!(bridge.log().contains("bus watchdog had tripped"));
-    assert_eq!(bridge.stop().map(|s| s.code()), Some(Some(0)));
+    assert!(cleared, "tripped watchdog not cleared; log:\n{}", bridge.stderr_text());
+    assert_eq!(device.with_device(|p| p.wheels()[1].table().get_u8(98)), Some(10));
+    assert!(bridge.stderr_text().contains("bus watchdog had tripped"));
+    assert_eq!(bridge.stop(STOP).map(|s| s.code()), Some(Some(0)));
 }
 
 #[test]
@@ -129,9 +135,9 @@ fn sigterm_zeroes_both_goals_then_turns_torque_off() {
     let mut bridge = started(&device, &bus);
     assert!(bus.pump(3.0, 3.0, 5 * S, || goals(&device.records()).iter().any(|(_, g)| *g == (125, 125))));
     bus.send(3.0, 3.0);
-    bridge.sigterm();
-    let status = bridge.wait(5 * S).or_panic("no exit");
-    assert_eq!(status.code(), Some(0), "log:\n{}", bridge.log());
+    bridge.terminate();
+    let status = bridge.wait_timeout(5 * S).or_panic("no exit");
+    assert_eq!(status.code(), Some(0), "log:\n{}", bridge.stderr_text());
     let records = device.records();
     let writes: Vec<&Rx> = records
         .iter()
@@ -143,7 +149,8 @@ fn sigterm_zeroes_both_goals_then_turns_torque_off() {
     assert!(writes[n - 2].id == 1 && writes[n - 2].is_write(64, &[0]), "{:?}", writes[n - 2]);
     assert!(writes[n - 1].id == 2 && writes[n - 1].is_write(64, &[0]), "{:?}", writes[n - 1]);
     for i in 0..2 {
-        assert_eq!(device.with_table(i, |t| (t.get_i32(104), t.get_u8(64))), (Some(0), Some(0)));
+        let t = device.with_device(|p| p.wheels()[i].table().clone());
+        assert_eq!((t.get_i32(104), t.get_u8(64)), (Some(0), Some(0)));
     }
 }
 
@@ -153,14 +160,14 @@ fn silent_wheels_are_flagged_reopened_and_zeroed_first_on_every_reconnect() {
     let bus = Bus::new();
     let mut bridge = started(&device, &bus);
     assert!(bus.pump(2.0, 2.0, 5 * S, || goals(&device.records()).iter().any(|(_, g)| *g == (83, 83))));
-    device.set_fault(Fault::Silent);
+    device.set_fault(MotorFaults::SILENT);
     // Sync Writes get no reply by protocol; the Sync Reads time out and the port is reopened.
-    let closed = bus.pump(2.0, 2.0, 10 * S, || bridge.log().contains("closing"));
-    assert!(closed, "never reopened; log:\n{}", bridge.log());
+    let closed = bus.pump(2.0, 2.0, 10 * S, || bridge.stderr_text().contains("closing"));
+    assert!(closed, "never reopened; log:\n{}", bridge.stderr_text());
     let mark = device.record_count();
     let flagged = bus.drain_states().iter().any(|s| s.flags.contains(WheelStateFlags::DEVICE_ERROR));
     assert!(flagged, "DEVICE_ERROR not set while failing");
-    device.set_fault(Fault::None);
+    device.set_fault(MotorFaults::NONE);
     let back = bus.health_where(10 * S, |h| h.counters[slot::RECONNECTS] >= 1).or_panic("no reconnect");
     assert!(back.counters[slot::TIMEOUTS] >= 1);
     let records = device.records();
@@ -176,5 +183,5 @@ fn silent_wheels_are_flagged_reopened_and_zeroed_first_on_every_reconnect() {
         );
     }
     assert!(bus.pump(1.0, 1.0, 5 * S, || goals(&device.records()).iter().any(|(_, g)| *g == (42, 42))));
-    assert_eq!(bridge.stop().map(|s| s.code()), Some(Some(0)));
+    assert_eq!(bridge.stop(STOP).map(|s| s.code()), Some(Some(0)));
 }

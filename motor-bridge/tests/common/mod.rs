@@ -1,92 +1,51 @@
-//! Test harness: fake Dynamixel devices on a pseudo-terminal (behind a symlink, so a test can
-//! unplug and replug), the real `motor-bridge` binary as a child process, and the bus side
-//! (a WheelCommand publisher, Health and WheelState subscribers).
-#![allow(dead_code)]
+//! Test harness: an emulated Dynamixel device (`lightseek-emu`'s fake OpenCR or XL430 pair,
+//! with its one fault model) served on a pseudo-terminal behind a symlink (the test kit's
+//! `Pty` and `PortLink`, so a test can unplug and replug), the real `motor-bridge` binary as
+//! a child process (the kit's `Spawn`), and the bridge's bus side (a WheelCommand publisher,
+//! Health and WheelState subscribers on the kit's `TestBus`).
+#![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
 
-use std::fs::File;
-use std::io::{Read, Write};
-use std::os::fd::{AsFd, OwnedFd};
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, ExitStatus, Stdio};
-use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
+use std::os::fd::AsRawFd;
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-use lightseek_bus::iceoryx2::prelude::{Node, SignalHandlingMode};
-use lightseek_bus::{
-    Health, Ipc, ProcessKind, ServiceNames, TopicPublisher, TopicSubscriber, WheelCommand, WheelState, create_node,
-    monotonic_ns,
-};
-use lightseek_dxl::device::ControlTable;
+use lightseek_bus::{Health, TopicPublisher, TopicSubscriber, WheelCommand, WheelState, monotonic_ns};
+use lightseek_dxl::Instruction;
 use lightseek_dxl::instruction::{SyncWriteParams, WriteParams};
-use lightseek_dxl::packet::encode_status;
 use lightseek_dxl::table::{opencr, xl430};
-use lightseek_dxl::{DeviceError, Instruction, Packet, Parser, StatusError, crc::crc16, handle};
-use nix::poll::{PollFd, PollFlags, poll};
-use nix::sys::termios::{SetArg, cfmakeraw, tcgetattr, tcsetattr};
+use lightseek_emu::{FakeOpencr, FakeXl430Pair, MotorBus, MotorDevice, MotorFaults};
+use lightseek_tb3::{DiffDriveGeometry, WheelSpeeds, wheels_to_twist};
+use lightseek_testkit::OrPanic;
+use lightseek_testkit::bus::{SubscriberExt, TestBus};
+use lightseek_testkit::process::{Spawn, TestProcess};
+use lightseek_testkit::pty::{PortLink, Pty};
 
-/// Unwraps in tests with the error shown.
-pub trait OrPanic<T> {
-    fn or_panic(self, what: &str) -> T;
-}
+/// How long a stop (SIGTERM, then SIGKILL) may take.
+pub const STOP: Duration = Duration::from_secs(5);
+/// How often the tests' waits look at the device's records.
+pub const POLL: Duration = Duration::from_millis(5);
 
-impl<T, E: std::fmt::Display> OrPanic<T> for Result<T, E> {
-    fn or_panic(self, what: &str) -> T {
-        match self {
-            Ok(v) => v,
-            Err(e) => panic!("{what}: {e}"),
-        }
-    }
-}
-
-impl<T> OrPanic<T> for Option<T> {
-    fn or_panic(self, what: &str) -> T {
-        match self {
-            Some(v) => v,
-            None => panic!("{what}"),
-        }
-    }
-}
-
-/// Waits until `cond` holds, checking every 5 ms, for at most `timeout`.
-pub fn wait_until(timeout: Duration, mut cond: impl FnMut() -> bool) -> bool {
-    let end = Instant::now() + timeout;
-    loop {
-        if cond() {
-            return true;
-        }
-        if Instant::now() >= end {
-            return false;
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
-}
-
-/// How the fake device answers.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u8)]
-pub enum Fault {
-    None = 0,
-    /// Replies with the last CRC byte flipped.
-    BadCrc = 1,
-    /// No replies at all.
-    Silent = 2,
-    /// Replies from id + 1.
-    WrongId = 3,
-    /// Replies with a "result fail" error byte and no data.
-    StatusError = 4,
+/// Waits until `cond` holds, checking every [`POLL`], for at most `timeout`.
+pub fn wait_until(timeout: Duration, cond: impl FnMut() -> bool) -> bool {
+    lightseek_testkit::try_wait_until(timeout, POLL, cond).is_some()
 }
 
 /// One instruction packet the fake device received.
 #[derive(Debug, Clone)]
 pub struct Rx {
+    /// CLOCK_MONOTONIC when it was read.
     pub t_ns: u64,
+    /// Addressed id.
     pub id: u8,
+    /// Instruction.
     pub instruction: Instruction,
+    /// Its parameters.
     pub params: Vec<u8>,
-    /// The fault in force when it arrived.
-    pub fault: Fault,
+    /// The faults in force when it arrived.
+    pub fault: MotorFaults,
 }
 
 impl Rx {
@@ -139,94 +98,84 @@ impl Rx {
     }
 }
 
-type Table = ControlTable<256>;
-
 /// `(id, data)` entries of a Sync Write.
 pub type SyncEntries = Vec<(u8, Vec<u8>)>;
 
 /// State shared between a test and its device thread.
-struct Shared {
+struct Shared<D> {
     records: Mutex<Vec<Rx>>,
-    tables: Mutex<Vec<Table>>,
-    fault: AtomicU8,
+    bus: Mutex<MotorBus<D>>,
+    faults: Mutex<MotorFaults>,
     stop: AtomicBool,
-    /// Replaced to "unplug" (None) and "replug" (a new master).
-    master: Mutex<Option<File>>,
+    /// The device's end of the line: replaced to "unplug" (None) and "replug" (a new pty).
+    pty: Mutex<Option<Pty>>,
 }
 
-/// A fake Dynamixel bus (OpenCR or XL430 pair) on a pty; the bridge opens `path()`.
-pub struct FakeDevice {
-    dir: tempfile::TempDir,
-    link: PathBuf,
-    shared: Arc<Shared>,
+/// An emulated Dynamixel device on a pty; the bridge opens `path()`.
+pub struct FakeDevice<D: MotorDevice + Send + 'static> {
+    link: PortLink,
+    shared: Arc<Shared<D>>,
     thread: Option<JoinHandle<()>>,
 }
 
-fn open_pty() -> (File, PathBuf) {
-    let pty = nix::pty::openpty(None, None).or_panic("openpty");
-    for fd in [pty.master.as_fd(), pty.slave.as_fd()] {
-        // openpty does not set close-on-exec: without it the bridge child would inherit the
-        // master, and "unplugging" (closing it here) would never hang up its port.
-        nix::fcntl::fcntl(fd, nix::fcntl::FcntlArg::F_SETFD(nix::fcntl::FdFlag::FD_CLOEXEC)).or_panic("cloexec");
-        let mut t = tcgetattr(fd).or_panic("tcgetattr");
-        cfmakeraw(&mut t);
-        tcsetattr(fd, SetArg::TCSANOW, &t).or_panic("tcsetattr");
-    }
-    let name = nix::unistd::ttyname(pty.slave.as_fd()).or_panic("ttyname");
-    // The slave is closed here: the bridge is its only user (so its exclusive lock and a
-    // reopen after "unplug" behave as with a real port). Reads on the master fail with EIO
-    // while nobody has the slave open; the device thread just waits then.
-    drop::<OwnedFd>(pty.slave);
-    (File::from(pty.master), name)
+/// A pty whose slave only the bridge will hold (so its exclusive lock and its reopen after
+/// an unplug behave as with a real port).
+fn device_pty() -> Pty {
+    let mut pty = Pty::open();
+    pty.close_slave();
+    pty
 }
 
-impl FakeDevice {
+impl FakeDevice<FakeOpencr> {
     /// An OpenCR (id 200) reporting `model`.
     pub fn opencr(model: u16) -> Self {
-        let mut t = Table::from_items(opencr::ITEMS).or_panic("opencr table");
-        t.set_u16(0, model).and(t.set_u8(7, opencr::ID)).and(t.set_u8(6, 1)).or_panic("opencr init");
-        Self::start(vec![t])
+        let mut board = FakeOpencr::new(monotonic_ns()).or_panic("fake OpenCR");
+        board.table_mut().set_u16(opencr::MODEL_NUMBER.address, model).or_panic("model number");
+        Self::start(board)
     }
+}
 
-    /// XL430 wheels 1 and 2 (model 1060, drive mode with an unrelated bit set).
+impl FakeDevice<FakeXl430Pair> {
+    /// XL430 wheels 1 and 2 (drive mode with an unrelated bit set, which the bridge must keep).
     pub fn xl430_pair() -> Self {
-        let tables = [xl430::LEFT_ID, xl430::RIGHT_ID].map(|id| {
-            let mut t = Table::from_items(xl430::ITEMS).or_panic("xl430 table");
-            t.set_u16(0, xl430::MODEL).and(t.set_u8(7, id)).and(t.set_u8(10, 0x04)).or_panic("xl430 init");
-            t
-        });
-        Self::start(tables.to_vec())
+        let mut pair = FakeXl430Pair::new(monotonic_ns()).or_panic("fake XL430 pair");
+        for wheel in pair.wheels_mut() {
+            wheel.table_mut().set_u8(xl430::DRIVE_MODE.address, 0x04).or_panic("drive mode");
+        }
+        Self::start(pair)
     }
+}
 
-    fn start(tables: Vec<Table>) -> Self {
-        let dir = tempfile::tempdir().or_panic("tempdir");
-        let (master, name) = open_pty();
-        let link = dir.path().join("ttyDXL");
-        std::os::unix::fs::symlink(&name, &link).or_panic("symlink");
+impl<D: MotorDevice + Send + 'static> FakeDevice<D> {
+    fn start(device: D) -> Self {
+        let link = PortLink::new("ttyDXL");
+        let pty = device_pty();
+        link.point_to(&pty);
         let shared = Arc::new(Shared {
             records: Mutex::new(Vec::new()),
-            tables: Mutex::new(tables),
-            fault: AtomicU8::new(Fault::None as u8),
+            bus: Mutex::new(MotorBus::new(device)),
+            faults: Mutex::new(MotorFaults::NONE),
             stop: AtomicBool::new(false),
-            master: Mutex::new(Some(master)),
+            pty: Mutex::new(Some(pty)),
         });
         let s = Arc::clone(&shared);
         let thread = std::thread::spawn(move || serve(&s));
-        Self { dir, link, shared, thread: Some(thread) }
+        Self { link, shared, thread: Some(thread) }
     }
 
     /// The port path to give the bridge (a symlink to the pty slave).
-    pub fn path(&self) -> &Path {
-        &self.link
+    pub fn path(&self) -> std::path::PathBuf {
+        self.link.path()
     }
 
-    /// The temp dir (for config files and logs).
+    /// The temp dir (for config files, logs and sockets).
     pub fn dir(&self) -> &Path {
-        self.dir.path()
+        self.link.dir()
     }
 
-    pub fn set_fault(&self, fault: Fault) {
-        self.shared.fault.store(fault as u8, Ordering::SeqCst);
+    /// Sets the reply faults from now on.
+    pub fn set_fault(&self, faults: MotorFaults) {
+        *self.shared.faults.lock().or_panic("faults lock") = faults;
     }
 
     /// Everything received so far.
@@ -234,228 +183,149 @@ impl FakeDevice {
         self.shared.records.lock().map(|r| r.clone()).unwrap_or_default()
     }
 
+    /// How many instructions were received so far.
     pub fn record_count(&self) -> usize {
         self.shared.records.lock().map(|r| r.len()).unwrap_or(0)
     }
 
-    /// Runs `f` on device `index`'s control table.
-    pub fn with_table<R>(&self, index: usize, f: impl FnOnce(&mut Table) -> R) -> R {
-        let mut tables = self.shared.tables.lock().or_panic("tables lock");
-        f(tables.get_mut(index).or_panic("no such device"))
+    /// Runs `f` on the emulated device.
+    pub fn with_device<R>(&self, f: impl FnOnce(&mut D) -> R) -> R {
+        let mut bus = self.shared.bus.lock().or_panic("device lock");
+        f(bus.device_mut())
     }
 
-    /// Pulls the plug: the pty goes away and the port path disappears.
+    /// Pulls the plug: the pty goes away (the bridge's port hangs up) and the port path
+    /// disappears.
     pub fn unplug(&self) {
-        if let Ok(mut m) = self.shared.master.lock() {
-            *m = None;
-        }
-        let _ = std::fs::remove_file(&self.link);
+        *self.shared.pty.lock().or_panic("pty lock") = None;
+        self.link.remove();
     }
 
     /// Plugs a new pty in under the same path.
     pub fn replug(&self) {
-        let (master, name) = open_pty();
-        let _ = std::fs::remove_file(&self.link);
-        std::os::unix::fs::symlink(&name, &self.link).or_panic("symlink");
-        if let Ok(mut m) = self.shared.master.lock() {
-            *m = Some(master);
-        }
+        let pty = device_pty();
+        self.link.point_to(&pty);
+        *self.shared.pty.lock().or_panic("pty lock") = Some(pty);
     }
 }
 
-impl Drop for FakeDevice {
+impl<D: MotorDevice + Send + 'static> Drop for FakeDevice<D> {
     fn drop(&mut self) {
         self.shared.stop.store(true, Ordering::SeqCst);
-        if let Some(t) = self.thread.take() {
-            let _ = t.join();
+        if let Some(t) = self.thread.take()
+            && t.join().is_err()
+        {
+            eprintln!("fake device thread panicked");
         }
     }
 }
 
-fn serve(shared: &Shared) {
-    let mut parser: Parser<1024> = Parser::new();
+/// The device thread: reads what the bridge wrote, lets the emulator answer through the
+/// faults, records every instruction, and advances the device's clock (its watchdogs).
+fn serve<D: MotorDevice>(shared: &Shared<D>) {
     let mut buf = [0u8; 512];
     while !shared.stop.load(Ordering::SeqCst) {
-        let n = {
-            let Ok(mut guard) = shared.master.lock() else { return };
-            let Some(master) = guard.as_mut() else {
-                drop(guard);
-                std::thread::sleep(Duration::from_millis(2));
-                continue;
-            };
-            let mut fds = [PollFd::new(master.as_fd(), PollFlags::POLLIN)];
-            let ready = poll(&mut fds, 5u8).unwrap_or(0);
-            let readable = fds[0].revents().is_some_and(|r| r.contains(PollFlags::POLLIN));
-            if ready > 0 && readable { master.read(&mut buf).unwrap_or(0) } else { 0 }
+        let now_ns = monotonic_ns();
+        if let Ok(mut bus) = shared.bus.lock() {
+            bus.device_mut().tick(now_ns).or_panic("device tick");
+        }
+        let Ok(mut guard) = shared.pty.lock() else { return };
+        let Some(pty) = guard.as_mut() else {
+            drop(guard);
+            std::thread::sleep(Duration::from_millis(2));
+            continue;
         };
+        // An error means nobody has the slave open (EIO / POLLHUP): wait for the bridge.
+        let n = pty.master().read_timeout(&mut buf, Duration::from_millis(5)).unwrap_or(0);
         if n == 0 {
-            // Nobody has the slave open (EIO / POLLHUP): wait for the bridge.
+            drop(guard);
             std::thread::sleep(Duration::from_millis(1));
             continue;
         }
+        let faults = shared.faults.lock().map(|f| *f).unwrap_or_default();
         let mut replies: Vec<u8> = Vec::new();
-        parser.push_slice(&buf[..n], |packet| {
-            let Packet::Instruction(p) = packet else { return };
-            let fault = match shared.fault.load(Ordering::SeqCst) {
-                1 => Fault::BadCrc,
-                2 => Fault::Silent,
-                3 => Fault::WrongId,
-                4 => Fault::StatusError,
-                _ => Fault::None,
-            };
-            if let Ok(mut r) = shared.records.lock() {
-                r.push(Rx {
-                    t_ns: monotonic_ns(),
-                    id: p.id,
-                    instruction: p.instruction,
-                    params: p.params.to_vec(),
-                    fault,
-                });
-            }
-            let mut out = [0u8; 512];
-            let Ok(mut tables) = shared.tables.lock() else { return };
-            let Ok(h) = handle(&p, &mut tables[..], &mut out) else { return };
-            let mut failed = [0u8; 16];
-            let reply = if fault == Fault::StatusError && h.reply_len > 0 {
-                let error = StatusError::from(DeviceError::ResultFail);
-                let n = encode_status(&mut failed, p.id, error, &[]).unwrap_or(0);
-                &mut failed[..n]
-            } else {
-                &mut out[..h.reply_len]
-            };
-            match fault {
-                Fault::None | Fault::StatusError => {}
-                Fault::Silent => return,
-                Fault::BadCrc => {
-                    if let Some(last) = reply.last_mut() {
-                        *last ^= 0x5A;
-                    }
-                }
-                Fault::WrongId => {
-                    if reply.len() >= 10 {
-                        reply[4] = reply[4].wrapping_add(1);
-                        let at = reply.len() - 2;
-                        let crc = crc16(&reply[..at]).to_le_bytes();
-                        reply[at..].copy_from_slice(&crc);
-                    }
-                }
-            }
-            replies.extend_from_slice(reply);
+        let Ok(mut bus) = shared.bus.lock() else { return };
+        let mut records = Vec::new();
+        let served = bus.receive(&buf[..n], monotonic_ns(), faults, |exchange| {
+            records.push(Rx {
+                t_ns: monotonic_ns(),
+                id: exchange.packet.id,
+                instruction: exchange.packet.instruction,
+                params: exchange.packet.params.to_vec(),
+                fault: faults,
+            });
+            replies.extend_from_slice(exchange.reply);
         });
-        if !replies.is_empty()
-            && let Ok(mut guard) = shared.master.lock()
-            && let Some(master) = guard.as_mut()
-        {
-            let _ = master.write_all(&replies);
+        drop(bus);
+        served.or_panic("fake device answer");
+        if let Ok(mut r) = shared.records.lock() {
+            r.extend(records);
         }
-    }
-}
-
-/// The bridge binary as a child process, stderr captured to a file.
-pub struct Bridge {
-    child: Child,
-    log: PathBuf,
-}
-
-impl Bridge {
-    /// Starts `motor-bridge` with `args`; its log goes to `<dir>/bridge.log`.
-    pub fn spawn(dir: &Path, args: &[&str]) -> Self {
-        Self::spawn_with_env(dir, args, &[])
-    }
-
-    /// As [`Self::spawn`], with extra environment variables.
-    pub fn spawn_with_env(dir: &Path, args: &[&str], env: &[(&str, &str)]) -> Self {
-        let log = dir.join("bridge.log");
-        let file = File::create(&log).or_panic("log file");
-        let child = Command::new(env!("CARGO_BIN_EXE_motor-bridge"))
-            .args(args)
-            .envs(env.iter().copied())
-            .env("RUST_LOG", "motor_bridge=debug,info")
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(file)
-            .spawn()
-            .or_panic("spawn motor-bridge");
-        Self { child, log }
-    }
-
-    /// The log so far.
-    pub fn log(&self) -> String {
-        std::fs::read_to_string(&self.log).unwrap_or_default()
-    }
-
-    pub fn alive(&mut self) -> bool {
-        matches!(self.child.try_wait(), Ok(None))
-    }
-
-    pub fn sigterm(&self) {
-        let pid = nix::unistd::Pid::from_raw(i32::try_from(self.child.id()).unwrap_or(i32::MAX));
-        let _ = nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGTERM);
-    }
-
-    /// Waits for the exit, at most `timeout`.
-    pub fn wait(&mut self, timeout: Duration) -> Option<ExitStatus> {
-        let end = Instant::now() + timeout;
-        loop {
-            if let Ok(Some(status)) = self.child.try_wait() {
-                return Some(status);
+        if !replies.is_empty() {
+            use std::io::Write;
+            let mut master = pty.master().file();
+            if let Err(e) = master.write_all(&replies) {
+                eprintln!("fake device: reply not written on fd {}: {e}", master.as_raw_fd());
             }
-            if Instant::now() >= end {
-                return None;
-            }
-            std::thread::sleep(Duration::from_millis(10));
         }
-    }
-
-    /// SIGTERM, then the exit status (SIGKILL after 5 s).
-    pub fn stop(&mut self) -> Option<ExitStatus> {
-        self.sigterm();
-        let status = self.wait(Duration::from_secs(5));
-        if status.is_none() {
-            let _ = self.child.kill();
-            let _ = self.child.wait();
-        }
-        status
     }
 }
 
-impl Drop for Bridge {
-    fn drop(&mut self) {
-        if self.alive() {
-            let _ = self.stop();
-        }
-    }
+/// Starts `motor-bridge` with `args`, logging at debug (read it with `stderr_text`).
+pub fn spawn_bridge<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> TestProcess {
+    spawn_bridge_with_env(args, &[])
+}
+
+/// As [`spawn_bridge`], with extra environment variables.
+pub fn spawn_bridge_with_env<S: AsRef<std::ffi::OsStr>>(args: &[S], env: &[(&str, &str)]) -> TestProcess {
+    Spawn::path(env!("CARGO_BIN_EXE_motor-bridge"))
+        .args(args)
+        .envs(env.iter().copied())
+        .env("RUST_LOG", "motor_bridge=debug,info")
+        .stop_grace(STOP)
+        .spawn()
 }
 
 /// The test's side of the bus.
 pub struct Bus {
-    pub names: ServiceNames,
     commands: Option<TopicPublisher<WheelCommand>>,
+    /// The bridge's Health records.
     pub health: TopicSubscriber<Health>,
+    /// The bridge's WheelState.
     pub states: TopicSubscriber<WheelState>,
-    _node: Node<Ipc>,
+    bus: TestBus,
 }
 
 impl Bus {
+    /// Fresh services under a unique prefix, subscribed before the bridge starts.
     pub fn new() -> Self {
-        let names = ServiceNames::unique("lightseek-test-bridge").or_panic("names");
-        let node = create_node("motor-bridge-test", SignalHandlingMode::Disabled).or_panic("node");
+        let bus = TestBus::new("lightseek-test-bridge");
+        let names = bus.names().clone();
         Self {
-            commands: Some(TopicPublisher::open(&node, names.wheel_cmd()).or_panic("command publisher")),
-            health: TopicSubscriber::open(&node, names.health(ProcessKind::MotorBridge)).or_panic("health"),
-            states: TopicSubscriber::open(&node, names.wheel_state()).or_panic("states"),
-            names,
-            _node: node,
+            commands: Some(bus.publish(names.wheel_cmd())),
+            health: bus.subscribe(names.health(lightseek_bus::ProcessKind::MotorBridge)),
+            states: bus.subscribe(names.wheel_state()),
+            bus,
         }
     }
 
+    /// The prefix, for `--prefix`.
     pub fn prefix(&self) -> &str {
-        self.names.prefix()
+        self.bus.prefix()
     }
 
-    /// Publishes wheel speeds (now-stamped); returns the seq.
+    /// Publishes wheel speeds (now-stamped) and, as the daemon does, the same motion as a
+    /// twist (Burger geometry); returns the seq.
     pub fn send(&self, left_radps: f64, right_radps: f64) -> u64 {
-        let c = WheelCommand { t_ns: monotonic_ns(), left_radps, right_radps, ..WheelCommand::zeroed() };
+        let twist = wheels_to_twist(WheelSpeeds { left_radps, right_radps }, &DiffDriveGeometry::TB3_BURGER);
+        let c = WheelCommand {
+            t_ns: monotonic_ns(),
+            left_radps,
+            right_radps,
+            linear_mps: twist.linear_mps,
+            angular_radps: twist.angular_radps,
+            ..WheelCommand::zeroed()
+        };
         self.commands.as_ref().or_panic("publisher dropped").send(c).or_panic("send command")
     }
 
@@ -466,44 +336,32 @@ impl Bus {
 
     /// Publishes `(left, right)` every 20 ms until `done()` or `timeout`; true if done.
     pub fn pump(&self, left_radps: f64, right_radps: f64, timeout: Duration, mut done: impl FnMut() -> bool) -> bool {
-        let end = Instant::now() + timeout;
+        let deadline = lightseek_testkit::Deadline::after(timeout);
         loop {
             self.send(left_radps, right_radps);
             if done() {
                 return true;
             }
-            if Instant::now() >= end {
+            if deadline.passed() {
                 return false;
             }
             std::thread::sleep(Duration::from_millis(20));
         }
     }
 
-    /// The newest Health record, waiting up to `timeout` for one that satisfies `pred`.
-    pub fn health_where(&self, timeout: Duration, mut pred: impl FnMut(&Health) -> bool) -> Option<Health> {
-        let mut found = None;
-        let ok = wait_until(timeout, || {
-            while let Ok(Some(h)) = self.health.receive() {
-                if pred(&h) {
-                    found = Some(h);
-                }
-            }
-            found.is_some()
-        });
-        if ok { found } else { None }
+    /// The newest Health record satisfying `pred`, waiting up to `timeout` for one.
+    pub fn health_where(&self, timeout: Duration, pred: impl FnMut(&Health) -> bool) -> Option<Health> {
+        self.health.latest_where(timeout, pred)
     }
 
     /// Drains WheelState samples received so far.
     pub fn drain_states(&self) -> Vec<WheelState> {
-        let mut v = Vec::new();
-        while let Ok(Some(s)) = self.states.receive() {
-            v.push(s);
-        }
-        v
+        self.states.drain()
     }
 }
 
 /// The standard arguments for a bridge on `device` under `bus`'s prefix.
-pub fn args<'a>(device: &'a FakeDevice, bus: &'a Bus, mode: &'a str) -> Vec<&'a str> {
-    vec!["--port", device.path().to_str().or_panic("utf-8 path"), "--prefix", bus.prefix(), "--mode", mode]
+pub fn args<D: MotorDevice + Send + 'static>(device: &FakeDevice<D>, bus: &Bus, mode: &str) -> Vec<String> {
+    let port = device.path().to_str().or_panic("utf-8 path").to_owned();
+    ["--port", &port, "--prefix", bus.prefix(), "--mode", mode].map(str::to_owned).to_vec()
 }
