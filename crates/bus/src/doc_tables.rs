@@ -2,7 +2,8 @@
 //! compared, so the documentation cannot drift from the contract.
 
 use crate::events;
-use crate::layout::{ALL_LAYOUTS, PayloadLayout};
+use crate::layout::PayloadLayout;
+use crate::payload::ALL_LAYOUTS;
 use crate::payload::{
     CommandFlags, HealthState, LightFlags, ProcessKind, TelemetryFlags, WheelStateFlags, counters, fault,
 };

@@ -62,15 +62,6 @@ impl PayloadLayout {
     }
 }
 
-/// Every payload layout on the bus, in the order docs/bus.md lists them.
-pub const ALL_LAYOUTS: [&PayloadLayout; 5] = [
-    &crate::payload::LightSample::LAYOUT,
-    &crate::payload::WheelCommand::LAYOUT,
-    &crate::payload::WheelState::LAYOUT,
-    &crate::payload::EscTelemetry::LAYOUT,
-    &crate::payload::Health::LAYOUT,
-];
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -102,18 +93,5 @@ mod tests {
         assert!(!GAP.is_dense());
         const TAIL: PayloadLayout = PayloadLayout { fields: &[FieldLayout::new("a", 0, 8, "uint64_t", "-")], ..DENSE };
         assert!(!TAIL.is_dense());
-    }
-
-    #[test]
-    fn every_bus_layout_is_dense_and_starts_with_seq_then_a_timestamp() {
-        for layout in ALL_LAYOUTS {
-            assert!(layout.is_dense(), "{} has a gap", layout.type_name);
-            assert_eq!(layout.fields[0], FieldLayout::new("seq", 0, 8, "uint64_t", "-"));
-            let t = layout.fields[1];
-            assert_eq!((t.offset, t.size, t.c_type, t.unit), (8, 8, "uint64_t", "ns"));
-            assert!(t.name.starts_with("t_") && t.name.ends_with("_ns"), "{}", t.name);
-            assert_eq!(layout.size % layout.align, 0);
-            assert!(layout.type_name.starts_with("lightseek::"));
-        }
     }
 }

@@ -4,7 +4,7 @@ use core::fmt::Debug;
 
 use iceoryx2::prelude::ZeroCopySend;
 
-use crate::payload::{EscTelemetry, Health, LightSample, WheelCommand, WheelState};
+use crate::payload::{EscTelemetry, GroundTruth, Health, LightSample, WheelCommand, WheelState};
 use crate::qos::{self, TopicQos};
 
 /// A payload type carried on the bus.
@@ -42,6 +42,7 @@ impl_topic!(WheelCommand, qos::WHEEL_CMD);
 impl_topic!(WheelState, qos::WHEEL_STATE);
 impl_topic!(EscTelemetry, qos::TELEMETRY);
 impl_topic!(Health, qos::HEALTH);
+impl_topic!(GroundTruth, qos::GROUND_TRUTH);
 
 #[cfg(test)]
 mod tests {

@@ -6,8 +6,6 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::layout::{FieldLayout, PayloadLayout};
-use crate::qos::{self, TopicQos};
-use crate::topic::Topic;
 
 /// One ground-truth record of the simulated world (100 Hz or more).
 #[repr(C)]
@@ -104,19 +102,6 @@ impl GroundTruth {
 impl Default for GroundTruth {
     fn default() -> Self {
         Self::zeroed()
-    }
-}
-
-impl Topic for GroundTruth {
-    const TYPE_NAME: &'static str = GroundTruth::TYPE_NAME;
-    const QOS: TopicQos = qos::GROUND_TRUTH;
-
-    fn seq(&self) -> u64 {
-        self.seq
-    }
-
-    fn set_seq(&mut self, seq: u64) {
-        self.seq = seq;
     }
 }
 

@@ -19,10 +19,16 @@ pub use telemetry::{EscTelemetry, TelemetryFlags};
 pub use wheel_command::{CommandFlags, WheelCommand};
 pub use wheel_state::{WheelState, WheelStateFlags};
 
+use crate::layout::PayloadLayout;
+
+/// Every payload layout on the bus, in the order docs/bus.md lists them.
+pub const ALL_LAYOUTS: [&PayloadLayout; 5] =
+    [&LightSample::LAYOUT, &WheelCommand::LAYOUT, &WheelState::LAYOUT, &EscTelemetry::LAYOUT, &Health::LAYOUT];
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::layout::PayloadLayout;
+    use crate::layout::FieldLayout;
     use core::mem::{align_of, offset_of, size_of, size_of_val};
     use iceoryx2::prelude::ZeroCopySend;
 
@@ -208,5 +214,18 @@ mod tests {
         assert_eq!(Health::zeroed().process_kind(), None);
         assert_eq!(fault::name(fault::INPUT_STALE), "input_stale");
         assert_eq!(fault::name(999), "unknown");
+    }
+
+    #[test]
+    fn every_bus_layout_is_dense_and_starts_with_seq_then_a_timestamp() {
+        for layout in ALL_LAYOUTS {
+            assert!(layout.is_dense(), "{} has a gap", layout.type_name);
+            assert_eq!(layout.fields[0], FieldLayout::new("seq", 0, 8, "uint64_t", "-"));
+            let t = layout.fields[1];
+            assert_eq!((t.offset, t.size, t.c_type, t.unit), (8, 8, "uint64_t", "ns"));
+            assert!(t.name.starts_with("t_") && t.name.ends_with("_ns"), "{}", t.name);
+            assert_eq!(layout.size % layout.align, 0);
+            assert!(layout.type_name.starts_with("lightseek::"));
+        }
     }
 }
