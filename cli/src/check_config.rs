@@ -56,7 +56,7 @@ pub fn check(kind: Kind, origin: &str, text: &str) -> Result<String> {
         Kind::SensorDriver => {
             let cfg: sensor_driver::config::FileConfig = parse_config(origin, text)?;
             let s = sensor_driver::config::Settings::validate(&cfg, false)?;
-            Ok(format!("sensor-driver config, port {}", s.port))
+            Ok(format!("sensor-driver config, port {}", s.port()))
         }
         Kind::MotorBridge => {
             let cfg: motor_bridge::config::Config = parse_config(origin, text)?;

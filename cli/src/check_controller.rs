@@ -1,9 +1,17 @@
-//! The robot's check of a preset: its `[controller]` only, the part lightseekd reads. The
-//! laptop's build checks the whole preset, simulated world included (`lightseek_sim`).
+//! The robot's check of a preset: its `[controller]` only, the part lightseekd reads (other
+//! tables are ignored, unknown keys inside `[controller]` refused). The laptop's build checks
+//! the whole preset, simulated world included (`lightseek_sim`).
 
-use anyhow::{Result, bail};
+use anyhow::{Result, anyhow};
 
 /// Checks the `[controller]` table of the preset `text`; `origin` names it in messages.
-pub fn check(origin: &str, _text: &str) -> Result<String> {
-    bail!("{origin}: this build cannot check a preset yet (pending lightseek-control's loader)")
+pub fn check(origin: &str, text: &str) -> Result<String> {
+    let cfg = lightseek_control::presets::parse_controller(origin, text)?;
+    let valid = cfg.validate().map_err(|e| anyhow!("{origin}: {e}"))?;
+    let drive = if valid.drive().is_holonomic() { "holonomic" } else { "diff-drive" };
+    Ok(format!(
+        "preset's [controller] ({drive}, dt {} s, sensor period {} s; its world is checked on a laptop)",
+        valid.dt_s(),
+        valid.sample_period_s()
+    ))
 }

@@ -87,7 +87,7 @@ pub fn run(args: &Args) -> Result<()> {
     let bin_dir = std::env::current_exe()?.parent().context("no directory for the lightseek binary")?.to_path_buf();
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
     let run_dir = args.out.join("logs");
-    let _ = std::fs::remove_dir_all(&run_dir);
+    std::fs::remove_dir_all(&run_dir).ok(); // the previous run's logs, if any
     let names = ServiceNames::unique("lightseek-demo")?;
     let cfg = StackConfig {
         bin_dir,

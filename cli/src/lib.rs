@@ -4,6 +4,8 @@
 //! none of it.
 
 #[cfg(feature = "dev")]
+pub mod latency_report;
+#[cfg(feature = "dev")]
 pub mod stack;
 #[cfg(feature = "dev")]
 pub mod truth;

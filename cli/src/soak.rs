@@ -103,7 +103,7 @@ pub fn run(args: &Args) -> Result<()> {
         log_level: "info".to_owned(),
         timing: false,
     };
-    let _ = std::fs::remove_dir_all(&cfg.run_dir);
+    std::fs::remove_dir_all(&cfg.run_dir).ok(); // the previous run's logs, if any
     // What iceoryx2 state exists before: anything new after the run is a leak (run the soak
     // alone on the machine for this figure to mean something).
     let (shm_before, iox_before) = (entries(Path::new("/dev/shm")), entries(Path::new("/tmp/iceoryx2")));

@@ -16,15 +16,21 @@ use thiserror::Error;
 /// The processes of the stack, in start order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Proc {
+    /// tb3-sim: the world and the fake devices; started first, it creates the ptys.
     Sim,
+    /// motor-bridge on the fake motor pty.
     MotorBridge,
+    /// sensor-driver on the fake light pty.
     SensorDriver,
+    /// lightseekd, started last.
     Daemon,
 }
 
 impl Proc {
+    /// Every process, in start order.
     pub const ALL: [Proc; 4] = [Proc::Sim, Proc::MotorBridge, Proc::SensorDriver, Proc::Daemon];
 
+    /// The binary's file name (in [`StackConfig::bin_dir`]), also its log's name.
     pub fn binary(self) -> &'static str {
         match self {
             Proc::Sim => "tb3-sim",
@@ -46,27 +52,34 @@ pub struct StackConfig {
     pub prefix: String,
     /// The motor device the simulated robot exposes (and the bridge drives).
     pub motor: MotorKind,
+    /// Preset (name or path) of both the world and the controller.
     pub preset: String,
     /// The controller design lightseekd runs; `None`: the preset's.
     pub design: Option<Design>,
+    /// tb3-sim's sensor noise seed; `None`: its default.
     pub seed: Option<u64>,
+    /// The robot's true start heading; `None`: the preset's.
     pub start_heading_rad: Option<f64>,
     /// tb3-sim fault schedule, `T:kind:DUR,...`.
     pub faults: Option<String>,
+    /// `RUST_LOG` of every process.
     pub log_level: String,
     /// Have tb3-sim write its device-side timing log ([`StackConfig::timing_log`]).
     pub timing: bool,
 }
 
 impl StackConfig {
+    /// The fake light sensor's pty (tb3-sim creates it, sensor-driver opens it).
     pub fn light_port(&self) -> PathBuf {
         self.run_dir.join("light.pty")
     }
 
+    /// The fake motor device's pty (tb3-sim creates it, motor-bridge opens it).
     pub fn motor_port(&self) -> PathBuf {
         self.run_dir.join("motor.pty")
     }
 
+    /// tb3-sim's ground truth ([`crate::truth`] reads it).
     pub fn truth_csv(&self) -> PathBuf {
         self.run_dir.join("truth.csv")
     }
@@ -76,6 +89,7 @@ impl StackConfig {
         self.run_dir.join("timing.csv")
     }
 
+    /// Where `p`'s stderr goes.
     pub fn log(&self, p: Proc) -> PathBuf {
         self.run_dir.join(format!("{}.log", p.binary()))
     }
@@ -122,15 +136,21 @@ impl StackConfig {
 
 /// Why the stack could not be brought up.
 #[derive(Debug, Error)]
+#[allow(missing_docs)] // The fields are what the messages print.
 pub enum StackError {
+    /// The run directory could not be created.
     #[error("cannot create {path}: {source}")]
     RunDir { path: String, source: std::io::Error },
+    /// One of the four binaries is not in `bin_dir`.
     #[error("binary {path} not found: build the workspace first (cargo build --release --bins)")]
     MissingBinary { path: String },
+    /// A process or its log could not be started or opened.
     #[error("cannot start {binary}: {source}")]
     Spawn { binary: &'static str, source: std::io::Error },
+    /// tb3-sim did not create its ptys in time.
     #[error("{binary} did not create {path} within {timeout_s} s; see {log}")]
     PortTimeout { binary: &'static str, path: String, timeout_s: u64, log: String },
+    /// tb3-sim exited before its ptys were there.
     #[error("{binary} exited during start-up ({status}); see {log}")]
     EarlyExit { binary: &'static str, status: ExitStatus, log: String },
 }
@@ -169,6 +189,7 @@ impl Stack {
         Ok(stack)
     }
 
+    /// What the stack runs.
     pub fn config(&self) -> &StackConfig {
         &self.cfg
     }
@@ -273,7 +294,7 @@ fn wait_or_kill(child: &mut Child, grace: Duration) -> Option<ExitStatus> {
         }
         std::thread::sleep(Duration::from_millis(10));
     }
-    let _ = child.kill();
+    child.kill().ok(); // it may have exited since: wait() below reaps it either way
     child.wait().ok()
 }
 

@@ -1,28 +1,17 @@
-//! `lightseek bench --quick` end to end: both files are written, every key is present (or
-//! says why it was skipped) and every latency entry's figures are consistent. Targets are
+//! `lightseek bench --quick` end to end: both files are written, latency.json reads back as
+//! the bench's own document type (so every key is present, or says why it was skipped) and
+//! every latency entry's figures are consistent. Targets are
 //! reported, not asserted: absolute timings depend on the machine.
 
-use std::path::{Path, PathBuf};
+#![allow(clippy::expect_used)] // A test crate: its helper fails the test on any error.
+
+use std::collections::HashMap;
+use std::path::Path;
 use std::process::{Command, Stdio};
 
-use serde_json::Value;
+use lightseek::latency_report::{Cost, Entry, LatencyReport, Summary};
 
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(name: &str) -> TempDir {
-        let d = std::env::temp_dir().join(format!("lightseek-bench-test-{}-{name}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        TempDir(d)
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
+/// The latency entries the quick run must have (measured or skipped with a reason).
 const LATENCY_KEYS: [&str; 14] = [
     "ipc.wake.iceoryx2",
     "ipc.wake.uds",
@@ -43,43 +32,40 @@ const LATENCY_KEYS: [&str; 14] = [
 const E2E_HOPS: [&str; 6] =
     ["line_to_read", "read_to_publish", "publish_to_use", "tick_to_publish", "command_to_written", "written_to_device"];
 
-fn skip_reason(v: &Value) -> Option<&str> {
-    v.get("skipped").and_then(Value::as_str)
-}
-
-fn check_latency(key: &str, v: &Value) {
-    if let Some(reason) = skip_reason(v) {
-        assert!(!reason.is_empty(), "{key}: empty skip reason");
-        return;
-    }
-    let field = |f: &str| -> f64 {
-        let x = v.get(f).and_then(Value::as_f64).unwrap_or_else(|| panic!("{key} lacks {f}: {v}"));
-        assert!(x.is_finite() && x >= 0.0, "{key}.{f} = {x}");
-        x
+fn check_latency(key: &str, figures: Result<&Summary, &str>) {
+    let s = match figures {
+        Err(reason) => {
+            assert!(!reason.is_empty(), "{key}: empty skip reason");
+            return;
+        }
+        Ok(s) => s,
     };
-    let n = field("n");
-    assert!(n >= 1.0, "{key}: no samples");
-    let (p50, p90, p99, p999, max) =
-        (field("p50_us"), field("p90_us"), field("p99_us"), field("p999_us"), field("max_us"));
-    assert!(p50 <= p90 && p90 <= p99 && p99 <= p999 && p999 <= max, "{key}: {v}");
-    assert!(p50 > 0.0, "{key}: zero median");
+    for (f, x) in [("p50_us", s.p50_us), ("p90_us", s.p90_us), ("p99_us", s.p99_us), ("p999_us", s.p999_us)] {
+        assert!(x.is_finite() && x >= 0.0, "{key}.{f} = {x}");
+    }
+    assert!(s.max_us.is_finite(), "{key}: {s:?}");
+    assert!(s.n >= 1, "{key}: no samples");
+    assert!(
+        s.p50_us <= s.p90_us && s.p90_us <= s.p99_us && s.p99_us <= s.p999_us && s.p999_us <= s.max_us,
+        "{key}: {s:?}"
+    );
+    assert!(s.p50_us > 0.0, "{key}: zero median");
 }
 
-fn check_cost(key: &str, v: &Value) {
-    if skip_reason(v).is_some() {
+fn check_cost(key: &str, v: &Entry<Vec<Cost>>) {
+    let Some(rows) = v.measured() else {
         return;
-    }
-    let rows = v.as_array().unwrap_or_else(|| panic!("{key} is neither a list nor skipped: {v}"));
-    let sizes: Vec<u64> = rows.iter().map(|r| r["payload_bytes"].as_u64().unwrap_or(0)).collect();
+    };
+    let sizes: Vec<usize> = rows.iter().map(|r| r.payload_bytes).collect();
     assert_eq!(sizes, [48, 64, 72, 1024, 16384, 65536], "{key}");
     for r in rows {
-        let ns = r["ns_per_msg"].as_f64().unwrap_or(f64::NAN);
-        assert!(ns.is_finite() && ns > 0.0, "{key}: {r}");
+        assert!(r.ns_per_msg.is_finite() && r.ns_per_msg > 0.0, "{key}: {r:?}");
     }
 }
 
-/// Runs the bench; returns latency.json and the bench's pid.
-fn run_quick(dir: &Path) -> (Value, u32) {
+/// Runs the bench; returns latency.json, read with the type the bench wrote it with, and the
+/// bench's pid.
+fn run_quick(dir: &Path) -> (LatencyReport, u32) {
     let child = Command::new(env!("CARGO_BIN_EXE_lightseek"))
         .args(["bench", "--quick", "--out"])
         .arg(dir)
@@ -91,59 +77,55 @@ fn run_quick(dir: &Path) -> (Value, u32) {
     let out = child.wait_with_output().expect("lightseek bench runs");
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = std::fs::read_to_string(dir.join("latency.json")).expect("latency.json written");
-    (serde_json::from_str(&text).expect("latency.json parses"), pid)
+    (serde_json::from_str(&text).unwrap_or_else(|e| panic!("latency.json parses: {e}\n{text}")), pid)
 }
 
 #[test]
 fn quick_run_writes_every_entry_with_consistent_figures() {
-    let dir = TempDir::new("quick");
-    let (doc, pid) = run_quick(&dir.0);
+    let dir = lightseek_testkit::temp_dir("lightseek-bench-test-quick");
+    let (doc, pid) = run_quick(dir.path());
+    let latencies: HashMap<String, Result<&Summary, &str>> = doc.latencies().into_iter().collect();
     for key in LATENCY_KEYS {
-        check_latency(key, doc.get(key).unwrap_or_else(|| panic!("latency.json lacks {key}")));
+        check_latency(key, *latencies.get(key).unwrap_or_else(|| panic!("latency.json lacks {key}")));
     }
     // Nothing outside this binary is needed for these: they must really have been measured.
     for key in ["ipc.wake.iceoryx2", "ipc.wake.uds", "jitter.100hz", "jitter.1khz.reference"] {
-        assert_eq!(skip_reason(&doc[key]), None, "{key} was skipped");
+        assert_eq!(latencies[key].err(), None, "{key} was skipped");
     }
-    for key in ["ipc.cost.iceoryx2", "ipc.cost.uds"] {
-        check_cost(key, doc.get(key).unwrap_or_else(|| panic!("latency.json lacks {key}")));
-    }
-    assert!(doc["ipc.cost.iceoryx2"].is_array(), "cost was skipped: {}", doc["ipc.cost.iceoryx2"]);
-    let ratio = &doc["ipc.wake.ratio_p99"]["value"];
-    assert!(ratio.as_f64().is_some_and(|r| r.is_finite() && r > 0.0), "{ratio}");
+    check_cost("ipc.cost.iceoryx2", &doc.cost_iceoryx2);
+    check_cost("ipc.cost.uds", &doc.cost_uds);
+    assert!(doc.cost_iceoryx2.measured().is_some(), "cost was skipped: {:?}", doc.cost_iceoryx2);
+    let ratio = doc.wake_ratio_p99.measured().and_then(|r| r.value);
+    assert!(ratio.is_some_and(|r| r.is_finite() && r > 0.0), "{ratio:?}");
 
-    let fp = doc.get("footprint").expect("latency.json lacks footprint");
-    let tick = fp["tick"]["ns_per_tick"].as_f64().unwrap_or(f64::NAN);
-    assert!(tick.is_finite() && tick > 0.0, "{fp}");
-    let procs = &fp["processes"];
-    if skip_reason(procs).is_none() {
-        let per = procs["per_process"].as_object().expect("per_process");
+    let tick = doc.footprint.tick.measured().map_or(f64::NAN, |t| t.ns_per_tick);
+    assert!(tick.is_finite() && tick > 0.0, "{:?}", doc.footprint);
+    if let Some(procs) = doc.footprint.processes.measured() {
         for name in ["tb3-sim", "motor-bridge", "sensor-driver", "lightseekd"] {
-            let rss = per[name]["peak_rss_kib"].as_f64().unwrap_or(f64::NAN);
-            assert!(rss.is_finite() && rss > 0.0, "{name}: {procs}");
+            let rss = procs.per_process.get(name).and_then(|p| p.peak_rss_kib).unwrap_or(0);
+            assert!(rss > 0, "{name}: {procs:?}");
         }
-    }
-    let e2e = doc.get("e2e").expect("latency.json lacks e2e");
-    if skip_reason(procs).is_none() {
         // The stack ran, so every sample path must have been followed.
-        assert_eq!(skip_reason(e2e), None, "e2e skipped although the stack ran");
+        let e2e =
+            doc.e2e.total.measured().unwrap_or_else(|| panic!("e2e skipped although the stack ran: {:?}", doc.e2e));
         let keys = ["e2e", "e2e.tick_to_written", "e2e.sample_age"]
             .into_iter()
             .map(str::to_owned)
             .chain(E2E_HOPS.iter().map(|h| format!("e2e.hops.{h}")));
         for key in keys {
-            let v = doc.get(&key).unwrap_or_else(|| panic!("latency.json lacks {key}"));
+            let v = *latencies.get(&key).unwrap_or_else(|| panic!("latency.json lacks {key}"));
             check_latency(&key, v);
             // Each part lies within the whole path's range.
-            assert!(v["p50_us"].as_f64() <= e2e["max_us"].as_f64(), "{key}: {v} vs e2e {e2e}");
+            let p50 = v.map_or(f64::NAN, |s| s.p50_us);
+            assert!(p50 <= e2e.summary.max_us, "{key}: {v:?} vs e2e {e2e:?}");
         }
         // 5 s at the tb3 preset's 50 Hz sensor: about 250 samples, most followed end to end.
-        assert!(e2e["n"].as_u64().unwrap_or(0) >= 100, "{e2e}");
-        let age_max = doc["e2e.sample_age"]["max_us"].as_f64().unwrap_or(f64::NAN);
+        assert!(e2e.summary.n >= 100, "{e2e:?}");
+        let age_max = doc.e2e.sample_age.as_ref().map_or(f64::NAN, |a| a.summary.max_us);
         assert!(age_max < 1e6, "a sample was used {age_max} us after it was read");
     }
 
-    let md = std::fs::read_to_string(dir.0.join("latency.md")).expect("latency.md written");
+    let md = std::fs::read_to_string(dir.path().join("latency.md")).expect("latency.md written");
     assert!(md.contains("| `ipc.wake.iceoryx2` |") && md.contains("| `jitter.1khz.reference` |"), "{md}");
     // The run removed its temporary directory (sockets, stack logs, ptys).
     let own = format!("lightseek-bench-{pid}-");

@@ -12,10 +12,11 @@ use std::time::Duration;
 
 use anyhow::Result;
 use hdrhistogram::Histogram;
+pub use lightseek::latency_report::HOPS;
+use lightseek::latency_report::{E2e, E2eTotal, Entry, Hop, Latency, SampleAge, TickToWritten};
 use lightseek_bus::iceoryx2::node::Node;
 use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
 use lightseek_bus::{Ipc, LightSample, ServiceNames, TopicSubscriber, WheelCommand, WheelState, create_node};
-use serde_json::{Value, json};
 use tb3_sim::timing::Timing;
 
 use super::stats::{self, Summary};
@@ -30,16 +31,6 @@ const SUPERSEDED_WITHIN_NS: u64 = 50_000_000;
 
 /// Target: tick start to command bytes written, p99.
 pub const TICK_TO_WRITTEN_P99_TARGET_US: f64 = 100.0;
-
-/// The hops, in path order: key suffix and what it spans.
-pub const HOPS: [(&str, &str); 6] = [
-    ("line_to_read", "tb3-sim wrote the $LUX line into the pty -> sensor-driver's read returned it (t_read_ns)"),
-    ("read_to_publish", "t_read_ns -> sensor-driver hands the sample to iceoryx2 (t_publish_ns)"),
-    ("publish_to_use", "t_publish_ns -> start of the daemon tick that used the sample (t_tick_ns)"),
-    ("tick_to_publish", "t_tick_ns -> the daemon publishes the command (WheelCommand.t_ns)"),
-    ("command_to_written", "WheelCommand.t_ns -> motor-bridge's write of its bytes returned (t_cmd_written_ns)"),
-    ("written_to_device", "t_cmd_written_ns -> tb3-sim read the command write from the motor pty"),
-];
 
 #[derive(Debug, Clone, Copy)]
 struct Sample {
@@ -176,47 +167,39 @@ fn follow(c: &Command, records: &Records, lines: &HashMap<u32, u64>, arrivals: &
 
 impl Joined {
     /// The `e2e*` entries of latency.json; `loop_period_ns + sensor_period_ns` bounds the age.
-    pub fn entries(&self, what: &str, age_bound_ns: u64, missed_commands: u64) -> Vec<(String, Value)> {
-        let with = |h: &Histogram<u64>, extra: Value| {
-            let mut v = Summary::of(h).to_json();
-            if let (Value::Object(m), Value::Object(e)) = (&mut v, extra) {
-                m.extend(e);
-            }
-            v
-        };
+    pub fn entries(&self, what: &str, age_bound_ns: u64, missed_commands: u64) -> E2e {
         let tick = Summary::of(&self.tick_to_written);
-        let age_max_us = Summary::of(&self.sample_age).max_us;
+        let age = Summary::of(&self.sample_age);
         let bound_us = age_bound_ns as f64 / 1e3;
-        let mut out = vec![
-            (
-                "e2e".to_owned(),
-                with(
-                    &self.total,
-                    json!({ "what": what, "unmatched_samples": self.unmatched, "missed_commands": missed_commands }),
-                ),
-            ),
-            (
-                "e2e.tick_to_written".to_owned(),
-                with(
-                    &self.tick_to_written,
-                    json!({ "what": "daemon tick start (t_tick_ns) -> motor-bridge wrote the command's bytes (t_cmd_written_ns)",
-                            "target_p99_us": TICK_TO_WRITTEN_P99_TARGET_US,
-                            "met": tick.n > 0 && tick.p99_us <= TICK_TO_WRITTEN_P99_TARGET_US }),
-                ),
-            ),
-            (
-                "e2e.sample_age".to_owned(),
-                with(
-                    &self.sample_age,
-                    json!({ "what": "age of the sample when the daemon used it: t_tick_ns - t_read_ns",
-                            "bound_us": bound_us, "met": !self.sample_age.is_empty() && age_max_us <= bound_us }),
-                ),
-            ),
-        ];
-        for ((name, what), h) in HOPS.iter().zip(&self.hops) {
-            out.push((format!("e2e.hops.{name}"), with(h, json!({ "what": what }))));
+        let mut e2e = E2e {
+            total: Entry::Measured(Latency {
+                summary: Summary::of(&self.total),
+                info: E2eTotal { what: what.to_owned(), unmatched_samples: self.unmatched, missed_commands },
+            }),
+            tick_to_written: Some(Latency {
+                summary: tick,
+                info: TickToWritten {
+                    what: "daemon tick start (t_tick_ns) -> motor-bridge wrote the command's bytes (t_cmd_written_ns)"
+                        .to_owned(),
+                    target_p99_us: TICK_TO_WRITTEN_P99_TARGET_US,
+                    met: tick.n > 0 && tick.p99_us <= TICK_TO_WRITTEN_P99_TARGET_US,
+                    wake_floor_uds_100hz_p99_us: None,
+                },
+            }),
+            sample_age: Some(Latency {
+                summary: age,
+                info: SampleAge {
+                    what: "age of the sample when the daemon used it: t_tick_ns - t_read_ns".to_owned(),
+                    bound_us,
+                    met: !self.sample_age.is_empty() && age.max_us <= bound_us,
+                },
+            }),
+            ..E2e::skipped("")
+        };
+        for ((slot, (_, what)), h) in e2e.hops_mut().into_iter().zip(HOPS).zip(&self.hops) {
+            *slot = Some(Latency { summary: Summary::of(h), info: Hop { what: what.to_owned() } });
         }
-        out
+        e2e
     }
 }
 
@@ -384,12 +367,12 @@ mod tests {
         r.command(&command(1, 1_000, 2_000, 2_010));
         r.state(&state(1, 2_050));
         let j = join(&r, &Timing { lines: vec![(1, 900)], commands: vec![2_060] })?;
-        let e: HashMap<String, Value> = j.entries("test", 30_000_000, 0).into_iter().collect();
-        assert_eq!(e.len(), 9);
-        assert_eq!(e["e2e.tick_to_written"]["met"], json!(true));
-        assert_eq!(e["e2e.sample_age"]["bound_us"], json!(30_000.0));
-        assert_eq!(e["e2e"]["n"], json!(1));
-        assert!(e.contains_key("e2e.hops.written_to_device"));
+        let e = j.entries("test", 30_000_000, 0);
+        assert_eq!(e.hops().iter().filter(|(_, _, h)| h.is_some()).count(), 6);
+        assert!(e.tick_to_written.as_ref().is_some_and(|t| t.info.met));
+        assert_eq!(e.sample_age.as_ref().map(|a| a.info.bound_us), Some(30_000.0));
+        assert_eq!(e.total.measured().map(|t| t.summary.n), Some(1));
+        assert!(e.written_to_device.is_some());
         Ok(())
     }
 }

@@ -6,12 +6,12 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::{Result, anyhow};
+use lightseek::latency_report::{E2e, ProcessFootprint, Processes};
 use lightseek::stack::{Proc, Stack, StackConfig};
 use lightseek_bus::ServiceNames;
 use lightseek_core::{ControllerParams, Esc, Measurement};
 use lightseek_runtime::Shutdown;
 use lightseek_tb3::MotorKind;
-use serde_json::{Value, json};
 
 use super::e2e::{self, Probe};
 use super::os::thread_cpu_ns;
@@ -86,10 +86,10 @@ fn read_proc(pid: u32, file: &str) -> Option<String> {
 /// What one stack run measured.
 #[derive(Debug)]
 pub struct StackRun {
-    /// Per-process CPU and peak RSS (JSON entry).
-    pub processes: Value,
+    /// Per-process CPU and peak RSS.
+    pub processes: Processes,
     /// The `e2e*` entries, or why they could not be measured.
-    pub e2e: std::result::Result<Vec<(String, Value)>, String>,
+    pub e2e: std::result::Result<E2e, String>,
 }
 
 /// Runs the whole stack for `duration` and reports each process and the sensor-to-wheel
@@ -155,7 +155,7 @@ pub fn stack_run(
     }
     let wall_s = start.elapsed().as_secs_f64();
     let tck = clock_ticks_per_s();
-    let mut out = serde_json::Map::new();
+    let mut per_process = std::collections::BTreeMap::new();
     for ((p, pid), t0) in pids.iter().zip(before) {
         let t1 = read_proc(*pid, "stat").and_then(|s| cpu_ticks(&s));
         let rss = read_proc(*pid, "status").and_then(|s| peak_rss_kib(&s));
@@ -163,24 +163,25 @@ pub fn stack_run(
             (Some(a), Some(b)) => Some(b.saturating_sub(a) as f64 / tck / wall_s * 100.0),
             _ => None,
         };
-        out.insert(
+        per_process.insert(
             p.binary().to_owned(),
-            json!({
-                "cpu_percent": cpu_percent,
-                "peak_rss_kib": rss,
-                "peak_rss_mb": rss.map(|k| k as f64 / 1024.0),
-            }),
+            ProcessFootprint { cpu_percent, peak_rss_kib: rss, peak_rss_mb: rss.map(|k| k as f64 / 1024.0) },
         );
     }
     stack.stop();
     Ok(StackRun {
-        processes: json!({ "duration_s": wall_s, "preset": "tb3", "motor": "opencr", "per_process": out }),
+        processes: Processes {
+            duration_s: wall_s,
+            preset: "tb3".to_owned(),
+            motor: MotorKind::Opencr.name().to_owned(),
+            per_process,
+        },
         e2e: e2e_entries(&cfg, &probe),
     })
 }
 
 /// Joins the bus records with tb3-sim's timing log into the `e2e*` entries.
-fn e2e_entries(cfg: &StackConfig, probe: &Probe) -> std::result::Result<Vec<(String, Value)>, String> {
+fn e2e_entries(cfg: &StackConfig, probe: &Probe) -> std::result::Result<E2e, String> {
     let path = cfg.timing_log();
     let text = std::fs::read_to_string(&path).map_err(|e| format!("tb3-sim's timing log {}: {e}", path.display()))?;
     let timing = tb3_sim::timing::parse(&text).map_err(|e| format!("tb3-sim's timing log {}: {e}", path.display()))?;

@@ -17,12 +17,15 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
+use lightseek::latency_report::{
+    Cost, CostRatio, E2e, Entry, Footprint, JitterLoop, JitterReference, Latency, LatencyReport, PayloadRatio,
+    TickCost, Wake, WakeRatio,
+};
 use lightseek_bus::ServiceNames;
 use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
 use lightseek_runtime::Shutdown;
-use serde_json::{Map, Value, json};
 
-use stats::{Summary, ratio, skipped};
+use stats::{Summary, ratio};
 
 /// Target of iceoryx2 p99 / socket p99 wake-up latency.
 const WAKE_RATIO_TARGET: f64 = 1.5;
@@ -124,7 +127,7 @@ impl RunDir {
 
 impl Drop for RunDir {
     fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
+        std::fs::remove_dir_all(&self.0).ok(); // best effort: a temporary directory
     }
 }
 
@@ -138,17 +141,16 @@ pub fn run(args: &Args) -> Result<()> {
     let run_dir = RunDir::create()?;
     let names = ServiceNames::unique("lightseek-bench")?;
     let started = Instant::now();
-    let mut entries = Map::new();
-    entries.insert("meta".into(), report::meta(args.quick, names.prefix()));
+    let mut doc = LatencyReport::skipped(report::meta(args.quick, names.prefix()), NOT_SELECTED);
 
     let selected = |s: Section| args.only.is_empty() || args.only.contains(&s);
 
     section("ipc wake-up", &shutdown)?;
     let wake = if selected(Section::Wake) { wake::run(plan.wake, &names, &run_dir.0) } else { not_selected() };
-    wake_entries(&mut entries, "", wake, plan.wake);
+    (doc.wake_iceoryx2, doc.wake_uds, doc.wake_ratio_p99) = wake_entries(wake, plan.wake);
     section("ipc wake-up at 100 Hz", &shutdown)?;
     let wake = if selected(Section::Wake) { wake::run(plan.wake_100hz, &names, &run_dir.0) } else { not_selected() };
-    wake_entries(&mut entries, ".100hz", wake, plan.wake_100hz);
+    (doc.wake_iceoryx2_100hz, doc.wake_uds_100hz, doc.wake_ratio_p99_100hz) = wake_entries(wake, plan.wake_100hz);
     section("ipc cost", &shutdown)?;
     let cost = if selected(Section::Cost) {
         lightseek_bus::create_node("lightseek-bench", SignalHandlingMode::Disabled)
@@ -157,9 +159,10 @@ pub fn run(args: &Args) -> Result<()> {
     } else {
         not_selected()
     };
-    cost_entries(&mut entries, cost);
+    (doc.cost_iceoryx2, doc.cost_uds, doc.cost_ratio) = cost_entries(cost);
     for (rate_hz, settings, label) in [(100, plan.jitter_100hz, "100hz"), (1000, plan.jitter_1khz, "1khz")] {
         for variant in jitter::Variant::ALL {
+            let key = format!("jitter.{label}{}", variant.suffix());
             section(&format!("jitter {label}{}", variant.suffix()), &shutdown)?;
             let outcome = if selected(Section::Jitter) {
                 ServiceNames::unique("lightseek-bench-jitter")
@@ -168,34 +171,25 @@ pub fn run(args: &Args) -> Result<()> {
             } else {
                 not_selected()
             };
-            jitter_entries(&mut entries, &format!("jitter.{label}{}", variant.suffix()), rate_hz, outcome);
+            if let Some((daemon, reference)) = doc.jitter.pair_mut(&key) {
+                (*daemon, *reference) = jitter_entries(rate_hz, outcome);
+            }
         }
     }
     section("footprint", &shutdown)?;
-    let (footprint, e2e) = if selected(Section::Footprint) || selected(Section::E2e) {
-        stack_entries(&plan, &run_dir.0, &shutdown)
-    } else {
-        (
-            json!({ "tick": skipped(NOT_SELECTED), "processes": skipped(NOT_SELECTED) }),
-            vec![("e2e".to_owned(), skipped(NOT_SELECTED))],
-        )
-    };
-    entries.insert("footprint".into(), footprint);
-    entries.extend(e2e);
-    let floor = entries.get("ipc.wake.uds.100hz").and_then(|v| v.get("p99_us")).cloned();
-    if let (Some(floor), Some(Value::Object(m))) = (floor, entries.get_mut("e2e.tick_to_written")) {
-        m.insert("wake_floor_uds_100hz_p99_us".into(), floor);
+    if selected(Section::Footprint) || selected(Section::E2e) {
+        (doc.footprint, doc.e2e) = stack_entries(&plan, &run_dir.0, &shutdown);
     }
-    if let Some(Value::Object(meta)) = entries.get_mut("meta") {
-        meta.insert("elapsed_s".into(), json!(started.elapsed().as_secs_f64()));
+    if let (Some(floor), Some(t)) = (doc.wake_uds_100hz.measured(), doc.e2e.tick_to_written.as_mut()) {
+        t.info.wake_floor_uds_100hz_p99_us = Some(floor.summary.p99_us);
     }
+    doc.meta.elapsed_s = started.elapsed().as_secs_f64();
 
-    let doc = Value::Object(entries);
     let json_path = args.out.join("latency.json");
     std::fs::write(&json_path, serde_json::to_string_pretty(&doc)? + "\n")
         .with_context(|| format!("writing {}", json_path.display()))?;
     let md_path = args.out.join("latency.md");
-    std::fs::write(&md_path, report::markdown(&doc)).with_context(|| format!("writing {}", md_path.display()))?;
+    std::fs::write(&md_path, report::markdown(&doc)?).with_context(|| format!("writing {}", md_path.display()))?;
     println!("wrote {} and {} in {:.0} s", json_path.display(), md_path.display(), started.elapsed().as_secs_f64());
     Ok(())
 }
@@ -214,121 +208,113 @@ fn section(name: &str, shutdown: &Shutdown) -> Result<()> {
 
 const NOT_SELECTED: &str = "not selected (--only)";
 
-fn failed(e: &anyhow::Error) -> Value {
+fn failed<T>(e: &anyhow::Error) -> Entry<T> {
     let msg = format!("{e:#}");
-    if msg == NOT_SELECTED { skipped(msg) } else { skipped(format!("failed: {msg}")) }
+    if msg == NOT_SELECTED { Entry::skipped(msg) } else { Entry::skipped(format!("failed: {msg}")) }
 }
 
-fn wake_entries(
-    entries: &mut Map<String, Value>,
-    suffix: &str,
-    result: Result<wake::WakeResult>,
-    s: wake::WakeSettings,
-) {
+/// The iceoryx2, socket and ratio entries of one wake-up run.
+type WakeEntries = (Entry<Latency<Wake>>, Entry<Latency<Wake>>, Entry<WakeRatio>);
+
+fn wake_entries(result: Result<wake::WakeResult>, s: wake::WakeSettings) -> WakeEntries {
     match result {
         Ok(r) => {
             let rate_hz = 1e9 / s.period_ns as f64;
-            let with = |sum: Summary, transport: &str| {
-                let mut v = sum.to_json();
-                if let Value::Object(m) = &mut v {
-                    m.insert("transport".into(), json!(transport));
-                    m.insert("rate_hz".into(), json!(rate_hz));
-                    m.insert("sent".into(), json!(s.messages));
-                }
-                v
+            let with = |summary: Summary, transport: &str| {
+                Entry::Measured(Latency {
+                    summary,
+                    info: Wake { transport: transport.to_owned(), rate_hz, sent: s.messages },
+                })
             };
-            entries.insert(
-                format!("ipc.wake.iceoryx2{suffix}"),
-                with(r.iceoryx2, "LightSample via TopicPublisher::send (send_copy + notify) to a peer process blocked in TopicSubscriber::wait_events"),
-            );
-            entries.insert(
-                format!("ipc.wake.uds{suffix}"),
-                with(r.uds, "the same 48 bytes over a Unix stream socket to a peer process blocked in read"),
-            );
             let value = ratio(r.iceoryx2.p99_us, r.uds.p99_us);
-            entries.insert(
-                format!("ipc.wake.ratio_p99{suffix}"),
-                json!({ "value": value, "target_max": WAKE_RATIO_TARGET, "met": value.map(|v| v <= WAKE_RATIO_TARGET) }),
-            );
+            (
+                with(
+                    r.iceoryx2,
+                    "LightSample via TopicPublisher::send (send_copy + notify) to a peer process blocked in \
+                     TopicSubscriber::wait_events",
+                ),
+                with(r.uds, "the same 48 bytes over a Unix stream socket to a peer process blocked in read"),
+                Entry::Measured(WakeRatio {
+                    value,
+                    target_max: WAKE_RATIO_TARGET,
+                    met: value.map(|v| v <= WAKE_RATIO_TARGET),
+                }),
+            )
         }
-        Err(e) => {
-            for k in ["ipc.wake.iceoryx2", "ipc.wake.uds", "ipc.wake.ratio_p99"] {
-                entries.insert(format!("{k}{suffix}"), failed(&e));
-            }
-        }
+        Err(e) => (failed(&e), failed(&e), failed(&e)),
     }
 }
 
-fn cost_entries(entries: &mut Map<String, Value>, result: Result<Vec<cost::CostRow>>) {
+/// The iceoryx2, socket and ratio entries of the cost run.
+type CostEntries = (Entry<Vec<Cost>>, Entry<Vec<Cost>>, Entry<CostRatio>);
+
+fn cost_entries(result: Result<Vec<cost::CostRow>>) -> CostEntries {
     match result {
         Ok(rows) => {
-            let list = |ns: fn(&cost::CostRow) -> f64| -> Value {
-                rows.iter()
-                    .map(|r| json!({ "payload": r.payload, "payload_bytes": r.payload_bytes, "n": r.n, "ns_per_msg": ns(r) }))
-                    .collect()
+            let list = |ns: fn(&cost::CostRow) -> f64| -> Entry<Vec<Cost>> {
+                Entry::Measured(
+                    rows.iter()
+                        .map(|r| Cost {
+                            payload: r.payload.to_owned(),
+                            payload_bytes: r.payload_bytes,
+                            n: r.n,
+                            ns_per_msg: ns(r),
+                        })
+                        .collect(),
+                )
             };
-            entries.insert("ipc.cost.iceoryx2".into(), list(|r| r.iceoryx2_ns));
-            entries.insert("ipc.cost.uds".into(), list(|r| r.uds_ns));
-            let ratios: Value = rows
+            let per_payload = rows
                 .iter()
-                .map(|r| {
-                    json!({ "payload": r.payload, "payload_bytes": r.payload_bytes,
-                            "uds_over_iceoryx2": ratio(r.uds_ns, r.iceoryx2_ns) })
+                .map(|r| PayloadRatio {
+                    payload: r.payload.to_owned(),
+                    payload_bytes: r.payload_bytes,
+                    uds_over_iceoryx2: ratio(r.uds_ns, r.iceoryx2_ns),
                 })
                 .collect();
-            entries.insert(
-                "ipc.cost.ratio".into(),
-                json!({
-                    "method": "writer and reader in one thread, one sample in flight, thread CPU time per message \
-                               (median of rounds, iceoryx2 and socket rounds alternating); iceoryx2: loan_uninit + \
-                               write_payload + send, then receive; socket: send + recv on a SOCK_SEQPACKET socketpair",
-                    "target_min_at_real_sizes": COST_RATIO_TARGET,
-                    "per_payload": ratios,
-                }),
-            );
+            let ratios = CostRatio {
+                method: "writer and reader in one thread, one sample in flight, thread CPU time per message \
+                         (median of rounds, iceoryx2 and socket rounds alternating); iceoryx2: loan_uninit + \
+                         write_payload + send, then receive; socket: send + recv on a SOCK_SEQPACKET socketpair"
+                    .to_owned(),
+                target_min_at_real_sizes: COST_RATIO_TARGET,
+                per_payload,
+            };
+            (list(|r| r.iceoryx2_ns), list(|r| r.uds_ns), Entry::Measured(ratios))
         }
-        Err(e) => {
-            for k in ["ipc.cost.iceoryx2", "ipc.cost.uds", "ipc.cost.ratio"] {
-                entries.insert(k.into(), failed(&e));
-            }
-        }
+        Err(e) => (failed(&e), failed(&e), failed(&e)),
     }
 }
 
-fn jitter_entries(entries: &mut Map<String, Value>, key: &str, rate_hz: u32, outcome: Result<jitter::JitterOutcome>) {
-    let reference_key = format!("{key}.reference");
+/// The daemon-loop and reference entries of one jitter variant.
+type JitterEntries = (Entry<Latency<JitterLoop>>, Entry<Latency<JitterReference>>);
+
+fn jitter_entries(rate_hz: u32, outcome: Result<jitter::JitterOutcome>) -> JitterEntries {
     match outcome {
-        Ok(jitter::JitterOutcome::Measured { daemon, reference }) => {
-            let mut d = daemon.to_json();
-            let value = ratio(daemon.p99_us, reference.p99_us);
-            if let Value::Object(m) = &mut d {
-                m.insert("rate_hz".into(), json!(rate_hz));
-                m.insert("ratio_p99_vs_reference".into(), json!(value));
-                m.insert("target_ratio_max".into(), json!(JITTER_RATIO_TARGET));
-            }
-            let mut r = reference.to_json();
-            if let Value::Object(m) = &mut r {
-                m.insert("rate_hz".into(), json!(rate_hz));
-            }
-            entries.insert(key.to_owned(), d);
-            entries.insert(reference_key, r);
-        }
-        Ok(jitter::JitterOutcome::Skipped(reason)) => {
-            entries.insert(key.to_owned(), skipped(reason.clone()));
-            entries.insert(reference_key, skipped(reason));
-        }
-        Err(e) => {
-            entries.insert(key.to_owned(), failed(&e));
-            entries.insert(reference_key, failed(&e));
-        }
+        Ok(jitter::JitterOutcome::Measured { daemon, reference }) => (
+            Entry::Measured(Latency {
+                summary: daemon,
+                info: JitterLoop {
+                    rate_hz,
+                    ratio_p99_vs_reference: ratio(daemon.p99_us, reference.p99_us),
+                    target_ratio_max: JITTER_RATIO_TARGET,
+                },
+            }),
+            Entry::Measured(Latency { summary: reference, info: JitterReference { rate_hz } }),
+        ),
+        Ok(jitter::JitterOutcome::Skipped(reason)) => (Entry::skipped(reason.clone()), Entry::skipped(reason)),
+        Err(e) => (failed(&e), failed(&e)),
     }
 }
 
 /// The `footprint` and `e2e*` entries: both come from one run of the whole stack.
-fn stack_entries(plan: &Plan, run_dir: &Path, shutdown: &Shutdown) -> (Value, Vec<(String, Value)>) {
+fn stack_entries(plan: &Plan, run_dir: &Path, shutdown: &Shutdown) -> (Footprint, E2e) {
     let tick = match footprint::tick_cost(plan.ticks) {
-        Ok(t) => json!({ "n": t.n, "ns_per_tick": t.ns_per_tick, "wall_ns_per_tick": t.wall_ns_per_tick,
-                         "what": "Esc::step with a GEKF update on every call (seed-sim parameters)" }),
+        Ok(t) => Entry::Measured(TickCost {
+            n: t.n,
+            ns_per_tick: t.ns_per_tick,
+            wall_ns_per_tick: t.wall_ns_per_tick,
+            what: "Esc::step with a GEKF update on every call (seed-sim parameters)".to_owned(),
+        }),
         Err(e) => failed(&e),
     };
     let bin_dir = std::env::current_exe().ok().and_then(|p| p.parent().map(Path::to_path_buf));
@@ -338,14 +324,9 @@ fn stack_entries(plan: &Plan, run_dir: &Path, shutdown: &Shutdown) -> (Value, Ve
     };
     match run {
         Ok(r) => {
-            let e2e = match r.e2e {
-                Ok(entries) => entries,
-                Err(reason) => vec![("e2e".to_owned(), skipped(reason))],
-            };
-            (json!({ "tick": tick, "processes": r.processes }), e2e)
+            let e2e = r.e2e.unwrap_or_else(E2e::skipped);
+            (Footprint { tick, processes: Entry::Measured(r.processes) }, e2e)
         }
-        Err(reason) => {
-            (json!({ "tick": tick, "processes": skipped(reason.clone()) }), vec![("e2e".to_owned(), skipped(reason))])
-        }
+        Err(reason) => (Footprint { tick, processes: Entry::skipped(reason.clone()) }, E2e::skipped(reason)),
     }
 }

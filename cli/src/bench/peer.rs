@@ -100,7 +100,7 @@ fn uds_peer(socket: &std::path::Path) -> Result<Histogram<u64>> {
     ready()?;
     let (mut stream, _) = listener.accept().context("accepting the bench's connection")?;
     drop(listener);
-    let _ = std::fs::remove_file(socket);
+    std::fs::remove_file(socket).ok(); // connected: the name is no longer needed (the bench may have removed it)
     stream.set_read_timeout(Some(IDLE_LIMIT))?;
     let mut h = stats::new_histogram()?;
     let mut buf = [0u8; MESSAGE_BYTES];

@@ -2,7 +2,7 @@
 
 use std::fmt::Write as _;
 
-use serde_json::{Value, json};
+use lightseek::latency_report::{Entry, Latency, LatencyReport, Meta, Summary};
 
 /// Civil UTC date and time from Unix seconds (Howard Hinnant's days-to-civil algorithm).
 pub fn utc_string(unix_s: u64) -> String {
@@ -32,209 +32,217 @@ fn cpu_model() -> String {
         .unwrap_or_else(|| "unknown".into())
 }
 
-/// The `meta` entry.
-pub fn meta(quick: bool, prefix: &str) -> Value {
+/// The `meta` entry (`elapsed_s` is set at the end of the run).
+pub fn meta(quick: bool, prefix: &str) -> Meta {
     let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
-    json!({
-        "date": utc_string(now),
-        "command": if quick { "lightseek bench --quick" } else { "lightseek bench" },
-        "quick": quick,
-        "cpu": cpu_model(),
-        "cpus": super::os::cpu_count(),
-        "kernel": std::fs::read_to_string("/proc/sys/kernel/osrelease").map(|s| s.trim().to_owned()).unwrap_or_default(),
-        "build": if cfg!(debug_assertions) { "debug" } else { "release" },
-        "bus_prefix": prefix,
-    })
-}
-
-fn num(v: &Value, key: &str) -> String {
-    match v.get(key).and_then(Value::as_f64) {
-        Some(x) if x.abs() >= 100.0 => format!("{x:.0}"),
-        Some(x) if x.abs() >= 10.0 => format!("{x:.1}"),
-        Some(x) => format!("{x:.2}"),
-        None => "-".into(),
+    Meta {
+        date: utc_string(now),
+        command: if quick { "lightseek bench --quick" } else { "lightseek bench" }.to_owned(),
+        quick,
+        cpu: cpu_model(),
+        cpus: super::os::cpu_count(),
+        kernel: std::fs::read_to_string("/proc/sys/kernel/osrelease").map(|s| s.trim().to_owned()).unwrap_or_default(),
+        build: if cfg!(debug_assertions) { "debug" } else { "release" }.to_owned(),
+        bus_prefix: prefix.to_owned(),
+        elapsed_s: 0.0,
     }
 }
 
-fn skip_reason(v: &Value) -> Option<&str> {
-    v.get("skipped").and_then(Value::as_str)
+fn num(x: f64) -> String {
+    match x {
+        x if !x.is_finite() => "-".into(),
+        x if x.abs() >= 100.0 => format!("{x:.0}"),
+        x if x.abs() >= 10.0 => format!("{x:.1}"),
+        x => format!("{x:.2}"),
+    }
 }
 
-fn latency_rows(out: &mut String, doc: &Value, keys: &[String], note_key: Option<&str>) {
-    let _ = writeln!(out, "| entry | n | p50 us | p90 us | p99 us | p99.9 us | max us | note |");
-    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|");
-    for k in keys {
-        let v = &doc[k.as_str()];
-        if let Some(reason) = skip_reason(v) {
-            let _ = writeln!(out, "| `{k}` | skipped: {reason} ||||||");
-            continue;
-        }
-        let note = note_key
-            .and_then(|n| v.get(n))
-            .and_then(Value::as_f64)
-            .map_or(String::new(), |r| format!("p99 / reference = {r:.2}"));
-        let _ = writeln!(
+fn opt(x: Option<f64>) -> String {
+    x.map_or("-".into(), num)
+}
+
+/// One table row: the key, the figures or why they are missing, and an optional note.
+struct Row<'a> {
+    key: &'a str,
+    figures: Result<&'a Summary, &'a str>,
+    note: Option<f64>,
+}
+
+fn latency_rows(out: &mut String, rows: &[Row<'_>]) -> std::fmt::Result {
+    writeln!(out, "| entry | n | p50 us | p90 us | p99 us | p99.9 us | max us | note |")?;
+    writeln!(out, "|---|---|---|---|---|---|---|---|")?;
+    for Row { key, figures, note } in rows {
+        let s = match figures {
+            Err(reason) => {
+                writeln!(out, "| `{key}` | skipped: {reason} ||||||")?;
+                continue;
+            }
+            Ok(s) => s,
+        };
+        let note = note.map_or(String::new(), |r| format!("p99 / reference = {r:.2}"));
+        writeln!(
             out,
-            "| `{k}` | {} | {} | {} | {} | {} | {} | {note} |",
-            v.get("n").and_then(Value::as_u64).unwrap_or(0),
-            num(v, "p50_us"),
-            num(v, "p90_us"),
-            num(v, "p99_us"),
-            num(v, "p999_us"),
-            num(v, "max_us"),
-        );
+            "| `{key}` | {} | {} | {} | {} | {} | {} | {note} |",
+            s.n,
+            num(s.p50_us),
+            num(s.p90_us),
+            num(s.p99_us),
+            num(s.p999_us),
+            num(s.max_us),
+        )?;
     }
+    Ok(())
 }
 
-/// latency.md: one table per section.
-pub fn markdown(doc: &Value) -> String {
+fn summary<I>(e: &Entry<Latency<I>>) -> Result<&Summary, &str> {
+    e.as_result().map(|l| &l.summary)
+}
+
+/// latency.md: one table per section. (Writing to a String does not fail.)
+pub fn markdown(doc: &LatencyReport) -> Result<String, std::fmt::Error> {
     let mut out = String::new();
-    let meta = &doc["meta"];
-    let s = |k: &str| meta.get(k).map_or(String::new(), |v| v.as_str().map_or(v.to_string(), str::to_owned));
-    let _ = writeln!(out, "# lightseek bench\n");
-    let _ = writeln!(
+    let m = &doc.meta;
+    writeln!(out, "# lightseek bench\n")?;
+    writeln!(
         out,
         "`{}` on {} ({} CPUs), kernel {}, {} build, {}.\n",
-        s("command"),
-        s("cpu"),
-        s("cpus"),
-        s("kernel"),
-        s("build"),
-        s("date")
-    );
+        m.command, m.cpu, m.cpus, m.kernel, m.build, m.date
+    )?;
 
-    let _ = writeln!(out, "## IPC wake-up, one way between two processes, 1 kHz (and 100 Hz)\n");
-    let wake_keys: Vec<String> =
-        ["ipc.wake.iceoryx2", "ipc.wake.uds", "ipc.wake.iceoryx2.100hz", "ipc.wake.uds.100hz"].map(String::from).into();
-    let present: Vec<String> = wake_keys.into_iter().filter(|k| doc.get(k.as_str()).is_some()).collect();
-    latency_rows(&mut out, doc, &present, None);
-    let r = &doc["ipc.wake.ratio_p99"];
-    match skip_reason(r) {
-        Some(reason) => {
-            let _ = writeln!(out, "\nRatio skipped: {reason}\n");
+    writeln!(out, "## IPC wake-up, one way between two processes, 1 kHz (and 100 Hz)\n")?;
+    let wake: Vec<Row<'_>> = doc.wake().iter().map(|(key, e)| Row { key, figures: summary(e), note: None }).collect();
+    latency_rows(&mut out, &wake)?;
+    match doc.wake_ratio_p99.as_result() {
+        Err(reason) => {
+            writeln!(out, "\nRatio skipped: {reason}\n")?;
         }
-        None => {
-            let _ = writeln!(out, "\niceoryx2 p99 / socket p99 = {} (target <= 1.5)\n", num(r, "value"));
+        Ok(r) => {
+            writeln!(out, "\niceoryx2 p99 / socket p99 = {} (target <= 1.5)\n", opt(r.value))?;
         }
     }
 
-    let _ = writeln!(out, "## IPC cost per message, reader polling (no wake-up)\n");
-    match (doc["ipc.cost.iceoryx2"].as_array(), doc["ipc.cost.uds"].as_array()) {
-        (Some(ice), Some(uds)) => {
-            let _ = writeln!(out, "| payload | bytes | iceoryx2 ns/msg | socket ns/msg | socket / iceoryx2 |");
-            let _ = writeln!(out, "|---|---|---|---|---|");
+    writeln!(out, "## IPC cost per message, reader polling (no wake-up)\n")?;
+    match (doc.cost_iceoryx2.as_result(), doc.cost_uds.as_result()) {
+        (Ok(ice), Ok(uds)) => {
+            writeln!(out, "| payload | bytes | iceoryx2 ns/msg | socket ns/msg | socket / iceoryx2 |")?;
+            writeln!(out, "|---|---|---|---|---|")?;
             for (i, u) in ice.iter().zip(uds) {
-                let (a, b) = (i["ns_per_msg"].as_f64().unwrap_or(0.0), u["ns_per_msg"].as_f64().unwrap_or(0.0));
-                let ratio = if a > 0.0 { format!("{:.1}", b / a) } else { "-".into() };
-                let _ = writeln!(
+                let ratio = if i.ns_per_msg > 0.0 { format!("{:.1}", u.ns_per_msg / i.ns_per_msg) } else { "-".into() };
+                writeln!(
                     out,
                     "| {} | {} | {} | {} | {ratio} |",
-                    i["payload"].as_str().unwrap_or("?"),
-                    i["payload_bytes"],
-                    num(i, "ns_per_msg"),
-                    num(u, "ns_per_msg")
-                );
+                    i.payload,
+                    i.payload_bytes,
+                    num(i.ns_per_msg),
+                    num(u.ns_per_msg)
+                )?;
             }
-            if let Some(m) = doc["ipc.cost.ratio"].get("method").and_then(Value::as_str) {
-                let _ = writeln!(out, "\nMethod: {m}.\n");
+            if let Some(r) = doc.cost_ratio.measured() {
+                writeln!(out, "\nMethod: {}.\n", r.method)?;
             }
         }
-        _ => {
-            let _ = writeln!(out, "Skipped: {}\n", skip_reason(&doc["ipc.cost.iceoryx2"]).unwrap_or("no data"));
+        (Err(reason), _) | (_, Err(reason)) => {
+            writeln!(out, "Skipped: {reason}\n")?;
         }
     }
 
-    let _ = writeln!(out, "## Loop jitter: tick start minus absolute deadline\n");
-    let mut keys = Vec::new();
-    for rate in ["100hz", "1khz"] {
-        for variant in ["", ".fifo", ".loaded"] {
-            keys.push(format!("jitter.{rate}{variant}"));
-            keys.push(format!("jitter.{rate}{variant}.reference"));
-        }
+    writeln!(out, "## Loop jitter: tick start minus absolute deadline\n")?;
+    let mut jitter = Vec::new();
+    for p in doc.jitter.pairs() {
+        let note = p.daemon.measured().and_then(|l| l.info.ratio_p99_vs_reference);
+        jitter.push(Row { key: p.key, figures: summary(p.daemon), note });
+        jitter.push(Row { key: p.reference_key, figures: summary(p.reference), note: None });
     }
-    latency_rows(&mut out, doc, &keys, Some("ratio_p99_vs_reference"));
-    let _ = writeln!(
+    latency_rows(&mut out, &jitter)?;
+    writeln!(
         out,
         "\n`jitter.*`: sleep_until_ns, receive_latest, ESC + GEKF step, send (lightseekd's loop); \
          `*.reference`: the bare sleep on the same schedule, alternating rounds. Target: p99 within 1.2x.\n"
-    );
+    )?;
 
-    let _ = writeln!(out, "## Footprint\n");
-    let fp = &doc["footprint"];
-    let tick = &fp["tick"];
-    match skip_reason(tick) {
-        Some(reason) => {
-            let _ = writeln!(out, "Tick cost skipped: {reason}\n");
+    writeln!(out, "## Footprint\n")?;
+    match doc.footprint.tick.as_result() {
+        Err(reason) => {
+            writeln!(out, "Tick cost skipped: {reason}\n")?;
         }
-        None => {
-            let _ = writeln!(
+        Ok(tick) => {
+            writeln!(
                 out,
                 "Controller tick (Esc::step with a GEKF update): {} ns CPU per tick ({} ns wall), n = {}.\n",
-                num(tick, "ns_per_tick"),
-                num(tick, "wall_ns_per_tick"),
-                tick["n"]
-            );
+                num(tick.ns_per_tick),
+                num(tick.wall_ns_per_tick),
+                tick.n
+            )?;
         }
     }
-    let procs = &fp["processes"];
-    match (skip_reason(procs), procs.get("per_process").and_then(Value::as_object)) {
-        (Some(reason), _) => {
-            let _ = writeln!(out, "Processes skipped: {reason}\n");
+    match doc.footprint.processes.as_result() {
+        Err(reason) => {
+            writeln!(out, "Processes skipped: {reason}\n")?;
         }
-        (None, Some(per)) => {
-            let _ = writeln!(out, "Whole stack against tb3-sim for {} s:\n", num(procs, "duration_s"));
-            let _ = writeln!(out, "| process | CPU % of one core | peak RSS MB |");
-            let _ = writeln!(out, "|---|---|---|");
-            for (name, v) in per {
-                let _ = writeln!(out, "| {name} | {} | {} |", num(v, "cpu_percent"), num(v, "peak_rss_mb"));
+        Ok(procs) => {
+            writeln!(out, "Whole stack against tb3-sim for {} s:\n", num(procs.duration_s))?;
+            writeln!(out, "| process | CPU % of one core | peak RSS MB |")?;
+            writeln!(out, "|---|---|---|")?;
+            for (name, v) in &procs.per_process {
+                writeln!(out, "| {name} | {} | {} |", opt(v.cpu_percent), opt(v.peak_rss_mb))?;
             }
             out.push('\n');
         }
-        (None, None) => {}
     }
 
-    let _ = writeln!(out, "## End to end\n");
-    match skip_reason(&doc["e2e"]) {
-        Some(reason) => {
-            let _ = writeln!(out, "Skipped: {reason}");
+    writeln!(out, "## End to end\n")?;
+    let e2e = &doc.e2e;
+    match e2e.total.as_result() {
+        Err(reason) => {
+            writeln!(out, "Skipped: {reason}")?;
         }
-        None => {
-            let mut keys: Vec<String> = vec!["e2e".into(), "e2e.tick_to_written".into(), "e2e.sample_age".into()];
-            keys.extend(super::e2e::HOPS.iter().map(|(name, _)| format!("e2e.hops.{name}")));
-            latency_rows(&mut out, doc, &keys, None);
-            let tick = &doc["e2e.tick_to_written"];
-            let age = &doc["e2e.sample_age"];
-            let met = |v: &Value| match v.get("met").and_then(Value::as_bool) {
+        Ok(total) => {
+            let hops = e2e.hops();
+            let mut rows = vec![Row { key: "e2e", figures: Ok(&total.summary), note: None }];
+            let missing = Err("not measured");
+            let tick = e2e.tick_to_written.as_ref();
+            let age = e2e.sample_age.as_ref();
+            rows.push(Row {
+                key: "e2e.tick_to_written",
+                figures: tick.map_or(missing, |t| Ok(&t.summary)),
+                note: None,
+            });
+            rows.push(Row { key: "e2e.sample_age", figures: age.map_or(missing, |a| Ok(&a.summary)), note: None });
+            for (key, _, hop) in &hops {
+                rows.push(Row { key, figures: hop.map_or(missing, |h| Ok(&h.summary)), note: None });
+            }
+            latency_rows(&mut out, &rows)?;
+            let met = |m: Option<bool>| match m {
                 Some(true) => "met",
                 Some(false) => "missed",
                 None => "-",
             };
-            let _ = writeln!(
+            writeln!(
                 out,
                 "\nTick start to bytes written: p99 {} us (target <= {} us: {}). Sample age at use: max {} us \
                  (bound: one loop period + one sensor period = {} us: {}).",
-                num(tick, "p99_us"),
-                num(tick, "target_p99_us"),
-                met(tick),
-                num(age, "max_us"),
-                num(age, "bound_us"),
-                met(age)
-            );
-            if tick.get("wake_floor_uds_100hz_p99_us").is_some() {
-                let _ = writeln!(
+                opt(tick.map(|t| t.summary.p99_us)),
+                opt(tick.map(|t| t.info.target_p99_us)),
+                met(tick.map(|t| t.info.met)),
+                opt(age.map(|a| a.summary.max_us)),
+                opt(age.map(|a| a.info.bound_us)),
+                met(age.map(|a| a.info.met))
+            )?;
+            if let Some(floor) = tick.and_then(|t| t.info.wake_floor_uds_100hz_p99_us) {
+                writeln!(
                     out,
                     "\nThe machine's floor for the hop that wakes the bridge: a Unix socket wake-up at 100 Hz, \
                      p99 {} us (`ipc.wake.uds.100hz`).",
-                    num(tick, "wake_floor_uds_100hz_p99_us")
-                );
+                    num(floor)
+                )?;
             }
-            let _ = writeln!(out, "\n`e2e`: {}.", doc["e2e"].get("what").and_then(Value::as_str).unwrap_or(""));
-            for (name, what) in super::e2e::HOPS {
-                let _ = writeln!(out, "`e2e.hops.{name}`: {what}.");
+            writeln!(out, "\n`e2e`: {}.", total.info.what)?;
+            for (key, what, _) in &hops {
+                writeln!(out, "`{key}`: {what}.")?;
             }
         }
     }
-    out
+    Ok(out)
 }
 
 #[cfg(test)]
@@ -250,18 +258,25 @@ mod tests {
 
     #[test]
     fn markdown_shows_figures_and_skips() {
-        let doc = json!({
-            "meta": { "command": "lightseek bench", "cpus": 2 },
-            "ipc.wake.iceoryx2": { "n": 10, "p50_us": 12.5, "p90_us": 20.0, "p99_us": 40.0, "p999_us": 50.0, "max_us": 60.0 },
-            "ipc.wake.uds": { "skipped": "no sockets" },
-            "ipc.wake.ratio_p99": { "skipped": "no sockets" },
-            "footprint": { "tick": { "ns_per_tick": 550.0, "wall_ns_per_tick": 600.0, "n": 5 }, "processes": { "skipped": "tb3-sim missing" } },
-            "e2e": { "skipped": "later" },
+        let meta = Meta { command: "lightseek bench".into(), cpus: 2, ..Meta::default() };
+        let mut doc = LatencyReport::skipped(meta, "later");
+        let summary = Summary { n: 10, p50_us: 12.5, p90_us: 20.0, p99_us: 40.0, p999_us: 50.0, max_us: 60.0 };
+        let info = lightseek::latency_report::Wake { transport: "iceoryx2".into(), rate_hz: 1000.0, sent: 10 };
+        doc.wake_iceoryx2 = Entry::Measured(Latency { summary, info });
+        doc.wake_uds = Entry::skipped("no sockets");
+        doc.wake_ratio_p99 = Entry::skipped("no sockets");
+        doc.footprint.tick = Entry::Measured(lightseek::latency_report::TickCost {
+            n: 5,
+            ns_per_tick: 550.0,
+            wall_ns_per_tick: 600.0,
+            what: "tick".into(),
         });
-        let md = markdown(&doc);
+        doc.footprint.processes = Entry::skipped("tb3-sim missing");
+        let md = markdown(&doc).unwrap();
         assert!(md.contains("| `ipc.wake.iceoryx2` | 10 | 12.5 | 20.0 | 40.0 | 50.0 | 60.0 |"), "{md}");
         assert!(md.contains("`ipc.wake.uds` | skipped: no sockets"), "{md}");
         assert!(md.contains("Processes skipped: tb3-sim missing"), "{md}");
         assert!(md.contains("550 ns CPU per tick"), "{md}");
+        assert!(md.contains("## End to end\n\nSkipped: later"), "{md}");
     }
 }

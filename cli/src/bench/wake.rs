@@ -73,27 +73,29 @@ impl Peer {
             .with_context(|| format!("starting the {what} peer ({})", exe.display()))?;
         let stdout = child.stdout.take().ok_or_else(|| anyhow!("{what} peer has no stdout"))?;
         let (tx, rx) = channel();
+        // A send fails only when the bench stopped listening: nothing left to tell.
         std::thread::spawn(move || {
             let mut reader = BufReader::new(stdout);
             let mut line = String::new();
             match reader.read_line(&mut line) {
                 Ok(_) if line.trim() == READY => {
-                    let _ = tx.send(PeerOutput::Ready);
+                    tx.send(PeerOutput::Ready).ok();
                 }
                 Ok(_) => {
-                    let _ = tx.send(PeerOutput::Failed(format!("peer said {line:?} instead of {READY:?}")));
+                    tx.send(PeerOutput::Failed(format!("peer said {line:?} instead of {READY:?}"))).ok();
                     return;
                 }
                 Err(e) => {
-                    let _ = tx.send(PeerOutput::Failed(e.to_string()));
+                    tx.send(PeerOutput::Failed(e.to_string())).ok();
                     return;
                 }
             }
             let mut rest = Vec::new();
-            let _ = match reader.read_to_end(&mut rest) {
-                Ok(_) => tx.send(PeerOutput::Done(rest)),
-                Err(e) => tx.send(PeerOutput::Failed(e.to_string())),
+            let output = match reader.read_to_end(&mut rest) {
+                Ok(_) => PeerOutput::Done(rest),
+                Err(e) => PeerOutput::Failed(e.to_string()),
             };
+            tx.send(output).ok();
         });
         Ok(Peer { child, output: rx, what })
     }
@@ -131,8 +133,9 @@ impl Peer {
 impl Drop for Peer {
     fn drop(&mut self) {
         if let Ok(None) = self.child.try_wait() {
-            let _ = self.child.kill();
-            let _ = self.child.wait();
+            // Best effort: a peer that already exited needs neither.
+            self.child.kill().ok();
+            self.child.wait().ok();
         }
     }
 }
@@ -168,7 +171,7 @@ pub fn run(settings: WakeSettings, names: &ServiceNames, run_dir: &Path) -> Resu
     let uds_peer = Peer::spawn(&exe, "uds", [OsStr::new("wake-uds"), OsStr::new("--socket"), socket.as_os_str()])?;
     uds_peer.wait_ready()?;
     let mut stream = connect(&socket)?;
-    let _ = std::fs::remove_file(&socket);
+    std::fs::remove_file(&socket).ok(); // connected: the name is no longer needed (the peer may have removed it)
 
     let mut seq: u32 = 0;
     let mut deadline = monotonic_ns();
