@@ -1,20 +1,14 @@
-//! Shared helpers for the end-to-end tests: where the binaries are, and a stack per test.
-
-use std::path::PathBuf;
+//! Shared helpers for the end-to-end tests: a stack per test, and its logs for a failure
+//! message. Where the binaries are, and the process, bus and wait helpers, come from
+//! lightseek-testkit.
 
 use lightseek::stack::{MotorKind, StackConfig};
-use lightseek_bus::ServiceNames;
-
-/// `target/<profile>`, where cargo put the workspace's binaries next to the test's `deps/`.
-pub fn bin_dir() -> PathBuf {
-    let exe = std::env::current_exe().unwrap_or_default();
-    let deps = exe.parent().map(PathBuf::from).unwrap_or_default();
-    deps.parent().map(PathBuf::from).unwrap_or(deps)
-}
+use lightseek_testkit::bus::unique_names;
+use lightseek_testkit::process::bin_dir;
 
 /// A stack configuration with its own bus prefix and run directory.
 pub fn stack_config(name: &str, preset: &str, motor: MotorKind) -> StackConfig {
-    let names = ServiceNames::unique(&format!("ls-e2e-{name}")).unwrap_or_else(|e| panic!("prefix: {e}"));
+    let names = unique_names(&format!("ls-e2e-{name}"));
     let run_dir = std::env::temp_dir().join(names.prefix());
     StackConfig {
         bin_dir: bin_dir(),
@@ -44,4 +38,10 @@ pub fn logs(cfg: &StackConfig) -> String {
         }
     }
     out
+}
+
+/// Removes the run directory after a test (best effort: a leftover in the temp dir fails
+/// no test).
+pub fn remove_run_dir(cfg: &StackConfig) {
+    std::fs::remove_dir_all(&cfg.run_dir).ok();
 }

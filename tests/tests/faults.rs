@@ -1,16 +1,17 @@
 //! Fault injection in loopback, judged from tb3-sim's record of what its motor device was
 //! commanded: kill -9 of each process, a bad sensor, a bad motor link.
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use lightseek::stack::{MotorKind, Proc, Stack};
 use lightseek::truth::{self, TruthRow, is_stopped, resume_latency_ms, stop_latency_ms};
 use lightseek_bus::monotonic_ns;
-use lightseek_tests::{logs, stack_config};
+use lightseek_testkit::Deadline;
+use lightseek_tests::{logs, remove_run_dir, stack_config};
 
 fn wait(stack: &mut Stack, d: Duration, cfg: &lightseek::stack::StackConfig) {
-    let end = Instant::now() + d;
-    while Instant::now() < end {
+    let end = Deadline::after(d);
+    while !end.passed() {
         std::thread::sleep(Duration::from_millis(50));
         let gone = stack.exited();
         assert!(gone.is_empty(), "{gone:?} exited\n{}", logs(cfg));
@@ -44,7 +45,10 @@ fn every_link_of_the_safety_chain_stops_the_wheels_when_its_upstream_process_die
     for (p, killed, restarted) in events {
         let stop = stop_latency_ms(&rows, killed, restarted);
         let resume = resume_latency_ms(&rows, restarted);
-        eprintln!("kill -9 {}: wheels zero after {stop:?} ms, moving again {resume:?} ms after the restart", p.binary());
+        eprintln!(
+            "kill -9 {}: wheels zero after {stop:?} ms, moving again {resume:?} ms after the restart",
+            p.binary()
+        );
         let (bound_ms, link) = match p {
             Proc::Daemon => (250.0, "the bridge's command watchdog"),
             Proc::SensorDriver => (250.0, "the daemon's stale-input stop"),
@@ -57,7 +61,7 @@ fn every_link_of_the_safety_chain_stops_the_wheels_when_its_upstream_process_die
         let resume = resume.unwrap_or_else(|| panic!("{}: the mission did not resume", p.binary()));
         assert!(resume <= 2000.0 + 10.0, "after restarting {}: resumed after {resume:.0} ms", p.binary());
     }
-    let _ = std::fs::remove_dir_all(&cfg.run_dir);
+    remove_run_dir(&cfg);
 }
 
 #[test]
@@ -84,7 +88,7 @@ fn a_bad_sensor_stops_the_robot_and_good_input_brings_it_back() {
         let resume = resume.unwrap_or_else(|| panic!("{kind}: never resumed"));
         assert!(resume <= 1000.0 + 10.0, "{kind}: resumed {resume:.0} ms after good input returned");
     }
-    let _ = std::fs::remove_dir_all(&cfg.run_dir);
+    remove_run_dir(&cfg);
 }
 
 #[test]
@@ -103,5 +107,5 @@ fn a_bad_motor_link_is_survived_and_never_gets_a_wrong_value() {
     assert!(rows.iter().filter(|r| r.t > 19.0).any(|r| !is_stopped(r)), "did not resume after the motor faults");
     let log = std::fs::read_to_string(cfg.log(Proc::MotorBridge)).unwrap_or_default();
     assert!(log.contains("crc") || log.contains("CRC"), "bridge did not report CRC errors:\n{log}");
-    let _ = std::fs::remove_dir_all(&cfg.run_dir);
+    remove_run_dir(&cfg);
 }

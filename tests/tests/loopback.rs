@@ -1,11 +1,12 @@
 //! The real processes in real time against the simulated TB3: the robot finds the lamp in
 //! both motor modes and follows a lamp that moves. Each run has its own bus prefix and ptys.
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use lightseek::stack::{MotorKind, Stack};
 use lightseek::truth;
-use lightseek_tests::{logs, stack_config};
+use lightseek_testkit::Deadline;
+use lightseek_tests::{logs, remove_run_dir, stack_config};
 
 const RADIUS_M: f64 = 0.15;
 
@@ -13,8 +14,8 @@ const RADIUS_M: f64 = 0.15;
 fn mission(name: &str, preset: &str, motor: MotorKind, secs: u64) -> (Vec<truth::TruthRow>, String) {
     let cfg = stack_config(name, preset, motor);
     let mut stack = Stack::start(cfg.clone()).unwrap_or_else(|e| panic!("{e}\n{}", logs(&cfg)));
-    let end = Instant::now() + Duration::from_secs(secs);
-    while Instant::now() < end {
+    let end = Deadline::after(Duration::from_secs(secs));
+    while !end.passed() {
         std::thread::sleep(Duration::from_millis(200));
         let exited = stack.exited();
         assert!(exited.is_empty(), "{exited:?} exited during the mission\n{}", logs(&cfg));
@@ -27,7 +28,7 @@ fn mission(name: &str, preset: &str, motor: MotorKind, secs: u64) -> (Vec<truth:
     let log_text = logs(&cfg);
     // Nothing left behind: the ptys' symlinks are gone with the world.
     assert!(!cfg.light_port().exists() && !cfg.motor_port().exists());
-    let _ = std::fs::remove_dir_all(&cfg.run_dir);
+    remove_run_dir(&cfg);
     (rows, log_text)
 }
 

@@ -7,7 +7,7 @@ use std::path::Path;
 use std::time::Duration;
 
 use lightseek::stack::{MotorKind, Stack};
-use lightseek_tests::{logs, stack_config};
+use lightseek_tests::{logs, remove_run_dir, stack_config};
 
 fn world_writable(dir: &Path, out: &mut BTreeSet<String>) {
     let Ok(rd) = std::fs::read_dir(dir) else { return };
@@ -36,6 +36,6 @@ fn a_run_creates_nothing_world_writable() {
         world_writable(dir, &mut found);
     }
     stack.stop();
-    let _ = std::fs::remove_dir_all(&cfg.run_dir);
+    remove_run_dir(&cfg);
     assert!(found.is_empty(), "world-writable: {found:?}");
 }
