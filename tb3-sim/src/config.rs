@@ -3,23 +3,13 @@
 
 use std::path::{Path, PathBuf};
 
-use clap::{Parser, ValueEnum};
+use clap::Parser;
 use lightseek_bus::names::validate_prefix;
 use lightseek_runtime::ConfigError;
+use lightseek_tb3::MotorKind;
 use serde::Deserialize;
 
 use crate::faults::{FaultPlan, FaultSpecError};
-
-/// Which motor device the simulator plays on the motor port.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, ValueEnum)]
-#[serde(rename_all = "lowercase")]
-pub enum MotorKind {
-    /// OpenCR board with the TurtleBot3 firmware: Dynamixel id 200, heartbeat watchdog.
-    #[default]
-    Opencr,
-    /// Two XL430-W250 wheels addressed directly: ids 1 (left) and 2 (right).
-    Xl430,
-}
 
 /// One simulated TB3 world exposing fake devices on pseudo-terminals.
 ///
@@ -37,8 +27,9 @@ pub struct Cli {
     /// Symlink to create for the fake motor device (Dynamixel 2.0).
     #[arg(long, value_name = "PATH")]
     pub motor_port: Option<PathBuf>,
-    /// Motor device to emulate [default: opencr].
-    #[arg(long, value_enum)]
+    /// Motor device to emulate: opencr (OpenCR board, id 200, heartbeat watchdog) or xl430
+    /// (wheels 1 and 2 directly) [default: opencr].
+    #[arg(long, value_name = "KIND")]
     pub motor: Option<MotorKind>,
     /// lightseek-sim preset (built-in name or .toml path) for field, sensor, plant and start
     /// [default: tb3].
@@ -62,7 +53,7 @@ pub struct Cli {
     pub start_heading: Option<f64>,
     /// Faults to inject: comma-separated T:kind:DUR in seconds since start, e.g.
     /// 5:garbage:1,9:reset:0. Kinds: garbage, drop, freeze, nan, disconnect, reset (DUR may
-    /// be 0), motor-crc, motor-silent, motor-wrong-id.
+    /// be 0), motor-crc, motor-silent, motor-wrong-id, motor-status-error.
     #[arg(long, value_name = "SPEC")]
     pub faults: Option<String>,
     /// Stop after this many seconds (default: run until SIGINT/SIGTERM).
@@ -117,6 +108,32 @@ impl Cli {
     pub fn resolve(&self) -> Result<Config, SetupError> {
         let file: FileConfig = lightseek_runtime::load_config(self.config.as_deref())?;
         merge(file, self)
+    }
+}
+
+impl FileConfig {
+    /// Each flag given replaces its key (the runtime's `Process::apply_cli`).
+    pub fn apply_cli(&mut self, cli: &Cli) {
+        let file = std::mem::take(self);
+        let cli = cli.clone();
+        *self = FileConfig {
+            light_port: cli.light_port.or(file.light_port),
+            motor_port: cli.motor_port.or(file.motor_port),
+            motor: cli.motor.or(file.motor),
+            preset: cli.preset.or(file.preset),
+            prefix: cli.prefix.or(file.prefix),
+            truth_csv: cli.truth_csv.or(file.truth_csv),
+            timing_log: cli.timing_log.or(file.timing_log),
+            seed: cli.seed.or(file.seed),
+            start_heading: cli.start_heading.or(file.start_heading),
+            faults: cli.faults.or(file.faults),
+            duration: cli.duration.or(file.duration),
+        };
+    }
+
+    /// Checks the merged values (flags already applied), as [`merge`] does.
+    pub fn validate(self) -> Result<Config, SetupError> {
+        merge(self, &Cli::default())
     }
 }
 

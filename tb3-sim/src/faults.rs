@@ -25,11 +25,13 @@ pub enum FaultKind {
     MotorSilent,
     /// The motor device replies with a wrong id.
     MotorWrongId,
+    /// The motor device replies with a "result fail" error byte and no data.
+    MotorStatusError,
 }
 
 impl FaultKind {
     /// Every kind, with its SPEC name.
-    pub const ALL: [(FaultKind, &'static str); 9] = [
+    pub const ALL: [(FaultKind, &'static str); 10] = [
         (FaultKind::Garbage, "garbage"),
         (FaultKind::Drop, "drop"),
         (FaultKind::Freeze, "freeze"),
@@ -39,6 +41,7 @@ impl FaultKind {
         (FaultKind::MotorCrc, "motor-crc"),
         (FaultKind::MotorSilent, "motor-silent"),
         (FaultKind::MotorWrongId, "motor-wrong-id"),
+        (FaultKind::MotorStatusError, "motor-status-error"),
     ];
 
     /// The SPEC name.
@@ -63,6 +66,7 @@ impl FromStr for FaultKind {
 /// One scheduled fault.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Fault {
+    /// What breaks.
     pub kind: FaultKind,
     /// Start, seconds since the simulator started.
     pub start_s: f64,
@@ -79,15 +83,21 @@ impl Fault {
 
 /// Why a SPEC was rejected; each names the offending item.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[allow(missing_docs)] // every variant's fields: the 1-based item number, its text, the bad part
 pub enum FaultSpecError {
+    /// Not three `:`-separated parts.
     #[error("item {index} `{item}`: expected T:kind:DUR (seconds), e.g. 5:garbage:1")]
     Shape { index: usize, item: String },
+    /// The start is not a finite number >= 0.
     #[error("item {index} `{item}`: start `{value}` is not a finite number >= 0")]
     Start { index: usize, item: String, value: String },
+    /// The duration is not a finite number >= 0.
     #[error("item {index} `{item}`: duration `{value}` is not a finite number >= 0")]
     Duration { index: usize, item: String, value: String },
+    /// A zero duration for a fault that lasts (all but `reset`).
     #[error("item {index} `{item}`: duration must be > 0 for `{kind}`")]
     ZeroDuration { index: usize, item: String, kind: FaultKind },
+    /// No such fault kind.
     #[error("item {index} `{item}`: unknown fault kind `{kind}` (known: {known})", known = known_kinds())]
     Kind { index: usize, item: String, kind: String },
 }
@@ -160,10 +170,12 @@ pub struct FaultClock {
 }
 
 impl FaultClock {
+    /// A clock before the plan's first fault.
     pub fn new(plan: FaultPlan) -> Self {
         Self { plan, next: 0 }
     }
 
+    /// The whole plan, for "what is active now?".
     pub fn plan(&self) -> &FaultPlan {
         &self.plan
     }

@@ -5,17 +5,14 @@
 //! - [`config`]: CLI flags and TOML file;
 //! - [`faults`]: the `--faults` SPEC and its schedule;
 //! - [`pty`], [`outbox`]: pseudo-terminals behind symlinks, non-blocking writes;
-//! - [`fake_sensor`], [`light_port`]: the `$LUX` light sensor;
-//! - [`fake_opencr`], [`fake_xl430`], [`motor`]: the Dynamixel motor devices and their port;
+//! - [`light_port`]: the `$LUX` light sensor (emulated by `lightseek-emu`) on its pty;
+//! - [`motor`]: the Dynamixel motor device (emulated by `lightseek-emu`) on its pty;
 //! - [`scenario`]: the world a preset describes;
 //! - [`truth`], [`health`]: ground truth CSV and Health record;
 //! - [`timing`]: when lines went in and wheel commands came out, for `lightseek bench`;
 //! - [`world_loop`]: the 1 kHz loop tying it together.
 
 pub mod config;
-pub mod fake_opencr;
-pub mod fake_sensor;
-pub mod fake_xl430;
 pub mod faults;
 pub mod health;
 pub mod light_port;

@@ -4,8 +4,8 @@
 use std::collections::VecDeque;
 
 use lightseek_runtime::monotonic_ns;
+use lightseek_emu::sensor::{Emitted, FakeSensor, LightFaults, MAX_OUTPUT_LEN};
 
-use crate::fake_sensor::{Emitted, FakeSensor, LightFaults, MAX_OUTPUT_LEN};
 use crate::outbox::Outbox;
 use crate::pty::{PortLink, PtyError, ReaderChange};
 
@@ -17,7 +17,8 @@ const MAX_TRACKED: usize = 64;
 pub struct LightStats {
     /// Lines (and garbage bursts) queued for a reader.
     pub lines_sent: u64,
-    /// Lines dropped: no reader, or the pty was full.
+    /// Lines dropped: no reader, the pty was full, or the reading had no line form (a
+    /// non-finite value outside a `nan` fault).
     pub lines_dropped: u64,
     /// Boot banners sent.
     pub banners: u64,
@@ -51,19 +52,24 @@ impl LightPort {
         port
     }
 
+    /// Counters so far.
     pub fn stats(&self) -> LightStats {
         self.stats
     }
 
+    /// The emulated board.
     pub fn sensor(&self) -> &FakeSensor {
         &self.sensor
     }
 
     fn queue_banner(&mut self) {
         let mut buf = [0u8; MAX_OUTPUT_LEN];
-        let n = self.sensor.banner(&mut buf);
-        if self.outbox.push(&buf[..n]) {
-            self.stats.banners += 1;
+        match self.sensor.banner(&mut buf) {
+            Ok(n) if self.outbox.push(&buf[..n]) => self.stats.banners += 1,
+            Ok(_) => {}
+            // The rate was validated with the scenario; a banner that cannot be formatted
+            // is reported once per boot instead of sent half-made.
+            Err(e) => tracing::warn!("light sensor boot banner not sent: {e}"),
         }
     }
 
@@ -81,7 +87,14 @@ impl LightPort {
     pub fn on_reading(&mut self, t_s: f64, value: f64, faults: LightFaults) {
         let mut buf = [0u8; MAX_OUTPUT_LEN];
         let seq = self.sensor.next_seq();
-        let Emitted::Bytes(n) = self.sensor.emit(t_s, value, faults, &mut buf) else { return };
+        let n = match self.sensor.emit(t_s, value, faults, &mut buf) {
+            Ok(Emitted::Bytes(n)) => n,
+            Ok(Emitted::Nothing) => return,
+            Err(_) => {
+                self.stats.lines_dropped += 1;
+                return;
+            }
+        };
         if self.link.reader() && self.outbox.push(&buf[..n]) {
             self.stats.lines_sent += 1;
             // A line (not a garbage burst) went out with this seq: remember it until its
@@ -126,6 +139,7 @@ impl LightPort {
         self.unwritten.clear();
     }
 
+    /// True unless a `disconnect` fault has the port unplugged.
     pub fn plugged(&self) -> bool {
         self.link.plugged()
     }

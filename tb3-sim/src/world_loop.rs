@@ -9,14 +9,13 @@ use lightseek_runtime::{Exit, Shutdown, Systemd, monotonic_ns, sleep_until_ns};
 use lightseek_world::{Plant, PlantCommand, World};
 use tracing::{info, warn};
 
-use crate::config::{Config, MotorKind};
-use crate::fake_opencr::{FakeOpencr, Geometry};
-use crate::fake_sensor::{FakeSensor, LightFaults};
-use crate::fake_xl430::FakeXl430Pair;
+use lightseek_emu::{EmuError, FakeSensor, LightFaults, MotorFaults, PresentWheels};
+
+use crate::config::Config;
 use crate::faults::{FaultClock, FaultKind};
 use crate::health::{SimCounters, record};
 use crate::light_port::LightPort;
-use crate::motor::{MotorDevice, MotorFaults, MotorPort};
+use crate::motor::MotorPort;
 use crate::pty::{PortLink, PtyError, check_replaceable};
 use crate::scenario::{self, ScenarioError};
 use crate::timing::{TimingLog, TimingLogError};
@@ -33,18 +32,32 @@ const NS_PER_SEC: u64 = 1_000_000_000;
 /// Why the simulator could not start or had to stop.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
+    /// The preset cannot drive the simulator.
     #[error(transparent)]
     Scenario(#[from] ScenarioError),
+    /// A pty or its symlink.
     #[error(transparent)]
     Port(#[from] PtyError),
+    /// The ground-truth CSV.
     #[error(transparent)]
     Csv(#[from] CsvError),
+    /// The timing log.
     #[error(transparent)]
     Timing(#[from] TimingLogError),
+    /// The emulated motor device (a bug: its control table refused its own item).
+    #[error("motor emulator: {0}")]
+    Emu(#[from] EmuError),
+    /// Opening or publishing on the bus.
     #[error("bus: {0}")]
     Bus(String),
+    /// Reading or writing a pty.
     #[error("pty I/O on {port}: {source}")]
-    Io { port: &'static str, source: std::io::Error },
+    Io {
+        /// `light` or `motor`.
+        port: &'static str,
+        /// What the pty said.
+        source: std::io::Error,
+    },
 }
 
 impl RunError {
@@ -57,6 +70,7 @@ impl RunError {
             | RunError::Port(PtyError::NotASymlink { .. }) => Exit::Config,
             RunError::Port(_) | RunError::Io { .. } => Exit::Device,
             RunError::Bus(_) => Exit::Bus,
+            RunError::Emu(_) => Exit::Fault,
         }
     }
 }
@@ -64,8 +78,11 @@ impl RunError {
 /// What a finished run did.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct RunSummary {
+    /// The counters the Health record carried last.
     pub counters: SimCounters,
+    /// Light lines dropped (no reader, full pty, no line form).
     pub lines_dropped: u64,
+    /// Loop iterations that missed their deadline by more than a period.
     pub overruns: u64,
 }
 
@@ -109,17 +126,8 @@ pub fn run(config: &Config, shutdown: &Shutdown) -> Result<RunSummary, RunError>
     let light_link = PortLink::create(&config.light_port)?;
     let motor_link = PortLink::create(&config.motor_port)?;
     let mut light = LightPort::new(light_link, FakeSensor::new(scenario.sensor_rate_hz, 0.0, scenario.seed));
-    let params = scenario.params;
-    let device = match config.motor {
-        MotorKind::Opencr => MotorDevice::Opencr(FakeOpencr::new(
-            Geometry { wheel_radius_m: params.wheel_radius_m, wheel_separation_m: params.wheel_separation_m },
-            start_ns,
-        )),
-        MotorKind::Xl430 => {
-            MotorDevice::Xl430(FakeXl430Pair::new(params.wheel_radius_m, params.wheel_separation_m, start_ns))
-        }
-    };
-    let mut motor = MotorPort::new(motor_link, device);
+    let mut motor = MotorPort::new(motor_link, lightseek_emu::boot(config.motor, start_ns)?);
+    let mut device_errors_logged = 0;
     let mut world = scenario.world;
     let mut faults = FaultClock::new(config.faults.clone());
     let mut counters = SimCounters::default();
@@ -141,9 +149,7 @@ pub fn run(config: &Config, shutdown: &Shutdown) -> Result<RunSummary, RunError>
     let mut next_health_ns = start_ns + NS_PER_SEC;
     loop {
         let now_ns = monotonic_ns();
-        motor
-            .service(now_ns, motor_faults(&faults, world.time_s()))
-            .map_err(|source| RunError::Io { port: "motor", source })?;
+        serve_motor(&mut motor, now_ns, motor_faults(&faults, world.time_s()), &mut device_errors_logged)?;
         let target_steps = now_ns.saturating_sub(start_ns) / PERIOD_NS;
         let mut taken = 0;
         while world.steps() < target_steps && taken < MAX_CATCH_UP_STEPS {
@@ -189,7 +195,8 @@ pub fn run(config: &Config, shutdown: &Shutdown) -> Result<RunSummary, RunError>
         // Readable with nothing to read (the host just closed the port): sleep instead.
         let motor_io = |source| RunError::Io { port: "motor", source };
         while motor.wait_readable_until(next_deadline_ns).map_err(motor_io)? {
-            let read = motor.service(monotonic_ns(), motor_faults(&faults, world.time_s())).map_err(motor_io)?;
+            let faults_now = motor_faults(&faults, world.time_s());
+            let read = serve_motor(&mut motor, monotonic_ns(), faults_now, &mut device_errors_logged)?;
             log_timing(timing.as_mut(), &mut light, &mut motor)?;
             if read == 0 {
                 sleep_until_ns(next_deadline_ns);
@@ -213,6 +220,7 @@ pub fn run(config: &Config, shutdown: &Shutdown) -> Result<RunSummary, RunError>
         lines_sent = counters.sensor_lines_sent,
         lines_dropped = summary.lines_dropped,
         dxl_packets = counters.dxl_packets,
+        dxl_unanswered = motor.stats().device_errors,
         watchdog_zeroings = counters.heartbeat_timeouts,
         faults = counters.faults_injected,
         overruns,
@@ -239,12 +247,27 @@ fn log_timing(timing: Option<&mut TimingLog>, light: &mut LightPort, motor: &mut
     Ok(())
 }
 
+/// Serves the motor host once; an instruction the device could not answer is logged (the
+/// first one, then every thousandth) and counted, and the run goes on.
+fn serve_motor(motor: &mut MotorPort, now_ns: u64, faults: MotorFaults, logged: &mut u64) -> Result<usize, RunError> {
+    let (read, error) = motor.service(now_ns, faults).map_err(|source| RunError::Io { port: "motor", source })?;
+    if let Some(e) = error {
+        let count = motor.stats().device_errors;
+        if *logged == 0 || count >= *logged + 1000 {
+            warn!(count, "motor emulator left an instruction unanswered: {e}");
+            *logged = count;
+        }
+    }
+    Ok(read)
+}
+
 fn motor_faults(faults: &FaultClock, t_s: f64) -> MotorFaults {
     let plan = faults.plan();
     MotorFaults {
         bad_crc: plan.active(FaultKind::MotorCrc, t_s),
         silent: plan.active(FaultKind::MotorSilent, t_s),
         wrong_id: plan.active(FaultKind::MotorWrongId, t_s),
+        status_error: plan.active(FaultKind::MotorStatusError, t_s),
     }
 }
 
@@ -282,16 +305,24 @@ fn step(
         light.replug(t_s)?;
         info!(t_s, "light port replugged");
     }
-    motor.device_mut().tick(now_ns);
-    let (left_radps, right_radps) = motor.device().wheel_command_radps();
-    let reading = world.step(PlantCommand::Wheels { left_radps, right_radps }).ok().flatten();
+    motor.device_mut().tick(now_ns)?;
+    let wheels = motor.device().wheel_command();
+    let command = PlantCommand::Wheels { left_radps: wheels.left_radps, right_radps: wheels.right_radps };
+    let reading = world.step(command).ok().flatten();
     if let Some(reading) = reading {
         light.on_reading(reading.t_measured_s, reading.value, light_faults(faults, reading.t_measured_s));
     }
     if let Plant::Tb3(plant) = world.plant() {
-        motor.device_mut().update_present(plant);
+        motor.device_mut().update_present(present_wheels(plant))?;
     }
     Ok(())
+}
+
+/// The plant's encoders and wheel speeds as the device's present items hold them.
+fn present_wheels(plant: &lightseek_world::Tb3Plant) -> PresentWheels {
+    let (left_velocity_raw, right_velocity_raw) = plant.present_velocity_raw();
+    let (left_ticks, right_ticks) = plant.encoder_ticks();
+    PresentWheels { left_ticks, right_ticks, left_velocity_raw, right_velocity_raw }
 }
 
 fn truth_row(world: &World, motor: &MotorPort, start_ns: u64) -> GroundTruth {

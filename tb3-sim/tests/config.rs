@@ -1,9 +1,11 @@
 //! Configuration: TOML file with the flags' keys, flags override, errors name the key.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a panic is the failure report
 
 use std::path::PathBuf;
 
 use clap::Parser;
-use tb3_sim::config::{Cli, MotorKind};
+use lightseek_tb3::MotorKind;
+use tb3_sim::config::Cli;
 
 fn cli(args: &[&str]) -> Cli {
     Cli::try_parse_from(std::iter::once("tb3-sim").chain(args.iter().copied())).expect("parses")
@@ -25,7 +27,7 @@ fn flags_alone() {
 
 #[test]
 fn file_values_and_flag_overrides() {
-    let dir = tempfile::tempdir().expect("dir");
+    let dir = lightseek_testkit::temp_dir("tb3-sim-config");
     let path = dir.path().join("sim.toml");
     std::fs::write(
         &path,
@@ -46,7 +48,7 @@ fn file_values_and_flag_overrides() {
 
 #[test]
 fn bad_values_name_their_key() {
-    let dir = tempfile::tempdir().expect("dir");
+    let dir = lightseek_testkit::temp_dir("tb3-sim-config");
     let path = dir.path().join("sim.toml");
     std::fs::write(&path, "light_port = \"/tmp/l\"\nmotro = \"xl430\"\n").expect("write");
     let p = path.to_string_lossy().into_owned();

@@ -1,4 +1,5 @@
 //! The `--faults` SPEC: parsing, errors naming the item, activity windows, start events.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a panic is the failure report
 
 use tb3_sim::faults::{Fault, FaultClock, FaultKind, FaultPlan, FaultSpecError};
 
@@ -22,6 +23,8 @@ fn parses_every_kind_in_start_order() {
         ]
     );
     assert_eq!(plan.faults()[4], Fault { kind: FaultKind::Disconnect, start_s: 5.0, duration_s: 1.5 });
+    let plan = FaultPlan::parse("2:motor-status-error:0.5").expect("valid");
+    assert_eq!(plan.faults(), [Fault { kind: FaultKind::MotorStatusError, start_s: 2.0, duration_s: 0.5 }]);
     assert_eq!(FaultPlan::parse("").expect("empty"), FaultPlan::default());
 }
 

@@ -1,42 +1,36 @@
 //! The real binary on the bus: GroundTruth at 100 Hz matching its CSV, and Health
 //! (process Sim) every second with counters, ending with a Stopping record.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a panic is the failure report
 
 mod common;
 
 use std::time::{Duration, Instant};
 
 use common::{Sim, read_csv};
-use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
 use lightseek_bus::payload::counters::sim;
-use lightseek_bus::{GroundTruth, Health, HealthState, ProcessKind, ServiceNames, TopicSubscriber, create_node};
+use lightseek_bus::{Health, HealthState, ProcessKind};
+use lightseek_testkit::bus::{SubscriberExt, TestBus};
 
 #[test]
 fn ground_truth_and_health_are_published() {
-    let names = ServiceNames::unique("tb3sim-bus").expect("prefix");
-    let node = create_node("tb3-sim-test", SignalHandlingMode::Disabled).expect("node");
-    let truth: TopicSubscriber<GroundTruth> = TopicSubscriber::open(&node, names.ground_truth()).expect("truth sub");
-    let health: TopicSubscriber<Health> = TopicSubscriber::open(&node, names.health(ProcessKind::Sim)).expect("health sub");
+    let bus = TestBus::new("tb3sim-bus");
+    let truth = bus.subscribe(bus.names().ground_truth());
+    let health = bus.subscribe(bus.names().health(ProcessKind::Sim));
 
-    let mut sim = Sim::start_with_prefix("opencr", names.prefix(), &["--faults", "0.5:reset:0"]);
+    let mut sim = Sim::start_with_prefix("opencr", bus.prefix(), &["--faults", "0.5:reset:0"]);
     let mut rows = Vec::new();
     let mut records = Vec::new();
     let deadline = Instant::now() + Duration::from_millis(2600);
     while Instant::now() < deadline {
-        while let Some(r) = truth.receive().expect("receive truth") {
-            rows.push(r);
-        }
-        while let Some(h) = health.receive().expect("receive health") {
-            records.push(h);
-        }
+        rows.extend(truth.drain());
+        records.extend(health.drain());
         std::thread::sleep(Duration::from_millis(5));
     }
     let status = sim.stop();
     assert!(status.success(), "{status:?}");
     let stop_deadline = Instant::now() + Duration::from_secs(2);
     while Instant::now() < stop_deadline && !records.iter().any(|h| h.health_state() == Some(HealthState::Stopping)) {
-        while let Some(h) = health.receive().expect("receive health") {
-            records.push(h);
-        }
+        records.extend(health.drain());
         std::thread::sleep(Duration::from_millis(10));
     }
 
@@ -50,7 +44,7 @@ fn ground_truth_and_health_are_published() {
     let first = rows[0];
     let same = csv.iter().find(|r| r.mono_ns == first.t_ns).expect("row in the CSV");
     assert!((same.x - first.x_m).abs() < 1e-6 && (same.light - first.light).abs() < 1e-3);
-    assert_eq!(u32::from(same.motor_zeroed), first.motor_zeroed);
+    assert_eq!(same.motor_zeroed, first.motor_zeroed);
 
     // Health: process Sim, Running with growing counters, the injected reset counted.
     let running: Vec<&Health> = records.iter().filter(|h| h.health_state() == Some(HealthState::Running)).collect();
@@ -67,16 +61,13 @@ fn ground_truth_and_health_are_published() {
 fn an_unplugged_light_port_shows_as_degraded() {
     use lightseek_bus::payload::fault;
 
-    let names = ServiceNames::unique("tb3sim-bus").expect("prefix");
-    let node = create_node("tb3-sim-test", SignalHandlingMode::Disabled).expect("node");
-    let health: TopicSubscriber<Health> = TopicSubscriber::open(&node, names.health(ProcessKind::Sim)).expect("health sub");
-    let mut sim = Sim::start_with_prefix("opencr", names.prefix(), &["--faults", "0.5:disconnect:2"]);
+    let bus = TestBus::new("tb3sim-bus");
+    let health = bus.subscribe(bus.names().health(ProcessKind::Sim));
+    let mut sim = Sim::start_with_prefix("opencr", bus.prefix(), &["--faults", "0.5:disconnect:2"]);
     let mut records = Vec::new();
     let deadline = Instant::now() + Duration::from_millis(3800);
     while Instant::now() < deadline {
-        while let Some(h) = health.receive().expect("receive health") {
-            records.push(h);
-        }
+        records.extend(health.drain());
         std::thread::sleep(Duration::from_millis(10));
     }
     let status = sim.stop();

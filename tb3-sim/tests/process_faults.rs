@@ -1,11 +1,13 @@
 //! Faults on command: `1:garbage:1,3:nan:1` put garbage and then `nan` lines into the real
 //! binary's light stream, at those (device) times.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a panic is the failure report
 
 mod common;
 
 use std::time::Duration;
 
 use common::{Sim, open_port, read_for};
+use lightseek_testkit::pty::Terminal;
 use lightseek_lux::{ParserConfig, Record, parse_line};
 
 /// A complete `$LUX,...,nan*XX` line with a correct checksum.
@@ -28,8 +30,8 @@ fn nan_line_ms(line: &[u8]) -> Option<u32> {
 #[test]
 fn garbage_then_nan_lines_at_their_times() {
     let mut sim = Sim::start("opencr", &["--faults", "1:garbage:1,3:nan:1"]);
-    let mut port = open_port(&sim.light, 115_200);
-    let chunks = read_for(port.as_mut(), Duration::from_millis(5200));
+    let mut port = open_port(&sim.light);
+    let chunks = read_for(&mut port, Duration::from_millis(5200));
     let status = sim.stop();
     assert!(status.success(), "{status:?}");
     let stream: Vec<u8> = chunks.into_iter().flat_map(|(_, b)| b).collect();
@@ -77,15 +79,17 @@ fn garbage_then_nan_lines_at_their_times() {
     assert!(samples_ms.iter().any(|ms| (2020..=2980).contains(ms)));
 }
 
-/// Reads until the port fails (the master closed); true if it did within `limit`.
-fn read_until_gone(port: &mut dyn serialport::SerialPort, limit: Duration) -> bool {
-    let deadline = std::time::Instant::now() + limit;
+/// Reads until the port fails or reads end-of-file (the master closed); true if it did
+/// within `limit`. A read that returns nothing before its wait is up is the end of file.
+fn read_until_gone(port: &mut Terminal, limit: Duration) -> bool {
+    let deadline = lightseek_testkit::Deadline::after(limit);
     let mut buf = [0u8; 1024];
-    while std::time::Instant::now() < deadline {
-        match port.read(&mut buf) {
-            Ok(0) => return true,
+    let wait = Duration::from_millis(50);
+    while !deadline.passed() {
+        let started = std::time::Instant::now();
+        match port.read_timeout(&mut buf, wait) {
+            Ok(0) if started.elapsed() < wait / 2 => return true,
             Ok(_) => {}
-            Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {}
             Err(_) => return true,
         }
     }
@@ -97,13 +101,13 @@ fn disconnect_recreates_the_port_and_reset_restarts_the_sequence() {
     use lightseek_lux::{Event, LineParser, ResetReason};
 
     let mut sim = Sim::start("opencr", &["--faults", "1:disconnect:1,3:reset:0"]);
-    let mut port = open_port(&sim.light, 115_200);
-    assert!(read_until_gone(port.as_mut(), Duration::from_secs(3)), "the reader sees the unplug");
+    let mut port = open_port(&sim.light);
+    assert!(read_until_gone(&mut port, Duration::from_secs(3)), "the reader sees the unplug");
     drop(port);
     common::wait_for(Duration::from_secs(2), || std::fs::symlink_metadata(&sim.light).is_err(), "symlink removed");
     common::wait_for(Duration::from_secs(3), || sim.light.exists(), "symlink back");
-    let mut port = open_port(&sim.light, 115_200);
-    let chunks = read_for(port.as_mut(), Duration::from_millis(2000));
+    let mut port = open_port(&sim.light);
+    let chunks = read_for(&mut port, Duration::from_millis(2000));
     let status = sim.stop();
     assert!(status.success(), "{status:?}");
 
@@ -147,16 +151,19 @@ fn motor_faults_spoil_the_replies_in_their_windows() {
         BadCrc,
         Silent,
         WrongId,
+        StatusError,
     }
-    let mut sim = Sim::start("opencr", &["--faults", "1:motor-crc:0.5,2:motor-silent:0.5,3:motor-wrong-id:0.5"]);
+    let faults = "1:motor-crc:0.5,2:motor-silent:0.5,3:motor-wrong-id:0.5,4:motor-status-error:0.5";
+    let mut sim = Sim::start("opencr", &["--faults", faults]);
     let mut host = DxlHost::open(&sim.motor);
     let mut outcomes = Vec::new();
-    while lightseek_bus::monotonic_ns() < sim.t0_ns + 4_000_000_000 {
+    while lightseek_bus::monotonic_ns() < sim.t0_ns + 5_000_000_000 {
         let crc_before = host.bad_crc();
         let sent_ns = lightseek_bus::monotonic_ns();
         let r = host.transact_within(&frame(|b| ping(b, 200)), 1, Duration::from_millis(100));
         let outcome = match r.first() {
-            Some(s) if s.id == 200 => Outcome::Ok,
+            Some(s) if s.id == 200 && s.error == 0 => Outcome::Ok,
+            Some(s) if s.id == 200 && s.params.is_empty() => Outcome::StatusError,
             Some(_) => Outcome::WrongId,
             None if host.bad_crc() > crc_before => Outcome::BadCrc,
             None => Outcome::Silent,
@@ -177,6 +184,8 @@ fn motor_faults_spoil_the_replies_in_their_windows() {
         (2.6, 2.9, Outcome::Ok),
         (3.1, 3.4, Outcome::WrongId),
         (3.6, 3.9, Outcome::Ok),
+        (4.1, 4.4, Outcome::StatusError),
+        (4.6, 4.9, Outcome::Ok),
     ] {
         let got = window(from, to);
         assert!(got.len() >= 2, "{from}-{to}: {outcomes:?}");

@@ -1,5 +1,6 @@
 //! The light port of the real binary: banner, then valid `$LUX` lines at the preset's rate,
 //! carrying the field's value at the (stationary) sensor position.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a panic is the failure report
 
 mod common;
 
@@ -7,27 +8,28 @@ use std::time::Duration;
 
 use common::{Sim, open_port, read_for};
 use lightseek_lux::{Event, LineParser, ParserConfig, Record};
-use lightseek_sim::{PlantConfig, Preset};
+use lightseek_sim::Preset;
+use lightseek_world::PlantConfig;
 
 /// The preset's sensor start point.
 fn sensor_start(p: &Preset) -> [f64; 2] {
-    match &p.plant {
-        PlantConfig::Tb3 { start, .. } | PlantConfig::Holonomic { start } => *start,
+    match &p.world.plant {
+        PlantConfig::Tb3 { x_m, y_m, .. } | PlantConfig::Holonomic { x_m, y_m } => [*x_m, *y_m],
     }
 }
 
 #[test]
 fn banner_then_lines_at_the_preset_rate_with_the_field_value() {
     let preset = Preset::load("tb3").expect("preset");
-    let rate_hz = 1.0 / preset.sensor.period_s;
+    let rate_hz = 1.0 / preset.world.sensor.period_s;
     let [x, y] = sensor_start(&preset);
-    let expected = preset.field.value(0.0, [x, y].into());
+    let expected = preset.world.field.value(0.0, [x, y].into());
 
     let mut sim = Sim::start("opencr", &[]);
-    let mut port = open_port(&sim.light, 115_200);
+    let mut port = open_port(&sim.light);
     // Settle 0.5 s (the first chunk holds the banner), then count over 2 s.
-    let settle = read_for(port.as_mut(), Duration::from_millis(500));
-    let counted = read_for(port.as_mut(), Duration::from_secs(2));
+    let settle = read_for(&mut port, Duration::from_millis(500));
+    let counted = read_for(&mut port, Duration::from_secs(2));
     let status = sim.stop();
     assert!(status.success(), "{status:?}");
 
@@ -65,7 +67,7 @@ fn banner_then_lines_at_the_preset_rate_with_the_field_value() {
     let want = 2.0 * rate_hz;
     assert!((n - want).abs() <= 0.2 * want, "{n} lines in 2 s, expected {want} +-20 %");
     // 1 % noise: every value within 5 sigma, the mean within 1 %.
-    let tol = 5.0 * preset.sensor.noise_rel * expected + 0.01;
+    let tol = 5.0 * preset.world.sensor.noise_rel * expected + 0.01;
     for v in &values {
         assert!((v - expected).abs() <= tol, "value {v} vs field {expected}");
     }

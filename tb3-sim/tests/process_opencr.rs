@@ -2,6 +2,7 @@
 //! identification, a forward command kept alive by the heartbeat, the firmware watchdog when
 //! the heartbeat stops, and the firmware's command clamp. Then `dynamixel2` as an
 //! independent client.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a panic is the failure report
 
 mod common;
 

@@ -1,5 +1,6 @@
 //! `--timing-log`: every `$LUX` line is logged as written before the reader got it, and every
 //! wheel-command write is logged as received between its send and its reply.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a panic is the failure report
 
 mod common;
 
@@ -11,13 +12,13 @@ use lightseek_lux::{Event, LineParser, ParserConfig, Record};
 
 #[test]
 fn lines_in_and_commands_out_are_logged_with_their_times() {
-    let dir = tempfile::tempdir().expect("temp dir");
+    let dir = lightseek_testkit::temp_dir("tb3-sim");
     let log_path = dir.path().join("timing.csv");
     let log_arg = log_path.to_string_lossy().into_owned();
     let mut sim = Sim::start("opencr", &["--timing-log", &log_arg]);
 
-    let mut light = open_port(&sim.light, 115_200);
-    let chunks = read_for(light.as_mut(), Duration::from_millis(600));
+    let mut light = open_port(&sim.light);
+    let chunks = read_for(&mut light, Duration::from_millis(600));
     let mut host = DxlHost::open(&sim.motor);
     let mut sent = Vec::new();
     for i in 0..10i32 {

@@ -1,5 +1,6 @@
 //! The fake XL430 pair of the real binary: Sync Write goals, Sync Read positions and
 //! velocities, and the bus watchdog's trip and clear.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a panic is the failure report
 
 mod common;
 
@@ -9,7 +10,7 @@ use common::{DxlHost, Sim, Status, between, frame, read_csv};
 use lightseek_bus::monotonic_ns;
 use lightseek_dxl::instruction::{read, sync_read, sync_write, write};
 use lightseek_dxl::table::xl430;
-use lightseek_world::DXL_VELOCITY_UNIT_RADPS;
+use lightseek_tb3::RADPS_PER_VELOCITY_UNIT as DXL_VELOCITY_UNIT_RADPS;
 
 const MS: u64 = 1_000_000;
 const IDS: [u8; 2] = [xl430::LEFT_ID, xl430::RIGHT_ID];

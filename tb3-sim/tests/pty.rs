@@ -1,19 +1,21 @@
 //! Ports: pty behind a symlink, reader detection, unplug/replug, and never replacing a file.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a panic is the failure report
 
-use std::io::Read;
 use std::path::Path;
 use std::time::Duration;
 
+use lightseek_testkit::pty::Terminal;
+use lightseek_testkit::temp_dir;
 use tb3_sim::outbox::Outbox;
 use tb3_sim::pty::{PortLink, PtyError, ReaderChange, check_replaceable, point_symlink};
 
-fn open_reader(path: &Path) -> Box<dyn serialport::SerialPort> {
-    serialport::new(path.to_string_lossy(), 115_200).timeout(Duration::from_millis(200)).open().expect("open")
+fn open_reader(path: &Path) -> Terminal {
+    Terminal::open(path)
 }
 
 #[test]
 fn a_reader_sees_what_is_written_and_its_presence_is_tracked() {
-    let dir = tempfile::tempdir().expect("dir");
+    let dir = temp_dir("tb3-sim-pty");
     let path = dir.path().join("port");
     let mut link = PortLink::create(&path).expect("created");
     let target = std::fs::read_link(&path).expect("symlink");
@@ -29,9 +31,8 @@ fn a_reader_sees_what_is_written_and_its_presence_is_tracked() {
     let pty = link.pty().expect("plugged");
     assert_eq!(outbox.flush(pty).expect("written"), 6);
     assert!(outbox.is_empty());
-    let mut buf = [0u8; 16];
-    let n = reader.read(&mut buf).expect("read");
-    assert_eq!(&buf[..n], b"$LUX\r\n", "raw: no CR/LF translation");
+    let got = reader.read_until(Duration::from_millis(200), |b| b.len() >= 6);
+    assert_eq!(got, b"$LUX\r\n", "raw: no CR/LF translation");
 
     drop(reader);
     assert_eq!(link.poll_reader(), ReaderChange::Disconnected);
@@ -50,7 +51,7 @@ fn a_reader_sees_what_is_written_and_its_presence_is_tracked() {
 
 #[test]
 fn stale_symlinks_are_replaced_regular_files_never() {
-    let dir = tempfile::tempdir().expect("dir");
+    let dir = temp_dir("tb3-sim-pty");
     let link_path = dir.path().join("stale");
     std::os::unix::fs::symlink("/nonexistent", &link_path).expect("symlink");
     let link = PortLink::create(&link_path).expect("replaces a stale symlink");

@@ -1,4 +1,5 @@
 //! The world built from a preset: the sensor point starts at the preset's start.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a panic is the failure report
 
 use lightseek_world::Plant;
 use tb3_sim::scenario::{ScenarioError, build};

@@ -1,62 +1,68 @@
-//! Helpers for the process tests: run the real binary on fresh ptys in a temp dir, talk to
-//! its ports, read its truth CSV. Process tests take a file lock so that they run one at a
-//! time even when the harness runs test binaries in parallel (the loop is real-time).
-#![allow(dead_code)]
+//! Helpers for the process tests: run the real binary (the test kit's `Spawn`) on fresh
+//! ptys in a temp dir, talk to its ports (the kit's `Terminal`), read its truth CSV (with
+//! `tb3_sim::truth`'s own row type). Process tests take a file lock (the kit's `exclusive`)
+//! so that they run one at a time even when the harness runs test binaries in parallel
+//! (the loop is real-time).
+#![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
 
-use std::fs::File;
-use std::io::{Read, Write};
-use std::os::fd::AsRawFd;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, ExitStatus, Stdio};
-use std::time::{Duration, Instant};
+use std::process::ExitStatus;
+use std::time::Duration;
 
-use lightseek_bus::ServiceNames;
-use lightseek_dxl::packet::Packet;
 use lightseek_dxl::Parser;
+use lightseek_dxl::packet::Packet;
+use lightseek_testkit::lock::{ExclusiveLock, exclusive};
+use lightseek_testkit::process::{Output, Spawn, TestProcess};
+use lightseek_testkit::pty::Terminal;
+use lightseek_testkit::temp::TempDir;
+use lightseek_testkit::{Deadline, OrPanic, temp_dir, wait_until};
 
+pub use tb3_sim::truth::TruthRow as Row;
+
+/// The simulator binary.
 pub const EXE: &str = env!("CARGO_BIN_EXE_tb3-sim");
 
-/// Holds an exclusive lock on a shared file for the test's lifetime.
-pub struct SerialGuard(File);
-
-pub fn serialize() -> SerialGuard {
-    let path = std::env::temp_dir().join("tb3-sim-process-tests.lock");
-    let file = File::options().create(true).truncate(false).write(true).open(path).expect("lock file");
-    // SAFETY: plain syscall on an open descriptor.
-    let rc = unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX) };
-    assert_eq!(rc, 0, "flock");
-    SerialGuard(file)
+/// Holds the process tests' lock for the test's lifetime.
+pub fn serialize() -> ExclusiveLock {
+    exclusive("tb3-sim-process-tests")
 }
 
 /// A running simulator.
 pub struct Sim {
-    pub child: Option<Child>,
-    pub dir: tempfile::TempDir,
+    /// The process (stopped when dropped).
+    pub process: TestProcess,
+    /// Its temp dir (ports, CSV).
+    pub dir: TempDir,
+    /// The light port symlink.
     pub light: PathBuf,
+    /// The motor port symlink.
     pub motor: PathBuf,
+    /// The truth CSV.
     pub csv: PathBuf,
+    /// Its bus prefix.
     pub prefix: String,
     /// CLOCK_MONOTONIC when the symlinks were first seen: within ~10 ms after the
     /// simulator's time zero.
     pub t0_ns: u64,
-    _guard: SerialGuard,
+    _guard: ExclusiveLock,
 }
 
 impl Sim {
+    /// Starts the simulator playing `motor`, with `extra` arguments, under a fresh prefix.
     pub fn start(motor: &str, extra: &[&str]) -> Sim {
-        let prefix = ServiceNames::unique("tb3sim-test").expect("prefix").prefix().to_owned();
+        let prefix = lightseek_testkit::bus::unique_names("tb3sim-test").prefix().to_owned();
         Sim::start_with_prefix(motor, &prefix, extra)
     }
 
     /// As [`Sim::start`] under a given bus prefix (open subscribers on it first).
     pub fn start_with_prefix(motor: &str, prefix: &str, extra: &[&str]) -> Sim {
         let guard = serialize();
-        let dir = tempfile::tempdir().expect("temp dir");
+        let dir = temp_dir("tb3-sim");
         let light = dir.path().join("light");
         let motor_port = dir.path().join("motor");
         let csv = dir.path().join("truth.csv");
         let prefix = prefix.to_owned();
-        let child = Command::new(EXE)
+        let process = Spawn::path(EXE)
             .arg("--light-port")
             .arg(&light)
             .arg("--motor-port")
@@ -65,11 +71,10 @@ impl Sim {
             .arg("--truth-csv")
             .arg(&csv)
             .args(extra)
-            .stdin(Stdio::null())
-            .stderr(Stdio::inherit())
-            .spawn()
-            .expect("spawn tb3-sim");
-        let mut sim = Sim { child: Some(child), dir, light, motor: motor_port, csv, prefix, t0_ns: 0, _guard: guard };
+            .stderr(Output::Inherit)
+            .stop_grace(Duration::from_secs(10))
+            .spawn();
+        let mut sim = Sim { process, dir, light, motor: motor_port, csv, prefix, t0_ns: 0, _guard: guard };
         wait_for(Duration::from_secs(10), || sim.light.exists() && sim.motor.exists(), "pty symlinks");
         sim.t0_ns = lightseek_bus::monotonic_ns();
         sim
@@ -77,78 +82,48 @@ impl Sim {
 
     /// SIGTERM, then wait (at most 10 s).
     pub fn stop(&mut self) -> ExitStatus {
-        let mut child = self.child.take().expect("running");
-        // SAFETY: plain syscall; the pid is our child.
-        unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
-        let deadline = Instant::now() + Duration::from_secs(10);
-        loop {
-            if let Some(status) = child.try_wait().expect("wait") {
-                return status;
-            }
-            if Instant::now() > deadline {
-                let _ = child.kill();
-                panic!("tb3-sim did not exit within 10 s of SIGTERM");
-            }
-            std::thread::sleep(Duration::from_millis(20));
-        }
+        self.process.stop(Duration::from_secs(10)).or_panic("tb3-sim did not exit within 10 s of SIGTERM")
     }
 }
 
-impl Drop for Sim {
-    fn drop(&mut self) {
-        if let Some(mut child) = self.child.take() {
-            let _ = child.kill();
-            let _ = child.wait();
-        }
-    }
+/// Waits for `cond` at most `limit`; a timeout fails the test naming `what`.
+pub fn wait_for(limit: Duration, cond: impl FnMut() -> bool, what: &str) {
+    wait_until(what, limit, Duration::from_millis(10), cond);
 }
 
-pub fn wait_for(limit: Duration, mut cond: impl FnMut() -> bool, what: &str) {
-    let deadline = Instant::now() + limit;
-    while !cond() {
-        assert!(Instant::now() < deadline, "timed out waiting for {what}");
-        std::thread::sleep(Duration::from_millis(10));
-    }
-}
-
-pub fn open_port(path: &Path, baud: u32) -> Box<dyn serialport::SerialPort> {
-    serialport::new(path.to_string_lossy(), baud).timeout(Duration::from_millis(50)).open().expect("open pty")
+/// Opens one of the simulator's ports as its host would.
+pub fn open_port(path: &Path) -> Terminal {
+    Terminal::open(path)
 }
 
 /// Reads whatever arrives for `dur`, with the CLOCK_MONOTONIC time of each chunk.
-pub fn read_for(port: &mut dyn serialport::SerialPort, dur: Duration) -> Vec<(u64, Vec<u8>)> {
-    let mut chunks = Vec::new();
-    let deadline = Instant::now() + dur;
-    let mut buf = [0u8; 4096];
-    while Instant::now() < deadline {
-        match port.read(&mut buf) {
-            Ok(n) if n > 0 => chunks.push((lightseek_bus::monotonic_ns(), buf[..n].to_vec())),
-            Ok(_) => {}
-            Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {}
-            Err(e) => panic!("read: {e}"),
-        }
-    }
-    chunks
+pub fn read_for(port: &mut Terminal, dur: Duration) -> Vec<(u64, Vec<u8>)> {
+    port.read_chunks_for(dur)
 }
 
 /// One status packet: id, error byte, params.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Status {
+    /// The id that answered.
     pub id: u8,
+    /// Its error byte.
     pub error: u8,
+    /// Its parameters.
     pub params: Vec<u8>,
 }
 
-/// A minimal Dynamixel 2.0 host over a serial port, built from lightseek-dxl's encoders and
+/// A minimal Dynamixel 2.0 host on the motor port, built from lightseek-dxl's encoders and
 /// parser.
 pub struct DxlHost {
-    pub port: Box<dyn serialport::SerialPort>,
+    /// The port.
+    pub port: Terminal,
     parser: Parser<1024>,
 }
 
 impl DxlHost {
+    /// Opens the motor port.
     pub fn open(path: &Path) -> DxlHost {
-        DxlHost { port: open_port(path, 1_000_000), parser: Parser::new() }
+        DxlHost { port: open_port(path), parser: Parser::new() }
     }
 
     /// Sends `frame` and collects `expect` status packets (waiting at most 1 s).
@@ -163,16 +138,12 @@ impl DxlHost {
 
     /// As [`Self::transact`], waiting at most `limit`.
     pub fn transact_within(&mut self, frame: &[u8], expect: usize, limit: Duration) -> Vec<Status> {
-        self.port.write_all(frame).expect("write");
+        self.port.write(frame);
         let mut got = Vec::new();
-        let deadline = Instant::now() + limit;
+        let deadline = Deadline::after(limit);
         let mut buf = [0u8; 1024];
-        while got.len() < expect && Instant::now() < deadline {
-            let n = match self.port.read(&mut buf) {
-                Ok(n) => n,
-                Err(e) if e.kind() == std::io::ErrorKind::TimedOut => 0,
-                Err(e) => panic!("read: {e}"),
-            };
+        while got.len() < expect && !deadline.passed() {
+            let n = self.port.read_timeout(&mut buf, deadline.remaining().min(Duration::from_millis(50))).or_panic("read");
             self.parser.push_slice(&buf[..n], |p| {
                 if let Packet::Status(s) = p {
                     got.push(Status { id: s.id, error: s.error.byte(), params: s.params.to_vec() });
@@ -184,7 +155,7 @@ impl DxlHost {
 
     /// Sends `frame` and expects no answer (broadcast Sync Write).
     pub fn send(&mut self, frame: &[u8]) {
-        self.port.write_all(frame).expect("write");
+        self.port.write(frame);
     }
 }
 
@@ -195,51 +166,16 @@ pub fn frame(encode: impl FnOnce(&mut [u8]) -> Result<usize, lightseek_dxl::Enco
     buf[..n].to_vec()
 }
 
-/// One parsed truth CSV row.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Row {
-    pub t: f64,
-    pub mono_ns: u64,
-    pub x: f64,
-    pub y: f64,
-    pub theta: f64,
-    pub light: f64,
-    pub cmd_v: f64,
-    pub cmd_w: f64,
-    pub wheel_l: f64,
-    pub wheel_r: f64,
-    pub motor_zeroed: u8,
+/// The header the CSV must start with: [`tb3_sim::truth::COLUMNS`].
+pub fn header() -> String {
+    tb3_sim::truth::COLUMNS.join(",")
 }
 
-pub const HEADER: &str = "t,mono_ns,x,y,theta,src_x,src_y,light,cmd_v,cmd_w,wheel_l,wheel_r,motor_zeroed";
-
+/// The CSV's header line and its rows, read back with the writer's own row type.
 pub fn read_csv(path: &Path) -> (String, Vec<Row>) {
-    let mut text = String::new();
-    File::open(path).expect("csv").read_to_string(&mut text).expect("read csv");
-    let mut lines = text.lines();
-    let header = lines.next().unwrap_or_default().to_owned();
-    let rows = lines
-        .filter(|l| !l.is_empty())
-        .map(|l| {
-            let c: Vec<&str> = l.split(',').collect();
-            assert_eq!(c.len(), 13, "row {l}");
-            let f = |i: usize| c[i].parse::<f64>().expect("number");
-            Row {
-                t: f(0),
-                mono_ns: c[1].parse().expect("mono_ns"),
-                x: f(2),
-                y: f(3),
-                theta: f(4),
-                light: f(7),
-                cmd_v: f(8),
-                cmd_w: f(9),
-                wheel_l: f(10),
-                wheel_r: f(11),
-                motor_zeroed: c[12].parse().expect("flag"),
-            }
-        })
-        .collect();
-    (header, rows)
+    let text = std::fs::read_to_string(path).or_panic("read the truth CSV");
+    let header = text.lines().next().unwrap_or_default().to_owned();
+    (header, tb3_sim::truth::parse(&text).or_panic("parse the truth CSV"))
 }
 
 /// Rows whose mono_ns lies in `[from, to)`.
