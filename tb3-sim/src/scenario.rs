@@ -1,27 +1,41 @@
-//! The world a preset describes, as the simulator builds it: the preset's field, sensor
-//! model and TB3 plant, started with the sensor point at the preset's start.
+//! The world a preset describes, as the simulator builds it: the preset's `[world]` as it is
+//! (the TB3 starts with its sensor point at the preset's start), with the noise seed and the
+//! start heading optionally replaced.
 
-use lightseek_sim::{PlantConfig, Preset, PresetError};
-use lightseek_world::{ConfigError, Tb3PlantParams, World, WorldConfig};
+use lightseek_sim::{Preset, PresetError};
+use lightseek_world::{ConfigError, PlantConfig, Tb3PlantParams, World};
 
-/// Physics step of the simulator: 1 kHz.
-pub const DT_S: f64 = 0.001;
+/// The default physics step of a preset's world: 1 kHz.
+pub const DT_S: f64 = lightseek_world::DEFAULT_DT_S;
 
 /// Why the preset cannot drive the simulator.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
+    /// The preset cannot be loaded or is invalid.
     #[error(transparent)]
     Preset(#[from] PresetError),
-    #[error("preset {name}: plant.kind must be `tb3` for tb3-sim")]
-    NotTb3 { name: String },
+    /// The preset's robot is not a TB3 (the fake devices need wheels).
+    #[error("preset {name}: world.plant.kind must be `tb3` for tb3-sim")]
+    NotTb3 {
+        /// The preset's name.
+        name: String,
+    },
+    /// The world cannot be built.
     #[error("preset {name}: {source}")]
-    World { name: String, source: ConfigError },
+    World {
+        /// The preset's name.
+        name: String,
+        /// The world's validation error, key under `world`.
+        source: ConfigError,
+    },
 }
 
 /// The built world and what the devices need to know about it.
 #[derive(Debug, Clone)]
 pub struct Scenario {
+    /// The world at t = 0.
     pub world: World,
+    /// The TB3's physical parameters.
     pub params: Tb3PlantParams,
     /// Sensor sample rate (the fake sensor's banner and line rate).
     pub sensor_rate_hz: f64,
@@ -30,29 +44,20 @@ pub struct Scenario {
 }
 
 /// Loads `preset` and builds its world; `seed` replaces the sensor noise seed and
-/// `heading_rad` the start heading.
+/// `heading_rad` the start heading (the sensor point stays at the start).
 pub fn build(preset: &str, seed: Option<u64>, heading_rad: Option<f64>) -> Result<Scenario, ScenarioError> {
-    let preset = Preset::load(preset)?;
-    let PlantConfig::Tb3 { start, heading_rad: preset_heading, params, .. } = preset.plant else {
+    let mut preset = Preset::load(preset)?;
+    let PlantConfig::Tb3 { params, .. } = preset.world.plant else {
         return Err(ScenarioError::NotTb3 { name: preset.name });
     };
-    let theta = heading_rad.unwrap_or(preset_heading);
-    let mut sensor = preset.sensor;
     if let Some(seed) = seed {
-        sensor.seed = seed;
+        preset.set_seed(seed);
     }
-    let config = WorldConfig {
-        dt_s: DT_S,
-        field: preset.field,
-        plant: lightseek_world::PlantConfig::Tb3 {
-            x_m: start[0],
-            y_m: start[1],
-            theta_rad: theta,
-            reference: lightseek_world::PoseReference::Sensor,
-            params,
-        },
-        sensor,
-    };
-    let world = World::new(&config).map_err(|source| ScenarioError::World { name: preset.name.clone(), source })?;
+    if let Some(h) = heading_rad {
+        preset.set_heading_rad(h);
+    }
+    let world = World::new(&preset.world)
+        .map_err(|source| ScenarioError::World { name: preset.name.clone(), source: source.within("world") })?;
+    let sensor = preset.world.sensor;
     Ok(Scenario { world, params, sensor_rate_hz: 1.0 / sensor.period_s, seed: sensor.seed })
 }

@@ -1,4 +1,5 @@
-//! Offline closed-loop simulation of the lightseek controller: presets, single runs,
+//! Offline closed-loop simulation of the lightseek controller: presets (a controller config
+//! plus a world), single runs of the robot's own control tick around the simulated world,
 //! metrics, traces, plots, and parallel parameter sweeps. No processes, no real time.
 
 pub mod metrics;
@@ -10,7 +11,7 @@ pub mod run;
 pub mod sweep;
 pub mod trace;
 
-pub use metrics::Summary;
-pub use preset::{PlantConfig, Preset, PresetError};
-pub use run::{RunOptions, RunResult, run};
+pub use metrics::{Peaks, Summary};
+pub use preset::{Preset, PresetError};
+pub use run::{RunOptions, RunResult, TickRecord, run, run_with};
 pub use trace::{Trace, TraceRow};

@@ -27,7 +27,8 @@ const FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 const SIZE: (u32, u32) = (900, 600);
 /// Blue first, red second: with `--compare` the classic design is blue and the GEKF design red,
 /// as in the seed's figures.
-const PALETTE: [RGBColor; 4] = [RGBColor(30, 80, 200), RGBColor(200, 30, 30), RGBColor(30, 150, 60), RGBColor(150, 90, 10)];
+const PALETTE: [RGBColor; 4] =
+    [RGBColor(30, 80, 200), RGBColor(200, 30, 30), RGBColor(30, 150, 60), RGBColor(150, 90, 10)];
 
 /// One run to draw, with its legend label.
 pub struct Series<'a> {
@@ -126,12 +127,7 @@ fn time_figure(
         .y_label_area_size(70)
         .build_cartesian_2d(0.0..t_end(series), lo..hi)
         .map_err(|e| err(path, e))?;
-    chart
-        .configure_mesh()
-        .x_desc("t [s]")
-        .y_desc(ylabel)
-        .draw()
-        .map_err(|e| err(path, e))?;
+    chart.configure_mesh().x_desc("t [s]").y_desc(ylabel).draw().map_err(|e| err(path, e))?;
     for (i, s) in series.iter().enumerate() {
         let color = PALETTE[i % PALETTE.len()];
         chart
@@ -180,7 +176,9 @@ fn path_figure(path: &Path, series: &[Series<'_>]) -> Result<(), PlotError> {
     }
     if let Some(first) = series.first() {
         chart
-            .draw_series(first.trace.rows.iter().step_by(50).map(|r| Circle::new((r.src_x, r.src_y), 4, BLACK.filled())))
+            .draw_series(
+                first.trace.rows.iter().step_by(50).map(|r| Circle::new((r.src_x, r.src_y), 4, BLACK.filled())),
+            )
             .map_err(|e| err(path, e))?
             .label("source")
             .legend(|(x, y)| Circle::new((x + 10, y), 4, BLACK.filled()));
@@ -233,4 +231,3 @@ fn j_figure(
     legend!(chart).map_err(|e| err(path, e))?;
     root.present().map_err(|e| err(path, e))
 }
-

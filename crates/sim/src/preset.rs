@@ -1,68 +1,38 @@
-//! Presets: a whole scenario (plant, field, sensor, controller, limits) in one TOML file.
+//! Presets: a controller config plus a world, in one TOML file.
 //!
-//! The shipped presets live in `presets/` at the repository root and are compiled in, so the
-//! binary works from any directory; a path to another TOML file works too.
+//! `[controller]` is [`lightseek_control::ControllerConfig`], exactly what `lightseekd` reads;
+//! `[world]` is [`lightseek_world::WorldConfig`] (plant, field, sensor, physics step). The rest
+//! says how long to run, what counts as converged, and which motor path's command resolution
+//! the wheels see. The shipped presets (`presets/` at the repository root) are compiled into
+//! `lightseek-control`; a path to another TOML file works too.
 
-use std::path::Path;
-
-use lightseek_core::{ControllerParams, DiffDriveGeometry, DriveLimits, ParamError};
-use lightseek_world::{ConfigError, Field, LightSensorModel, Tb3PlantParams};
+use lightseek_control::{ControllerConfig, ControllerConfigError, DriveConfig, ValidControllerConfig};
+use lightseek_tb3::MotorKind;
+use lightseek_world::{ConfigError, PlantConfig, WorldConfig};
 use serde::{Deserialize, Serialize};
 
-/// Shipped presets, by name.
-pub const BUILTIN: &[(&str, &str)] = &[
-    ("seed-sim", include_str!("../../../presets/seed-sim.toml")),
-    ("seed-exp1", include_str!("../../../presets/seed-exp1.toml")),
-    ("seed-light", include_str!("../../../presets/seed-light.toml")),
-    ("seed-moving", include_str!("../../../presets/seed-moving.toml")),
-    ("tb3", include_str!("../../../presets/tb3.toml")),
-    ("tb3-moving", include_str!("../../../presets/tb3-moving.toml")),
-];
-
-/// The robot being simulated.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
-pub enum PlantConfig {
-    /// The seed's point robot: the ESC output is its velocity.
-    Holonomic {
-        /// Start position.
-        start: [f64; 2],
-    },
-    /// TurtleBot3 Burger: the ESC output drives the sensor point through the wheels.
-    Tb3 {
-        /// Start position of the sensor point.
-        start: [f64; 2],
-        /// True start heading. The controller does not know it: its odometry starts at 0.
-        heading_rad: f64,
-        #[serde(default)]
-        params: Tb3PlantParams,
-        #[serde(default)]
-        limits: DriveLimits,
-    },
-}
-
-/// One scenario.
+/// One scenario: the controller the robot would run and the world it runs in.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Preset {
+    /// Short name, used in summaries and file names.
     pub name: String,
+    /// One line for a person.
     #[serde(default)]
     pub description: String,
+    /// Simulated seconds per run.
     pub duration_s: f64,
-    /// Physics integration step; the control tick must be a whole number of these.
-    #[serde(default = "default_physics_dt")]
-    pub physics_dt_s: f64,
     /// "Converged" means within this distance of the source, for good.
     #[serde(default = "default_radius")]
     pub converge_radius_m: f64,
-    pub plant: PlantConfig,
-    pub field: Field,
-    pub sensor: LightSensorModel,
-    pub controller: ControllerParams,
-}
-
-fn default_physics_dt() -> f64 {
-    0.001
+    /// The motor path whose command encoding the wheels see (OpenCR: 0.01 m/s and 0.01 rad/s;
+    /// XL430: 0.229 rpm); none means the wheels get the command exactly.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motor: Option<MotorKind>,
+    /// The controller, as `lightseekd` would run it.
+    pub controller: ControllerConfig,
+    /// The simulated world.
+    pub world: WorldConfig,
 }
 
 fn default_radius() -> f64 {
@@ -72,99 +42,90 @@ fn default_radius() -> f64 {
 /// Why a preset could not be used.
 #[derive(Debug, thiserror::Error)]
 pub enum PresetError {
-    #[error("unknown preset `{0}` (built-in: {names}); or give a path to a .toml file", names = builtin_names())]
-    Unknown(String),
-    #[error("cannot read preset file {path}: {source}")]
-    Read { path: String, source: std::io::Error },
+    /// Not a built-in name, or its file cannot be read.
+    #[error(transparent)]
+    Source(#[from] lightseek_control::PresetError),
+    /// Not TOML, a missing table, or an unknown key (the parser's message names it).
     #[error("preset {name}: {source}")]
-    Parse { name: String, source: Box<toml::de::Error> },
+    Parse {
+        /// The preset's name or path.
+        name: String,
+        /// The parser's message, with the key and line.
+        source: Box<toml::de::Error>,
+    },
+    /// A `[controller]` value breaks a rule (the source names the dotted key).
     #[error("preset {name}: {source}")]
-    Controller { name: String, source: ParamError },
+    Controller {
+        /// The preset's name.
+        name: String,
+        /// The controller's own validation error.
+        source: ControllerConfigError,
+    },
+    /// A world or run value breaks a rule, or the parts do not fit together.
     #[error("preset {name}: {key}: {message}")]
-    Invalid { name: String, key: String, message: String },
-}
-
-fn builtin_names() -> String {
-    BUILTIN.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+    Invalid {
+        /// The preset's name.
+        name: String,
+        /// The dotted key from the file's root (`world.sensor.period_s`).
+        key: String,
+        /// The rule it broke.
+        message: String,
+    },
 }
 
 impl Preset {
     /// A built-in preset by name, or a TOML file by path.
     pub fn load(name_or_path: &str) -> Result<Preset, PresetError> {
-        if let Some((_, text)) = BUILTIN.iter().find(|(n, _)| *n == name_or_path) {
-            return Preset::parse(name_or_path, text);
-        }
-        let path = Path::new(name_or_path);
-        if path.extension().is_some_and(|e| e == "toml") || path.exists() {
-            let text = std::fs::read_to_string(path)
-                .map_err(|source| PresetError::Read { path: name_or_path.to_owned(), source })?;
-            return Preset::parse(name_or_path, &text);
-        }
-        Err(PresetError::Unknown(name_or_path.to_owned()))
+        let text = lightseek_control::presets::load_text(name_or_path)?;
+        Preset::parse(name_or_path, &text)
     }
 
     /// Parses and validates; `name` is used in error messages only.
     pub fn parse(name: &str, text: &str) -> Result<Preset, PresetError> {
-        let preset: Preset = toml::from_str(text)
-            .map_err(|e| PresetError::Parse { name: name.to_owned(), source: Box::new(e) })?;
+        let preset: Preset =
+            toml::from_str(text).map_err(|e| PresetError::Parse { name: name.to_owned(), source: Box::new(e) })?;
         preset.validate()?;
         Ok(preset)
     }
 
-    /// Every rule of every part; errors name the TOML key.
-    pub fn validate(&self) -> Result<(), PresetError> {
-        let invalid = |key: &str, message: String| self.invalid(key, message);
-        self.controller.validate().map_err(|e| self.controller_error(e))?;
-        for (key, v) in [
-            ("duration_s", self.duration_s),
-            ("physics_dt_s", self.physics_dt_s),
-            ("converge_radius_m", self.converge_radius_m),
-        ] {
+    /// Every rule of every part, then how they fit together; errors name the TOML key. The
+    /// validated controller is what a run ticks.
+    pub fn validate(&self) -> Result<ValidControllerConfig, PresetError> {
+        let controller =
+            self.controller.validate().map_err(|source| PresetError::Controller { name: self.name.clone(), source })?;
+        for (key, v) in [("duration_s", self.duration_s), ("converge_radius_m", self.converge_radius_m)] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(invalid(key, format!("{v} must be finite and > 0")));
+                return Err(self.invalid(key, format!("{v} must be finite and > 0")));
             }
         }
-        let ratio = self.controller.dt_s / self.physics_dt_s;
+        self.world.validate().map_err(|e| self.world_error(e))?;
+        let ratio = self.controller.dt_s / self.world.dt_s;
         if (ratio - ratio.round()).abs() > 1e-6 || ratio.round() < 1.0 {
-            return Err(invalid(
+            return Err(self.invalid(
                 "controller.dt_s",
-                format!(
-                    "{} must be a whole multiple of physics_dt_s = {}",
-                    self.controller.dt_s, self.physics_dt_s
-                ),
+                format!("{} must be a whole multiple of world.dt_s = {}", self.controller.dt_s, self.world.dt_s),
             ));
         }
-        self.field.validate().map_err(|e| self.world_error("field", e))?;
-        self.sensor.validate().map_err(|e| self.world_error("sensor", e))?;
-        match &self.plant {
-            PlantConfig::Holonomic { start } => {
-                if !start.iter().all(|v| v.is_finite()) {
-                    return Err(invalid("plant.start", "must be finite".into()));
+        match (&self.controller.drive, &self.world.plant) {
+            (DriveConfig::Holonomic {}, PlantConfig::Holonomic { .. }) => {
+                if self.motor.is_some() {
+                    return Err(self.invalid("motor", "the holonomic point has no motors: leave it out".into()));
                 }
             }
-            PlantConfig::Tb3 { start, heading_rad, params, limits } => {
-                if !(start.iter().all(|v| v.is_finite()) && heading_rad.is_finite()) {
-                    return Err(invalid("plant.start", "start and heading_rad must be finite".into()));
-                }
-                params.validate().map_err(|e| self.world_error("plant.params", e))?;
-                if params.sensor_offset_m <= 0.0 {
-                    return Err(invalid(
-                        "plant.params.sensor_offset_m",
-                        "must be > 0: the offset-point mapping divides by it".into(),
-                    ));
-                }
-                for (key, v) in [
-                    ("plant.limits.max_linear_mps", limits.max_linear_mps),
-                    ("plant.limits.max_angular_radps", limits.max_angular_radps),
-                    ("plant.limits.max_wheel_radps", limits.max_wheel_radps),
-                ] {
-                    if !(v.is_finite() && v > 0.0) {
-                        return Err(invalid(key, format!("{v} must be finite and > 0")));
-                    }
-                }
+            (DriveConfig::DiffDrive { .. }, PlantConfig::Tb3 { .. }) => {}
+            (DriveConfig::Holonomic {}, _) => {
+                return Err(self.invalid(
+                    "controller.drive.kind",
+                    "a holonomic drive needs world.plant.kind = \"holonomic\"".into(),
+                ));
+            }
+            (DriveConfig::DiffDrive { .. }, _) => {
+                return Err(
+                    self.invalid("controller.drive.kind", "a diff-drive needs world.plant.kind = \"tb3\"".into())
+                );
             }
         }
-        Ok(())
+        Ok(controller)
     }
 
     /// An invalid value at `key` of this preset.
@@ -172,29 +133,21 @@ impl Preset {
         PresetError::Invalid { name: self.name.clone(), key: key.to_owned(), message }
     }
 
-    /// A world model's validation error, with its key placed under `section`.
-    pub fn world_error(&self, section: &str, e: ConfigError) -> PresetError {
-        self.invalid(&format!("{section}.{}", e.field()), e.to_string())
+    /// A world model's validation error, its key placed under `world`.
+    pub fn world_error(&self, e: ConfigError) -> PresetError {
+        let e = e.within("world");
+        self.invalid(e.field(), e.to_string())
     }
 
-    /// A controller parameter's validation error.
-    pub fn controller_error(&self, source: ParamError) -> PresetError {
-        PresetError::Controller { name: self.name.clone(), source }
+    /// Replaces the noise seed of the world's sensor (sweeps and tb3-sim vary it).
+    pub fn set_seed(&mut self, seed: u64) {
+        self.world.sensor.seed = seed;
     }
 
-    /// The drive geometry the controller assumes, taken from the plant.
-    pub fn geometry(&self) -> Option<(DiffDriveGeometry, DriveLimits)> {
-        match &self.plant {
-            PlantConfig::Holonomic { .. } => None,
-            PlantConfig::Tb3 { params, limits, .. } => Some((
-                DiffDriveGeometry {
-                    wheel_radius_m: params.wheel_radius_m,
-                    wheel_separation_m: params.wheel_separation_m,
-                    sensor_offset_m: params.sensor_offset_m,
-                },
-                *limits,
-            )),
-        }
+    /// Replaces the TB3's true start heading, turning it about its start point (sweeps and
+    /// tb3-sim vary it); no effect on the point robot.
+    pub fn set_heading_rad(&mut self, heading_rad: f64) {
+        self.world.plant.set_heading_rad(heading_rad);
     }
 
     /// Serialises back to TOML (for `sweep`, which writes the preset it found).

@@ -1,20 +1,28 @@
-//! One closed-loop run: physics at `physics_dt_s`, the sensor model, and the real controller
-//! ticking at its own `dt_s`, exactly as the daemon would drive it.
+//! One closed-loop run: the world's physics at its own step and, at the controller's `dt_s`,
+//! the robot's own control tick ([`lightseek_control::Control::tick`]) fed the way the daemon
+//! feeds it from the bus: each sensor reading becomes a [`LightSample`], the plant's encoders
+//! a [`WheelState`], the tick's command goes through the preset's motor path to the wheels.
+//! So a run sees what the robot sees: sensor gaps and resets, stale and frozen input, the
+//! stop on stale input, saturation and the motor's command resolution.
 
-use lightseek_core::{
-    Design, DriveCommand, Esc, EscCounters, Measurement, Objective, Odometry, Pose, drive_command,
-};
-use lightseek_world::{Field, HolonomicPoint, LightSensor, Tb3Plant, axle_pose_for_sensor_at};
+use lightseek_bus::{LightFlags, LightSample, WheelCommand, WheelState};
+use lightseek_control::{Control, DriveConfig, TickOutput};
+use lightseek_core::{Design, Objective};
+use lightseek_emu::motor_path::applied_wheels;
+use lightseek_tb3::{DriveLimits, MotorKind, Twist, WheelSpeeds};
+use lightseek_world::{Field, Plant, PlantCommand, SensorReading, World};
 use nalgebra::Vector2;
 
-use crate::metrics::Summary;
-use crate::preset::{PlantConfig, Preset, PresetError};
+use crate::metrics::{Peaks, Summary};
+use crate::preset::{Preset, PresetError};
 use crate::trace::{Trace, TraceRow};
 
 /// Options for one run beyond the preset.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunOptions {
+    /// Replaces the preset's design.
     pub design: Option<Design>,
+    /// Replaces the preset's duration.
     pub duration_s: Option<f64>,
     /// Keep one trace row per this many control ticks (1 = every tick).
     pub record_every: u32,
@@ -33,41 +41,99 @@ impl Default for RunOptions {
 /// A finished run.
 #[derive(Debug, Clone)]
 pub struct RunResult {
+    /// The design that ran.
     pub design: Design,
+    /// The recorded rows.
     pub trace: Trace,
+    /// The numbers.
     pub summary: Summary,
 }
 
-enum Plant {
-    Holonomic(HolonomicPoint),
-    Tb3 { plant: Tb3Plant, odometry: Odometry },
+/// One control tick of a run: its inputs exactly as the daemon would get them from the bus,
+/// and its output. Replaying the inputs through another caller of the tick must give the same
+/// output bit for bit.
+#[derive(Debug, Clone, Copy)]
+pub struct TickRecord {
+    /// The tick's time on the controller's clock (t = 0 at the start of the run).
+    pub now_ns: u64,
+    /// The newest light sample seen so far (repeats carry the same `seq`).
+    pub light: Option<LightSample>,
+    /// The wheel state read this tick (none for the point robot).
+    pub wheels: Option<WheelState>,
+    /// What the tick returned.
+    pub output: TickOutput,
 }
 
-impl Plant {
-    fn sensor_point(&self) -> Vector2<f64> {
-        match self {
-            Plant::Holonomic(p) => p.position(),
-            Plant::Tb3 { plant, .. } => plant.sensor_point(),
+/// Seconds to nanoseconds on the controller's clock.
+fn ns(t_s: f64) -> u64 {
+    (t_s * 1e9).round() as u64
+}
+
+/// The bus payload a sensor driver would publish for `reading`, as the `seq`-th sample.
+pub fn light_sample(reading: &SensorReading, seq: u64) -> LightSample {
+    let mut s = LightSample::zeroed();
+    s.seq = seq;
+    s.t_read_ns = ns(reading.t_measured_s);
+    s.t_publish_ns = ns(reading.t_delivered_s);
+    s.device_seq = seq as u32;
+    s.device_ms = (reading.t_measured_s * 1e3) as u32;
+    s.value = reading.value;
+    if reading.first_after_reset {
+        s.flags.insert(LightFlags::FIRST_AFTER_RESET);
+    }
+    s
+}
+
+/// The bus payload a motor bridge would publish for the plant's encoders, as the `seq`-th state.
+fn wheel_state(plant: &Plant, seq: u64, now_ns: u64) -> Option<WheelState> {
+    let Plant::Tb3(p) = plant else { return None };
+    let (left_ticks, right_ticks) = p.encoder_ticks();
+    let (left_radps, right_radps) = p.wheel_speeds_radps();
+    let mut w = WheelState::zeroed();
+    w.seq = seq;
+    w.t_ns = now_ns;
+    (w.left_ticks, w.right_ticks) = (left_ticks, right_ticks);
+    (w.left_radps, w.right_radps) = (left_radps, right_radps);
+    w.cmd_seq_applied = seq.saturating_sub(1);
+    Some(w)
+}
+
+/// What the wheels are told for `command` on the `motor` path (exactly the command without one).
+pub fn applied_command(command: &WheelCommand, motor: Option<MotorKind>, limits: &DriveLimits) -> WheelSpeeds {
+    let wheels = WheelSpeeds { left_radps: command.left_radps, right_radps: command.right_radps };
+    match motor {
+        Some(kind) => {
+            let twist = Twist { linear_mps: command.linear_mps, angular_radps: command.angular_radps };
+            applied_wheels(kind, twist, wheels, limits)
+        }
+        None => wheels,
+    }
+}
+
+/// The plant command for one tick's output: the planar demand for the point robot, the motor
+/// path's wheel speeds for the TB3.
+fn plant_command(out: &TickOutput, drive: &DriveConfig, motor: Option<MotorKind>) -> PlantCommand {
+    match drive {
+        DriveConfig::Holonomic {} => PlantCommand::Velocity { ux_mps: out.planar.ux_mps, uy_mps: out.planar.uy_mps },
+        DriveConfig::DiffDrive { limits, .. } => {
+            let w = applied_command(&out.command, motor, limits);
+            PlantCommand::Wheels { left_radps: w.left_radps, right_radps: w.right_radps }
         }
     }
 }
 
-/// Peak values seen over a run, for the summary.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct Peaks {
-    /// Largest planar speed the ESC asked for.
-    pub demand_speed_mps: f64,
-    /// Largest ratio of a demand to its limit (TB3; > 1 means saturation was needed).
-    pub demand_ratio: f64,
-    pub linear_mps: f64,
-    pub angular_radps: f64,
-    pub wheel_radps: f64,
-    pub saturated_ticks: u64,
-    pub ticks: u64,
-}
-
 /// Runs one preset with one design.
 pub fn run(preset: &Preset, opts: &RunOptions) -> Result<RunResult, PresetError> {
+    run_with(preset, opts, |_| {})
+}
+
+/// [`run`], handing every control tick's inputs and output to `on_tick` (the bit-identical
+/// tick test replays them through the daemon's code path).
+pub fn run_with(
+    preset: &Preset,
+    opts: &RunOptions,
+    mut on_tick: impl FnMut(&TickRecord),
+) -> Result<RunResult, PresetError> {
     let mut preset = preset.clone();
     if let Some(d) = opts.design {
         preset.controller.esc.design = d;
@@ -76,122 +142,87 @@ pub fn run(preset: &Preset, opts: &RunOptions) -> Result<RunResult, PresetError>
         preset.duration_s = d;
     }
     if let Some(s) = opts.seed {
-        preset.sensor.seed = s;
+        preset.set_seed(s);
     }
-    if let (Some(h), PlantConfig::Tb3 { heading_rad, .. }) = (opts.heading_rad, &mut preset.plant) {
-        *heading_rad = h;
+    if let Some(h) = opts.heading_rad {
+        preset.set_heading_rad(h);
     }
-    preset.validate()?;
+    let controller = preset.validate()?;
+    let mut world = World::new(&preset.world).map_err(|e| preset.world_error(e))?;
+    let mut control = Control::new(&controller, 0);
+    let drive = *controller.drive();
 
-    let mut esc = Esc::new(preset.controller).map_err(|e| preset.controller_error(e))?;
-    let mut sensor = LightSensor::new(preset.sensor).map_err(|e| preset.world_error("sensor", e))?;
-    let geometry = preset.geometry();
-    let mut plant = match (&preset.plant, geometry) {
-        (PlantConfig::Holonomic { start }, _) => Plant::Holonomic(HolonomicPoint::new(start[0], start[1])),
-        (PlantConfig::Tb3 { start, heading_rad, params, .. }, Some((geometry, _))) => {
-            let axle = axle_pose_for_sensor_at(start[0], start[1], *heading_rad, params.sensor_offset_m);
-            let plant = Tb3Plant::new(*params, axle).map_err(|e| preset.world_error("plant.params", e))?;
-            let mut odometry = Odometry::new(geometry, params.ticks_per_rev, Pose::default());
-            let (l, r) = plant.encoder_ticks();
-            odometry.update(l, r);
-            Plant::Tb3 { plant, odometry }
-        }
-        (PlantConfig::Tb3 { .. }, None) => return Err(preset.invalid("plant", "a TB3 plant has a geometry".into())),
-    };
-
-    let dt_phys = preset.physics_dt_s;
-    let steps_per_tick = (preset.controller.dt_s / dt_phys).round() as u64;
-    let total_steps = (preset.duration_s / dt_phys).round() as u64;
+    let dt_s = world.dt_s();
+    let dt_ns = ns(dt_s);
+    let steps_per_tick = (preset.controller.dt_s / dt_s).round() as u64;
+    let total_steps = (preset.duration_s / dt_s).round() as u64;
     let record_every = u64::from(opts.record_every.max(1));
     let mut trace = Trace::with_capacity((total_steps / steps_per_tick / record_every + 2) as usize);
     let mut peaks = Peaks::default();
-    let mut pending: Option<Measurement> = None;
-    let mut command = [0.0_f64; 2];
-    let mut last_drive = DriveCommand::default();
-    let field = &preset.field;
+    let mut light: Option<LightSample> = None;
+    let mut light_seq = 0_u64;
+    let mut command = match drive {
+        DriveConfig::Holonomic {} => PlantCommand::Velocity { ux_mps: 0.0, uy_mps: 0.0 },
+        DriveConfig::DiffDrive { .. } => PlantCommand::Wheels { left_radps: 0.0, right_radps: 0.0 },
+    };
     let objective = preset.controller.esc.objective;
 
     for k in 0..total_steps {
-        let t_s = k as f64 * dt_phys;
-        let p = plant.sensor_point();
-        if let Some(r) = sensor.poll(t_s, || field.value(t_s, p)) {
-            // Newest reading wins; the controller sees it at its next tick.
-            pending = Some(Measurement { t_s: r.t_measured_s, value: r.value });
+        if let Some(r) = world.poll_sensor() {
+            // The newest sample wins, as on the bus; the tick sees it at its next start.
+            light_seq += 1;
+            light = Some(light_sample(&r, light_seq));
         }
         if k.is_multiple_of(steps_per_tick) {
             let tick = k / steps_per_tick;
-            let theta_odom = match &mut plant {
-                Plant::Tb3 { plant, odometry } => {
-                    let (l, r) = plant.encoder_ticks();
-                    odometry.update(l, r).theta_rad
-                }
-                Plant::Holonomic(_) => 0.0,
-            };
-            let out = esc.step(t_s, pending.take());
-            peaks.ticks += 1;
-            peaks.demand_speed_mps = peaks.demand_speed_mps.max(out.ux_mps.hypot(out.uy_mps));
-            match geometry {
-                Some((g, limits)) => {
-                    let cmd = drive_command(out.ux_mps, out.uy_mps, theta_odom, &g, &limits);
-                    peaks.demand_ratio = peaks.demand_ratio.max(cmd.demand_ratio);
-                    if cmd.scale < 1.0 {
-                        peaks.saturated_ticks += 1;
-                    }
-                    peaks.linear_mps = peaks.linear_mps.max(cmd.twist.linear_mps.abs());
-                    peaks.angular_radps = peaks.angular_radps.max(cmd.twist.angular_radps.abs());
-                    peaks.wheel_radps = peaks
-                        .wheel_radps
-                        .max(cmd.wheels.left_radps.abs())
-                        .max(cmd.wheels.right_radps.abs());
-                    command = [cmd.wheels.left_radps, cmd.wheels.right_radps];
-                    last_drive = cmd;
-                }
-                None => command = [out.ux_mps, out.uy_mps],
-            }
+            let now_ns = k * dt_ns;
+            let wheels = wheel_state(world.plant(), tick + 1, now_ns);
+            let out = control.tick(now_ns, light.as_ref(), wheels.as_ref());
+            on_tick(&TickRecord { now_ns, light, wheels, output: out });
+            peaks.record(&out);
+            command = plant_command(&out, &drive, preset.motor);
             if tick.is_multiple_of(record_every) {
-                let src = field.source(t_s);
-                let light = field.value(t_s, p);
-                let (f, grad) = true_objective(field, objective, t_s, p);
-                let theta = match &plant {
-                    Plant::Tb3 { plant, .. } => plant.pose().theta_rad,
-                    Plant::Holonomic(_) => 0.0,
-                };
-                trace.push(TraceRow {
-                    t: t_s,
-                    x: p.x,
-                    y: p.y,
-                    f,
-                    a_x: out.a[0],
-                    a_y: out.a[1],
-                    src_x: src.x,
-                    src_y: src.y,
-                    theta,
-                    light,
-                    f_meas: out.f,
-                    grad_x: out.grad_hat[0],
-                    grad_y: out.grad_hat[1],
-                    true_grad_x: grad.x,
-                    true_grad_y: grad.y,
-                    j_x: out.j[0],
-                    j_y: out.j[1],
-                    ux: out.ux_mps,
-                    uy: out.uy_mps,
-                    v: last_drive.twist.linear_mps,
-                    omega: last_drive.twist.angular_radps,
-                    wheel_l: last_drive.wheels.left_radps,
-                    wheel_r: last_drive.wheels.right_radps,
-                });
+                trace.push(trace_row(&world, objective, &out));
             }
         }
-        match &mut plant {
-            Plant::Holonomic(h) => h.step(dt_phys, command[0], command[1]),
-            Plant::Tb3 { plant, .. } => plant.step(dt_phys, command[0], command[1]),
-        }
+        world.advance(command).map_err(|e| preset.invalid("world.plant.kind", e.to_string()))?;
     }
 
-    let counters: EscCounters = esc.counters();
-    let summary = Summary::compute(&preset, &trace, &peaks, esc.amplitudes(), counters);
+    let summary = Summary::compute(&preset, &trace, &peaks, control.esc().amplitudes(), control.esc().counters());
     Ok(RunResult { design: preset.controller.esc.design, trace, summary })
+}
+
+/// One trace row: the world's ground truth now and the tick's telemetry and command.
+fn trace_row(world: &World, objective: Objective, out: &TickOutput) -> TraceRow {
+    let truth = world.ground_truth();
+    let p = truth.sensor_point;
+    let (f, grad) = true_objective(world.field(), objective, truth.t_s, p);
+    let (tel, cmd) = (&out.telemetry, &out.command);
+    TraceRow {
+        t: truth.t_s,
+        x: p.x,
+        y: p.y,
+        f,
+        a_x: tel.a_x,
+        a_y: tel.a_y,
+        src_x: truth.source.x,
+        src_y: truth.source.y,
+        theta: truth.pose.theta_rad,
+        light: truth.true_light,
+        f_meas: tel.f,
+        grad_x: tel.grad_x,
+        grad_y: tel.grad_y,
+        true_grad_x: grad.x,
+        true_grad_y: grad.y,
+        j_x: tel.j_x,
+        j_y: tel.j_y,
+        ux: out.planar.ux_mps,
+        uy: out.planar.uy_mps,
+        v: cmd.linear_mps,
+        omega: cmd.angular_radps,
+        wheel_l: cmd.left_radps,
+        wheel_r: cmd.right_radps,
+    }
 }
 
 /// The controller's objective evaluated on the true field, and its gradient, so the trace can

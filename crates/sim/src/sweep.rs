@@ -2,11 +2,13 @@
 //! and noise seeds, and ranked by its worst case. A combination whose demand ever exceeds the
 //! robot's limits is rejected, so a winner never relies on saturation.
 
+use lightseek_control::DriveConfig;
 use lightseek_core::Design;
+use lightseek_world::PlantConfig;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::preset::{PlantConfig, Preset, PresetError};
+use crate::preset::{Preset, PresetError};
 use crate::run::{RunOptions, run};
 
 /// The values to try for each parameter; an empty list keeps the preset's value.
@@ -45,14 +47,15 @@ impl Candidate {
             lambda_per_s: e.lambda_per_s[0],
             alpha: e.alpha[0],
             hpf_h_radps: e.hpf.h_radps[0],
-            sensor_offset_m: match &base.plant {
-                PlantConfig::Tb3 { params, .. } => params.sensor_offset_m,
-                PlantConfig::Holonomic { .. } => 0.0,
+            sensor_offset_m: match &base.controller.drive {
+                DriveConfig::DiffDrive { geometry, .. } => geometry.sensor_offset_m,
+                DriveConfig::Holonomic {} => 0.0,
             },
         }
     }
 
-    /// The preset with this combination applied (both axes get the same value).
+    /// The preset with this combination applied (both axes get the same value; the sensor
+    /// offset moves both the real sensor and the controller's idea of it).
     pub fn apply(&self, base: &Preset) -> Preset {
         let mut p = base.clone();
         let e = &mut p.controller.esc;
@@ -63,7 +66,10 @@ impl Candidate {
         e.alpha = [self.alpha; 2];
         e.hpf.h_radps = [self.hpf_h_radps; 2];
         e.a_max = e.a_max.max(self.a0);
-        if let PlantConfig::Tb3 { params, .. } = &mut p.plant {
+        if let DriveConfig::DiffDrive { geometry, .. } = &mut p.controller.drive {
+            geometry.sensor_offset_m = self.sensor_offset_m;
+        }
+        if let PlantConfig::Tb3 { params, .. } = &mut p.world.plant {
             params.sensor_offset_m = self.sensor_offset_m;
         }
         p
@@ -220,16 +226,10 @@ pub fn sweep(base: &Preset, grid: &Grid, sc: &Scenarios) -> Result<Vec<Outcome>,
     let mut cands = grid.candidates(base);
     // Combinations that break a parameter rule (e.g. dt too coarse for w) are not runs.
     cands.retain(|c| c.apply(base).validate().is_ok());
-    let mut out = cands
-        .par_iter()
-        .map(|c| evaluate(base, c, sc))
-        .collect::<Result<Vec<_>, _>>()?;
+    let mut out = cands.par_iter().map(|c| evaluate(base, c, sc)).collect::<Result<Vec<_>, _>>()?;
     out.sort_by(|a, b| {
         let (ka, kb) = (a.key(), b.key());
-        ka.0.cmp(&kb.0)
-            .then(ka.1.total_cmp(&kb.1))
-            .then(ka.2.total_cmp(&kb.2))
-            .then(ka.3.total_cmp(&kb.3))
+        ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1)).then(ka.2.total_cmp(&kb.2)).then(ka.3.total_cmp(&kb.3))
     });
     Ok(out)
 }

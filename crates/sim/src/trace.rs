@@ -33,17 +33,57 @@ pub struct TraceRow {
 
 /// CSV header, in the order of [`TraceRow::values`].
 pub const COLUMNS: [&str; 23] = [
-    "t", "x", "y", "f", "a_x", "a_y", "src_x", "src_y", "theta", "light", "f_meas", "grad_x",
-    "grad_y", "true_grad_x", "true_grad_y", "j_x", "j_y", "ux", "uy", "v", "omega", "wheel_l",
+    "t",
+    "x",
+    "y",
+    "f",
+    "a_x",
+    "a_y",
+    "src_x",
+    "src_y",
+    "theta",
+    "light",
+    "f_meas",
+    "grad_x",
+    "grad_y",
+    "true_grad_x",
+    "true_grad_y",
+    "j_x",
+    "j_y",
+    "ux",
+    "uy",
+    "v",
+    "omega",
+    "wheel_l",
     "wheel_r",
 ];
 
 impl TraceRow {
     pub fn values(&self) -> [f64; 23] {
         [
-            self.t, self.x, self.y, self.f, self.a_x, self.a_y, self.src_x, self.src_y, self.theta,
-            self.light, self.f_meas, self.grad_x, self.grad_y, self.true_grad_x, self.true_grad_y,
-            self.j_x, self.j_y, self.ux, self.uy, self.v, self.omega, self.wheel_l, self.wheel_r,
+            self.t,
+            self.x,
+            self.y,
+            self.f,
+            self.a_x,
+            self.a_y,
+            self.src_x,
+            self.src_y,
+            self.theta,
+            self.light,
+            self.f_meas,
+            self.grad_x,
+            self.grad_y,
+            self.true_grad_x,
+            self.true_grad_y,
+            self.j_x,
+            self.j_y,
+            self.ux,
+            self.uy,
+            self.v,
+            self.omega,
+            self.wheel_l,
+            self.wheel_r,
         ]
     }
 

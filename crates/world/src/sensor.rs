@@ -128,7 +128,11 @@ pub struct SensorReading {
     /// When it becomes available: `t_measured_s + latency_s`. Polling hands it out on the
     /// first poll at or after this time.
     pub t_delivered_s: f64,
+    /// The measured value (noisy, quantised, clamped).
     pub value: f64,
+    /// The first reading since the sensor started: a real sensor driver flags it
+    /// (`FIRST_AFTER_RESET`) so the controller does not difference it against older samples.
+    pub first_after_reset: bool,
 }
 
 /// A running sensor: the model plus its sample clock, noise stream and pending readings.
@@ -142,6 +146,8 @@ pub struct LightSensor {
     head: usize,
     len: usize,
     dropped: u64,
+    /// A sample has been taken since [`LightSensor::new`].
+    started: bool,
 }
 
 impl LightSensor {
@@ -155,6 +161,7 @@ impl LightSensor {
             head: 0,
             len: 0,
             dropped: 0,
+            started: false,
         })
     }
 
@@ -187,7 +194,14 @@ impl LightSensor {
     pub fn poll<F: FnOnce() -> f64>(&mut self, t_s: f64, true_value: F) -> Option<SensorReading> {
         if t_s + TIME_EPS_S >= self.next_sample_s() {
             let value = self.measure(true_value());
-            self.push(SensorReading { t_measured_s: t_s, t_delivered_s: t_s + self.model.latency_s, value });
+            let first_after_reset = !self.started;
+            self.started = true;
+            self.push(SensorReading {
+                t_measured_s: t_s,
+                t_delivered_s: t_s + self.model.latency_s,
+                value,
+                first_after_reset,
+            });
             let elapsed_periods =
                 ((t_s + TIME_EPS_S - self.model.phase_s) / self.model.period_s).floor().max(0.0) as u64;
             self.next_sample = elapsed_periods.saturating_add(1).max(self.next_sample.saturating_add(1));

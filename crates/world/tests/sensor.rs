@@ -216,3 +216,12 @@ fn absurd_poll_times_do_not_panic() {
         let _ = s.poll_value(t, 1.0);
     }
 }
+
+#[test]
+fn only_the_first_reading_is_flagged_first_after_reset() {
+    let mut s = LightSensor::new(LightSensorModel::ideal(0.01)).unwrap();
+    let flags: Vec<bool> =
+        (0..50).filter_map(|k| s.poll_value(f64::from(k) * 0.001, 1.0)).map(|r| r.first_after_reset).collect();
+    assert_eq!(flags.len(), 5);
+    assert_eq!(flags, [true, false, false, false, false]);
+}
