@@ -1,22 +1,22 @@
 //! `lightseek check-config`: the shipped configs pass, and every kind of bad value is refused
 //! with its key and rule before anything starts.
 
-use std::process::Command;
+use std::time::Duration;
 
+use lightseek_testkit::process::Spawn;
+use lightseek_testkit::{OrPanic, temp_dir};
+
+/// `lightseek check-config` on `text` saved as `name`: the exit code and stdout + stderr.
 fn check(name: &str, text: &str) -> (Option<i32>, String) {
-    static N: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
-    let n = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let dir = std::env::temp_dir().join(format!("lightseek-check-{}-{n}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join(name);
-    std::fs::write(&path, text).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_lightseek")).arg("check-config").arg(&path).output().unwrap();
-    let _ = std::fs::remove_dir_all(&dir);
-    (out.status.code(), format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr)))
+    let dir = temp_dir("lightseek-check");
+    let path = dir.path().join(name);
+    std::fs::write(&path, text).or_panic("write the config");
+    let out = Spawn::bin("lightseek").arg("check-config").arg(&path).run(Duration::from_secs(60));
+    (out.code(), out.all_output())
 }
 
 fn shipped(rel: &str) -> String {
-    std::fs::read_to_string(format!("{}/../{rel}", env!("CARGO_MANIFEST_DIR"))).unwrap()
+    std::fs::read_to_string(format!("{}/../{rel}", env!("CARGO_MANIFEST_DIR"))).or_panic(rel)
 }
 
 #[test]
@@ -74,13 +74,11 @@ fn unknown_kind_is_an_error_that_says_what_to_do() {
 
 #[test]
 fn a_preset_may_not_widen_the_robots_limits() {
-    let dir = std::env::temp_dir().join(format!("lightseek-check-wide-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let preset = dir.join("wide.toml");
+    let dir = temp_dir("lightseek-check-wide");
+    let preset = dir.path().join("wide.toml");
     let text = shipped("presets/tb3.toml").replace("max_linear_mps = 0.22", "max_linear_mps = 1.5");
     std::fs::write(&preset, text).unwrap();
     let (code, out) = check("lightseekd.toml", &format!("preset = {:?}", preset.display().to_string()));
-    let _ = std::fs::remove_dir_all(&dir);
     assert_eq!(code, Some(2), "{out}");
     assert!(out.contains("plant.limits.max_linear_mps") && out.contains("0.22"), "{out}");
 }

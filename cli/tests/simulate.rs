@@ -1,23 +1,23 @@
 //! `lightseek simulate` end to end: files, columns, summary, errors.
 
-use std::process::Command;
+use std::time::Duration;
 
-fn out_dir(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("lightseek-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
+use lightseek_testkit::process::Spawn;
+use lightseek_testkit::temp_dir;
+
+/// Long enough for a 30 s simulation with figures on a loaded debug build.
+const RUN_TIMEOUT: Duration = Duration::from_secs(600);
 
 #[test]
 fn simulate_compare_writes_trace_summary_and_figures() {
-    let dir = out_dir("compare");
-    let out = Command::new(env!("CARGO_BIN_EXE_lightseek"))
+    let tmp = temp_dir("lightseek-cli-compare");
+    let dir = tmp.path().join("out");
+    let out = Spawn::bin("lightseek")
         .args(["simulate", "--preset", "seed-sim", "--compare", "--duration", "30", "--out"])
         .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let stdout = String::from_utf8_lossy(&out.stdout);
+        .run(RUN_TIMEOUT);
+    assert!(out.status.success(), "{}", out.stderr);
+    let stdout = out.stdout;
     assert!(stdout.contains("seed-sim / gekf") && stdout.contains("seed-sim / classic"), "{stdout}");
     for design in ["gekf", "classic"] {
         let csv = std::fs::read_to_string(dir.join(format!("trace_{design}.csv"))).unwrap();
@@ -34,27 +34,24 @@ fn simulate_compare_writes_trace_summary_and_figures() {
         let len = std::fs::metadata(dir.join(fig)).unwrap().len();
         assert!(len > 10_000, "{fig} is only {len} bytes");
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn bad_preset_is_refused_naming_the_key() {
-    let dir = out_dir("bad");
-    std::fs::create_dir_all(&dir).unwrap();
+    let tmp = temp_dir("lightseek-cli-bad");
+    let dir = tmp.path();
     let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../presets/seed-sim.toml"))
         .unwrap()
         .replace("r = 0.5", "r = -0.5");
     let path = dir.join("bad.toml");
     std::fs::write(&path, text).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_lightseek"))
+    let out = Spawn::bin("lightseek")
         .args(["simulate", "--no-plots", "--preset"])
         .arg(&path)
         .arg("--out")
         .arg(dir.join("o"))
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    let stderr = String::from_utf8_lossy(&out.stderr);
+        .run(RUN_TIMEOUT);
+    assert_eq!(out.code(), Some(2));
+    let stderr = out.stderr;
     assert!(stderr.contains("gekf.r") && stderr.contains("> 0"), "{stderr}");
-    let _ = std::fs::remove_dir_all(&dir);
 }
