@@ -13,6 +13,7 @@ pub struct BridgeCounters {
     pub commands_applied: u64,
     /// Transitions from a fresh command to watchdog zero.
     pub watchdog_zeroings: u64,
+    /// WheelState samples published.
     pub states_published: u64,
     /// Successful reopen + setup after the port was closed.
     pub reconnects: u64,
@@ -48,7 +49,9 @@ pub fn fault_of(error: &LinkError) -> u32 {
 /// What the bridge is doing, for the `state` and `fault` fields.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Status {
+    /// Running, Degraded, ...
     pub state: HealthState,
+    /// The fault code (`lightseek_bus::payload::fault`), `NONE` when running.
     pub fault: u32,
 }
 

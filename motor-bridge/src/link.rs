@@ -57,22 +57,50 @@ pub enum LinkError {
     Io(#[from] io::Error),
     /// No status packet within the reply timeout.
     #[error("no reply from id {id} within {timeout_ms} ms")]
-    Timeout { id: u8, timeout_ms: u64 },
+    Timeout {
+        /// The id asked.
+        id: u8,
+        /// The reply timeout.
+        timeout_ms: u64,
+    },
     /// Only CRC-damaged packets arrived.
     #[error("reply from id {id} failed its CRC")]
-    Crc { id: u8 },
+    Crc {
+        /// The id asked.
+        id: u8,
+    },
     /// Only malformed frames arrived (impossible length or id).
     #[error("malformed reply while waiting for id {id}")]
-    Malformed { id: u8 },
+    Malformed {
+        /// The id asked.
+        id: u8,
+    },
     /// A status packet from another device.
     #[error("reply from id {got} where id {expected} was expected")]
-    WrongId { expected: u8, got: u8 },
+    WrongId {
+        /// The id asked.
+        expected: u8,
+        /// The id that answered.
+        got: u8,
+    },
     /// A status packet with the wrong number of parameter bytes.
     #[error("reply from id {id} has {got} data bytes where {expected} were expected")]
-    WrongLength { id: u8, expected: usize, got: usize },
+    WrongLength {
+        /// The id that answered.
+        id: u8,
+        /// Data bytes asked for.
+        expected: usize,
+        /// Data bytes received.
+        got: usize,
+    },
     /// The device reported an error (or a hardware alert).
     #[error("device id {id} reports {error:?}")]
-    Status { id: u8, error: StatusError },
+    Status {
+        /// The id that answered.
+        id: u8,
+        /// Its error byte.
+        error: StatusError,
+    },
     /// The bridge built an impossible instruction (a bug; reported, not panicked on).
     #[error("cannot encode instruction: {0}")]
     Encode(#[from] EncodeError),
@@ -92,12 +120,19 @@ impl LinkError {
 pub struct LinkStats {
     /// Transactions started (instructions sent).
     pub sent: u64,
+    /// [`LinkError::Io`].
     pub io_errors: u64,
+    /// [`LinkError::Timeout`].
     pub timeouts: u64,
+    /// [`LinkError::Crc`].
     pub crc_errors: u64,
+    /// [`LinkError::Malformed`].
     pub malformed: u64,
+    /// [`LinkError::WrongId`].
     pub wrong_id: u64,
+    /// [`LinkError::WrongLength`].
     pub wrong_length: u64,
+    /// [`LinkError::Status`].
     pub status_errors: u64,
 }
 
@@ -127,6 +162,7 @@ pub struct Link<T> {
 }
 
 impl<T: Transport> Link<T> {
+    /// A link on `transport` that waits at most `reply_timeout` for each status packet.
     pub fn new(transport: T, reply_timeout: Duration) -> Self {
         Self {
             transport,

@@ -85,6 +85,7 @@ pub mod mem {
     /// The device side: gets each written chunk, returns bytes to send back.
     pub type Responder = Box<dyn FnMut(&[u8]) -> Vec<u8>>;
 
+    /// A transport whose far end is a closure (the device under the test's control).
     pub struct MemTransport {
         responder: Responder,
         pending: VecDeque<u8>,
@@ -95,6 +96,7 @@ pub mod mem {
     }
 
     impl MemTransport {
+        /// A transport answering through `responder`.
         pub fn new(responder: Responder) -> Self {
             Self { responder, pending: VecDeque::new(), written: Vec::new(), fail_writes: None }
         }
