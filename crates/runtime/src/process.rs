@@ -127,7 +127,7 @@ pub trait Process {
     /// Why `run` failed; its [`ExitReason`] picks the exit code.
     type Error: std::error::Error + ExitReason;
 
-    /// The `--config FILE` flag, if given; `None` runs with [`Self::Config::default`].
+    /// The `--config FILE` flag, if given; `None` runs with `Config::default()`.
     fn config_path(cli: &Self::Cli) -> Option<&Path>;
 
     /// Writes each flag that was given over the config key it overrides.
