@@ -27,7 +27,7 @@ fn velocity_writes(records: &[Rx]) -> Vec<(u64, (i32, i32))> {
 }
 
 fn started(device: &FakeDevice<FakeOpencr>, bus: &Bus) -> TestProcess {
-    let bridge = spawn_bridge(&args(device, bus, "opencr"));
+    let bridge = spawn_bridge(device.dir(), &args(device, bus, "opencr"));
     let ready = wait_until(5 * S, || device.records().iter().any(|r| r.is_write(149, &[1])));
     assert!(ready, "no torque enable; log:\n{}", bridge.stderr_text());
     bridge
@@ -171,7 +171,7 @@ fn a_departing_publisher_zeroes_the_wheels_without_waiting_for_the_timeout() {
     // A long timeout, so only the departure can explain a quick zero.
     let mut a = args(&device, &bus, "opencr");
     a.extend(["--cmd-timeout-ms", "5000"].map(String::from));
-    let mut bridge = spawn_bridge(&a);
+    let mut bridge = spawn_bridge(device.dir(), &a);
     assert!(wait_until(5 * S, || device.records().iter().any(|r| r.is_write(149, &[1]))));
     let (l, r) = wheels(0.1, 0.0);
     assert!(bus.pump(l, r, 5 * S, || velocity_writes(&device.records()).iter().any(|(_, v)| *v == (10, 0))));

@@ -21,7 +21,7 @@ fn exit_code(bridge: &mut TestProcess) -> Option<i32> {
 fn a_wrong_model_number_exits_3() {
     let device = FakeDevice::opencr(0x1234);
     let bus = Bus::new();
-    let mut bridge = spawn_bridge(&args(&device, &bus, "opencr"));
+    let mut bridge = spawn_bridge(device.dir(), &args(&device, &bus, "opencr"));
     assert_eq!(exit_code(&mut bridge), Some(3), "log:\n{}", bridge.stderr_text());
     let log = bridge.stderr_text();
     assert!(log.contains("model number 0x1234, expected 0x5000"), "{log}");
@@ -34,7 +34,7 @@ fn a_silent_device_exits_3() {
     let device = FakeDevice::opencr(opencr::MODEL);
     device.set_fault(MotorFaults::SILENT);
     let bus = Bus::new();
-    let mut bridge = spawn_bridge(&args(&device, &bus, "opencr"));
+    let mut bridge = spawn_bridge(device.dir(), &args(&device, &bus, "opencr"));
     assert_eq!(exit_code(&mut bridge), Some(3), "log:\n{}", bridge.stderr_text());
     assert!(bridge.stderr_text().contains("no reply from id 200"), "{}", bridge.stderr_text());
 }
@@ -45,7 +45,7 @@ fn a_missing_port_exits_3_naming_it() {
     let port = dir.path().join("no-such-port");
     let bus = Bus::new();
     let port_s = port.to_str().or_panic("path");
-    let mut bridge = spawn_bridge(&["--port", port_s, "--prefix", bus.prefix()]);
+    let mut bridge = spawn_bridge(dir.path(), &["--port", port_s, "--prefix", bus.prefix()]);
     assert_eq!(exit_code(&mut bridge), Some(3), "log:\n{}", bridge.stderr_text());
     assert!(bridge.stderr_text().contains(&format!("cannot open serial port {port_s}")), "{}", bridge.stderr_text());
 }
@@ -62,14 +62,14 @@ fn bad_config_keys_and_values_exit_2_naming_the_key() {
     for (i, (text, key)) in cases.iter().enumerate() {
         let file = dir.path().join(format!("bad{i}.toml"));
         std::fs::write(&file, text).or_panic("write config");
-        let mut bridge = spawn_bridge(&["--config", file.to_str().or_panic("path")]);
+        let mut bridge = spawn_bridge(dir.path(), &["--config", file.to_str().or_panic("path")]);
         assert_eq!(exit_code(&mut bridge), Some(2), "{text}: log:\n{}", bridge.stderr_text());
         assert!(bridge.stderr_text().contains(key), "{text}: {}", bridge.stderr_text());
     }
-    let mut bridge = spawn_bridge(&["--cmd-timeout-ms", "0"]);
+    let mut bridge = spawn_bridge(dir.path(), &["--cmd-timeout-ms", "0"]);
     assert_eq!(exit_code(&mut bridge), Some(2));
     assert!(bridge.stderr_text().contains("`cmd_timeout_ms`"), "{}", bridge.stderr_text());
-    let mut bridge = spawn_bridge(&["--config", "/nonexistent/bridge.toml"]);
+    let mut bridge = spawn_bridge(dir.path(), &["--config", "/nonexistent/bridge.toml"]);
     assert_eq!(exit_code(&mut bridge), Some(2));
     assert!(bridge.stderr_text().contains("/nonexistent/bridge.toml"), "{}", bridge.stderr_text());
 }

@@ -38,7 +38,7 @@ fn ready_after_the_device_check_watchdog_only_while_healthy_stopping_at_exit() {
     let path = socket_path.to_str().or_panic("path");
     // 400 ms watchdog: the bridge pings every 200 ms while healthy.
     let env = [("NOTIFY_SOCKET", path), ("WATCHDOG_USEC", "400000")];
-    let mut bridge = spawn_bridge_with_env(&args(&device, &bus, "opencr"), &env);
+    let mut bridge = spawn_bridge_with_env(device.dir(), &args(&device, &bus, "opencr"), &env);
 
     let healthy = collect(&socket, Duration::from_millis(1500));
     assert_eq!(count(&healthy, "READY=1"), 1, "{healthy:?}; log:\n{}", bridge.stderr_text());

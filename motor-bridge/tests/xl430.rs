@@ -22,7 +22,7 @@ fn goals(records: &[Rx]) -> Vec<(u64, (i32, i32))> {
 }
 
 fn started(device: &FakeDevice<FakeXl430Pair>, bus: &Bus) -> TestProcess {
-    let bridge = spawn_bridge(&args(device, bus, "xl430"));
+    let bridge = spawn_bridge(device.dir(), &args(device, bus, "xl430"));
     let ready = wait_until(5 * S, || device.records().iter().any(|r| r.id == 2 && r.is_write(64, &[1])));
     assert!(ready, "no torque enable on wheel 2; log:\n{}", bridge.stderr_text());
     bridge

@@ -64,6 +64,7 @@ pub struct Cli {
 /// The TOML file: the same keys as the flags.
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
+#[allow(missing_docs)] // each key is the flag of the same name on `Cli`, documented there
 pub struct FileConfig {
     pub light_port: Option<PathBuf>,
     pub motor_port: Option<PathBuf>,
@@ -81,24 +82,37 @@ pub struct FileConfig {
 /// Everything the simulator needs, checked.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Config {
+    /// Symlink of the light sensor's pty.
     pub light_port: PathBuf,
+    /// Symlink of the motor device's pty (never the light port's).
     pub motor_port: PathBuf,
+    /// The motor device emulated.
     pub motor: MotorKind,
+    /// Preset name or path.
     pub preset: String,
+    /// Bus service prefix (validated).
     pub prefix: String,
+    /// Ground-truth CSV, if any.
     pub truth_csv: Option<PathBuf>,
+    /// Timing log, if any.
     pub timing_log: Option<PathBuf>,
+    /// Sensor noise seed replacing the preset's.
     pub seed: Option<u64>,
+    /// Start heading replacing the preset's (finite).
     pub start_heading_rad: Option<f64>,
+    /// The parsed `--faults` schedule.
     pub faults: FaultPlan,
+    /// Run length (> 0); none runs until a signal.
     pub duration_s: Option<f64>,
 }
 
 /// Why the configuration is unusable.
 #[derive(Debug, thiserror::Error)]
 pub enum SetupError {
+    /// A key is missing or invalid (the error names it).
     #[error(transparent)]
     Config(#[from] ConfigError),
+    /// The `faults` SPEC does not parse.
     #[error("invalid config: `faults`: {0}")]
     Faults(#[from] FaultSpecError),
 }

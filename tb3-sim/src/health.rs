@@ -7,11 +7,17 @@ use lightseek_bus::{Health, HealthState, ProcessKind};
 /// Running totals the simulator reports.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct SimCounters {
+    /// Physics steps taken.
     pub world_steps: u64,
+    /// Light lines queued for a reader.
     pub sensor_lines_sent: u64,
+    /// Dynamixel instruction packets handled.
     pub dxl_packets: u64,
+    /// Instruction packets received with a bad CRC.
     pub dxl_crc_errors: u64,
+    /// Motor watchdog zeroings (OpenCR heartbeat or XL430 bus watchdog).
     pub heartbeat_timeouts: u64,
+    /// Faults of the schedule that started.
     pub faults_injected: u64,
 }
 

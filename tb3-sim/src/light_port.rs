@@ -3,8 +3,8 @@
 
 use std::collections::VecDeque;
 
-use lightseek_runtime::monotonic_ns;
 use lightseek_emu::sensor::{Emitted, FakeSensor, LightFaults, MAX_OUTPUT_LEN};
+use lightseek_runtime::monotonic_ns;
 
 use crate::outbox::Outbox;
 use crate::pty::{PortLink, PtyError, ReaderChange};

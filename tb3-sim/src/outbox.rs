@@ -11,6 +11,7 @@ pub struct Outbox {
 }
 
 impl Outbox {
+    /// An empty queue holding at most `capacity` bytes.
     pub fn new(capacity: usize) -> Self {
         Self { buf: Vec::with_capacity(capacity), capacity }
     }
@@ -24,14 +25,17 @@ impl Outbox {
         true
     }
 
+    /// Bytes waiting.
     pub fn len(&self) -> usize {
         self.buf.len()
     }
 
+    /// Nothing waiting.
     pub fn is_empty(&self) -> bool {
         self.buf.is_empty()
     }
 
+    /// Drops everything waiting (the reader went away).
     pub fn clear(&mut self) {
         self.buf.clear();
     }

@@ -21,13 +21,28 @@ use nix::sys::time::TimeSpec;
 pub enum PtyError {
     /// PATH exists and is not a symlink: we never overwrite a real file or device.
     #[error("refusing to replace {path}: it exists and is not a symlink")]
-    NotASymlink { path: PathBuf },
+    NotASymlink {
+        /// The port path.
+        path: PathBuf,
+    },
     /// The pseudo-terminal could not be created or configured.
     #[error("cannot create a pseudo-terminal for {path}: {source}")]
-    Create { path: PathBuf, source: Errno },
+    Create {
+        /// The port path.
+        path: PathBuf,
+        /// What the system said.
+        source: Errno,
+    },
     /// The symlink could not be created or replaced.
     #[error("cannot point {path} at {target}: {source}")]
-    Link { path: PathBuf, target: PathBuf, source: io::Error },
+    Link {
+        /// The port path.
+        path: PathBuf,
+        /// The pty slave it should point at.
+        target: PathBuf,
+        /// What the system said.
+        source: io::Error,
+    },
 }
 
 /// The master side of one pseudo-terminal.
@@ -107,7 +122,10 @@ impl Pty {
     /// Discards everything buffered in both directions (used when the reader went away, so
     /// the next one does not get stale data).
     pub fn discard_buffered(&self) {
-        let _ = tcflush(&self.master, FlushArg::TCIOFLUSH);
+        // A failed flush leaves stale bytes for the next reader, which copes with them.
+        if let Err(e) = tcflush(&self.master, FlushArg::TCIOFLUSH) {
+            tracing::debug!("cannot flush a pty: {e}");
+        }
     }
 }
 
@@ -125,18 +143,28 @@ pub fn point_symlink(path: &Path, target: &Path) -> Result<(), PtyError> {
     let err = |source| PtyError::Link { path: path.to_owned(), target: target.to_owned(), source };
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "port".to_owned());
     let tmp = path.with_file_name(format!(".{name}.tb3-sim-{}.tmp", std::process::id()));
-    let _ = std::fs::remove_file(&tmp);
+    // A leftover from an earlier attempt; if it cannot go, creating the link reports it.
+    remove_if_present(&tmp);
     std::os::unix::fs::symlink(target, &tmp).map_err(err)?;
     std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
+        remove_if_present(&tmp);
         err(e)
     })
+}
+
+/// Removes `path`; a missing file is fine, another failure is logged (best effort: the
+/// callers report what matters).
+fn remove_if_present(path: &Path) {
+    match std::fs::remove_file(path) {
+        Err(e) if e.kind() != io::ErrorKind::NotFound => tracing::debug!("cannot remove {}: {e}", path.display()),
+        _ => {}
+    }
 }
 
 /// Removes `path` if it is a symlink (never a regular file).
 pub fn remove_symlink(path: &Path) {
     if std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink()) {
-        let _ = std::fs::remove_file(path);
+        remove_if_present(path);
     }
 }
 
@@ -152,8 +180,11 @@ pub struct PortLink {
 /// A change in reader presence.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ReaderChange {
+    /// As before.
     None,
+    /// A reader opened the slave.
     Connected,
+    /// The reader closed it.
     Disconnected,
 }
 
@@ -166,6 +197,7 @@ impl PortLink {
         Ok(Self { path: path.to_owned(), pty: Some(pty), reader: false })
     }
 
+    /// The symlink's path.
     pub fn path(&self) -> &Path {
         &self.path
     }
@@ -213,6 +245,7 @@ impl PortLink {
         Ok(())
     }
 
+    /// True unless unplugged.
     pub fn plugged(&self) -> bool {
         self.pty.is_some()
     }

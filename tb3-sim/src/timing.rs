@@ -13,7 +13,9 @@ pub const HEADER: &str = "event,t_ns,device_seq";
 #[derive(Debug, thiserror::Error)]
 #[error("timing log {path}: {source}")]
 pub struct TimingLogError {
+    /// The log file.
     pub path: PathBuf,
+    /// What the system said.
     pub source: std::io::Error,
 }
 
@@ -44,6 +46,10 @@ impl TimingLog {
         writeln!(self.out, "cmd,{t_ns},").map_err(|source| self.error(source))
     }
 
+    /// Writes what is buffered to the file.
+    ///
+    /// # Errors
+    /// The write failed.
     pub fn flush(&mut self) -> Result<(), TimingLogError> {
         self.out.flush().map_err(|source| self.error(source))
     }
@@ -65,10 +71,17 @@ pub struct Timing {
 /// Why a timing log could not be read back.
 #[derive(Debug, thiserror::Error, PartialEq, Eq)]
 pub enum TimingParseError {
+    /// The first line is not [`HEADER`].
     #[error("the header is not `{HEADER}`")]
     Header,
+    /// A row does not parse.
     #[error("line {line}: {what}")]
-    Row { line: usize, what: String },
+    Row {
+        /// 1-based line number.
+        line: usize,
+        /// What is wrong with it.
+        what: String,
+    },
 }
 
 /// Parses a timing log; a last line cut short (the writer was killed) is ignored.

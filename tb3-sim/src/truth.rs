@@ -221,7 +221,7 @@ mod tests {
         csv.flush().unwrap();
         let text = std::fs::read_to_string(&path).unwrap();
         let rows = read(&path).unwrap();
-        let _ = std::fs::remove_file(&path);
+        std::fs::remove_file(&path).unwrap();
         assert_eq!(
             text,
             "t,mono_ns,x,y,theta,src_x,src_y,light,cmd_v,cmd_w,wheel_l,wheel_r,motor_zeroed\n\

@@ -41,7 +41,8 @@ fn file_values_and_flag_overrides() {
     assert_eq!((c.start_heading_rad, c.preset.as_str()), (Some(0.25), "tb3-moving"));
     assert_eq!(c.truth_csv, Some(PathBuf::from("/tmp/t.csv")));
     assert_eq!(c.faults.faults().len(), 1);
-    let c = cli(&["--config", &p, "--motor", "opencr", "--seed", "9", "--motor-port", "/tmp/m2"]).resolve().expect("valid");
+    let c =
+        cli(&["--config", &p, "--motor", "opencr", "--seed", "9", "--motor-port", "/tmp/m2"]).resolve().expect("valid");
     assert_eq!((c.motor, c.seed), (MotorKind::Opencr, Some(9)));
     assert_eq!(c.motor_port, PathBuf::from("/tmp/m2"));
 }
@@ -59,11 +60,13 @@ fn bad_values_name_their_key() {
     assert!(e.contains("motor_port"), "{e}");
     let e = cli(&["--light-port", "/tmp/l", "--motor-port", "/tmp/l"]).resolve().expect_err("same").to_string();
     assert!(e.contains("motor_port"), "{e}");
-    let e = cli(&["--light-port", "/tmp/l", "--motor-port", "/tmp/m", "--prefix", "a b"]).resolve().expect_err("prefix");
+    let e =
+        cli(&["--light-port", "/tmp/l", "--motor-port", "/tmp/m", "--prefix", "a b"]).resolve().expect_err("prefix");
     assert!(e.to_string().contains("prefix"), "{e}");
     let e = cli(&["--light-port", "/tmp/l", "--motor-port", "/tmp/m", "--duration", "0"]).resolve().expect_err("dur");
     assert!(e.to_string().contains("duration"), "{e}");
-    let e = cli(&["--light-port", "/tmp/l", "--motor-port", "/tmp/m", "--faults", "1:nan"]).resolve().expect_err("spec");
+    let e =
+        cli(&["--light-port", "/tmp/l", "--motor-port", "/tmp/m", "--faults", "1:nan"]).resolve().expect_err("spec");
     assert!(e.to_string().contains("faults"), "{e}");
     assert!(Cli::try_parse_from(["tb3-sim", "--motor", "dc"]).is_err());
 }

@@ -7,8 +7,8 @@ mod common;
 use std::time::Duration;
 
 use common::{Sim, open_port, read_for};
-use lightseek_testkit::pty::Terminal;
 use lightseek_lux::{ParserConfig, Record, parse_line};
+use lightseek_testkit::pty::Terminal;
 
 /// A complete `$LUX,...,nan*XX` line with a correct checksum.
 fn nan_line_ms(line: &[u8]) -> Option<u32> {

@@ -34,7 +34,11 @@ fn banner_then_lines_at_the_preset_rate_with_the_field_value() {
     assert!(status.success(), "{status:?}");
 
     let first: Vec<u8> = settle.iter().flat_map(|(_, b)| b.clone()).collect();
-    assert!(first.starts_with(b"$LUXBOOT,"), "first bytes: {:?}", String::from_utf8_lossy(&first[..first.len().min(60)]));
+    assert!(
+        first.starts_with(b"$LUXBOOT,"),
+        "first bytes: {:?}",
+        String::from_utf8_lossy(&first[..first.len().min(60)])
+    );
 
     let mut parser = LineParser::new(ParserConfig::default());
     let mut values = Vec::new();

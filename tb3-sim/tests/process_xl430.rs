@@ -16,10 +16,7 @@ const MS: u64 = 1_000_000;
 const IDS: [u8; 2] = [xl430::LEFT_ID, xl430::RIGHT_ID];
 
 fn i32s(replies: &[Status]) -> Vec<(u8, i32)> {
-    replies
-        .iter()
-        .map(|s| (s.id, i32::from_le_bytes(s.params.as_slice().try_into().expect("4 bytes"))))
-        .collect()
+    replies.iter().map(|s| (s.id, i32::from_le_bytes(s.params.as_slice().try_into().expect("4 bytes")))).collect()
 }
 
 fn goals(host: &mut DxlHost, left: i32, right: i32) {

@@ -20,7 +20,7 @@ use lightseek_emu::{FakeOpencr, FakeXl430Pair, MotorBus, MotorDevice, MotorFault
 use lightseek_tb3::{DiffDriveGeometry, WheelSpeeds, wheels_to_twist};
 use lightseek_testkit::OrPanic;
 use lightseek_testkit::bus::{SubscriberExt, TestBus};
-use lightseek_testkit::process::{Spawn, TestProcess};
+use lightseek_testkit::process::{Output, Spawn, TestProcess};
 use lightseek_testkit::pty::{PortLink, Pty};
 
 /// How long a stop (SIGTERM, then SIGKILL) may take.
@@ -271,17 +271,19 @@ fn serve<D: MotorDevice>(shared: &Shared<D>) {
     }
 }
 
-/// Starts `motor-bridge` with `args`, logging at debug (read it with `stderr_text`).
-pub fn spawn_bridge<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> TestProcess {
-    spawn_bridge_with_env(args, &[])
+/// Starts `motor-bridge` with `args`, logging at debug to `<dir>/bridge.log` (read it with
+/// `stderr_text`: a file is complete once the process exited, a pipe's reader may lag).
+pub fn spawn_bridge<S: AsRef<std::ffi::OsStr>>(dir: &Path, args: &[S]) -> TestProcess {
+    spawn_bridge_with_env(dir, args, &[])
 }
 
 /// As [`spawn_bridge`], with extra environment variables.
-pub fn spawn_bridge_with_env<S: AsRef<std::ffi::OsStr>>(args: &[S], env: &[(&str, &str)]) -> TestProcess {
+pub fn spawn_bridge_with_env<S: AsRef<std::ffi::OsStr>>(dir: &Path, args: &[S], env: &[(&str, &str)]) -> TestProcess {
     Spawn::path(env!("CARGO_BIN_EXE_motor-bridge"))
         .args(args)
         .envs(env.iter().copied())
         .env("RUST_LOG", "motor_bridge=debug,info")
+        .stderr(Output::File(dir.join("bridge.log")))
         .stop_grace(STOP)
         .spawn()
 }

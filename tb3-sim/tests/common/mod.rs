@@ -143,7 +143,8 @@ impl DxlHost {
         let deadline = Deadline::after(limit);
         let mut buf = [0u8; 1024];
         while got.len() < expect && !deadline.passed() {
-            let n = self.port.read_timeout(&mut buf, deadline.remaining().min(Duration::from_millis(50))).or_panic("read");
+            let n =
+                self.port.read_timeout(&mut buf, deadline.remaining().min(Duration::from_millis(50))).or_panic("read");
             self.parser.push_slice(&buf[..n], |p| {
                 if let Packet::Status(s) = p {
                     got.push(Status { id: s.id, error: s.error.byte(), params: s.params.to_vec() });
