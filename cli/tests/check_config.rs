@@ -76,9 +76,14 @@ fn unknown_kind_is_an_error_that_says_what_to_do() {
 fn a_preset_may_not_widen_the_robots_limits() {
     let dir = temp_dir("lightseek-check-wide");
     let preset = dir.path().join("wide.toml");
-    let text = shipped("presets/tb3.toml").replace("max_linear_mps = 0.22", "max_linear_mps = 1.5");
+    // The limits are the controller's ([controller.drive], default the Burger's): widen one.
+    let shipped = shipped("presets/tb3.toml");
+    let drive = "[controller.drive]\nkind = \"diff-drive\"\n";
+    let limits = "limits = { max_linear_mps = 1.5, max_angular_radps = 2.84, max_wheel_radps = 6.35 }\n";
+    let text = shipped.replacen(drive, &format!("{drive}{limits}"), 1);
+    assert_ne!(text, shipped, "presets/tb3.toml changed layout: widen its limits another way");
     std::fs::write(&preset, text).unwrap();
     let (code, out) = check("lightseekd.toml", &format!("preset = {:?}", preset.display().to_string()));
     assert_eq!(code, Some(2), "{out}");
-    assert!(out.contains("plant.limits.max_linear_mps") && out.contains("0.22"), "{out}");
+    assert!(out.contains("controller.drive.limits.max_linear_mps") && out.contains("0.22"), "{out}");
 }
