@@ -1,4 +1,5 @@
 //! Cost of one control tick (ESC + GEKF update), the daemon's hot path.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests and benches: a panic is the failure report
 
 use std::hint::black_box;
 

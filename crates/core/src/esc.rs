@@ -36,22 +36,30 @@ pub struct TickFlags {
 pub struct EscOutput {
     /// Commanded planar velocity of the sensor point.
     pub ux_mps: f64,
+    /// Commanded planar velocity of the sensor point, y.
     pub uy_mps: f64,
     /// The objective after the transform (last valid measurement).
     pub f: f64,
     /// High-passed objective per channel.
     pub fx: f64,
+    /// High-passed objective, y channel (x channel: `fx`).
     pub fy: f64,
+    /// Dither amplitudes `[a_x, a_y]` after this tick.
     pub a: [f64; 2],
+    /// GEKF gradient estimate of the objective.
     pub grad_hat: [f64; 2],
+    /// Amplitude targets `alpha |grad_hat|`.
     pub j: [f64; 2],
+    /// What happened this tick.
     pub flags: TickFlags,
 }
 
 /// Counters a supervisor reports.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct EscCounters {
+    /// Ticks run.
     pub ticks: u64,
+    /// Measurements accepted.
     pub measurements: u64,
     /// Non-finite measurements or times that were refused.
     pub rejected_inputs: u64,
@@ -104,16 +112,19 @@ impl Esc {
         })
     }
 
+    /// The parameters it was built with.
     pub fn params(&self) -> &ControllerParams {
         &self.params
     }
 
+    /// Counters so far, the GEKF's own resets included.
     pub fn counters(&self) -> EscCounters {
         let mut c = self.counters;
         c.filter_resets += u64::from(self.gekf.resets());
         c
     }
 
+    /// The filter, for inspection.
     pub fn gekf(&self) -> &Gekf {
         &self.gekf
     }
@@ -189,34 +200,16 @@ impl Esc {
             self.counters.filter_resets += 1;
             return self.fault_after_reset();
         }
-        EscOutput {
-            ux_mps: ux,
-            uy_mps: uy,
-            f,
-            fx,
-            fy,
-            a: self.a,
-            grad_hat: self.grad_hat,
-            j: self.j,
-            flags,
-        }
+        EscOutput { ux_mps: ux, uy_mps: uy, f, fx, fy, a: self.a, grad_hat: self.grad_hat, j: self.j, flags }
     }
 
     /// HPF outputs for `f` at the current filter state (no time advance).
     fn filter(&self, f: f64) -> (f64, f64) {
-        if self.params.esc.hpf.enabled {
-            (self.hpf[0].output(f), self.hpf[1].output(f))
-        } else {
-            (f, f)
-        }
+        if self.params.esc.hpf.enabled { (self.hpf[0].output(f), self.hpf[1].output(f)) } else { (f, f) }
     }
 
     fn filter_step(&mut self, f: f64) -> (f64, f64) {
-        if self.params.esc.hpf.enabled {
-            (self.hpf[0].step(f), self.hpf[1].step(f))
-        } else {
-            (f, f)
-        }
+        if self.params.esc.hpf.enabled { (self.hpf[0].step(f), self.hpf[1].step(f)) } else { (f, f) }
     }
 
     /// Exact solution of `a' = -lam (a - J)` for `J` held over the tick.
@@ -239,10 +232,6 @@ impl Esc {
     }
 
     fn fault_after_reset(&self) -> EscOutput {
-        EscOutput {
-            a: self.a,
-            flags: TickFlags { gekf_updated: false, fault: true },
-            ..EscOutput::default()
-        }
+        EscOutput { a: self.a, flags: TickFlags { gekf_updated: false, fault: true }, ..EscOutput::default() }
     }
 }

@@ -55,6 +55,7 @@ pub struct LowPass {
 }
 
 impl LowPass {
+    /// A filter with time constant `tau_s` (0 = pass-through), uninitialised.
     pub fn new(tau_s: f64) -> Self {
         LowPass { tau_s, y: None }
     }
@@ -72,6 +73,7 @@ impl LowPass {
         y
     }
 
+    /// Forgets the state: the next input initialises it again.
     pub fn reset(&mut self) {
         self.y = None;
     }

@@ -15,9 +15,13 @@ type Mat5 = SMatrix<f64, 5, 5>;
 /// What multiplied the dither at the start of an interval: `c Fx`, `c Fy`, `a_x`, `a_y`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DitherGains {
+    /// `c Fx`: the c-term gain of the x channel.
     pub c_fx: f64,
+    /// `c Fy`: the c-term gain of the y channel.
     pub c_fy: f64,
+    /// Dither amplitude of the x channel.
     pub a_x: f64,
+    /// Dither amplitude of the y channel.
     pub a_y: f64,
 }
 
@@ -63,6 +67,7 @@ pub fn interval_gain(omega_radps: f64, dt_s: f64) -> f64 {
 }
 
 impl Gekf {
+    /// A filter in its initial state (`P = p0 I`), for dither frequency `omega_radps` and gain `c`.
     pub fn new(params: GekfParams, omega_radps: f64, c: f64) -> Self {
         Gekf {
             params,
@@ -102,10 +107,12 @@ impl Gekf {
         self.x[4]
     }
 
+    /// The state `X = [K/2 fx, K/2 fy, d/dt X1, d/dt X2, f(t1)]`.
     pub fn state(&self) -> &Vec5 {
         &self.x
     }
 
+    /// The covariance `P`.
     pub fn covariance(&self) -> &Mat5 {
         &self.p
     }
@@ -148,8 +155,7 @@ impl Gekf {
         self.x += gain * (y - h);
         // Joseph form keeps P symmetric positive semi-definite despite rounding.
         let i_lc = Mat5::identity() - gain * c_row.transpose();
-        self.p = i_lc * self.p * i_lc.transpose()
-            + gain * gain.transpose() * self.params.r;
+        self.p = i_lc * self.p * i_lc.transpose() + gain * gain.transpose() * self.params.r;
 
         // Carry X5 forward from f(t1) to f(t2) with the posterior, and the covariance with it.
         let (h_post, c_post) = self.measurement(&anchor.gains, s, co);
@@ -227,8 +233,7 @@ impl Gekf {
             }
             MeasurementModel::SeedLiteral => {
                 let c = self.c;
-                let h = x[4] + 2.0 * c * x[0] * x[4] * co + 2.0 * g.a_y * x[0] * s
-                    + 2.0 * g.a_x * x[1] * co
+                let h = x[4] + 2.0 * c * x[0] * x[4] * co + 2.0 * g.a_y * x[0] * s + 2.0 * g.a_x * x[1] * co
                     - 2.0 * c * x[1] * x[4] * s;
                 let jac = Vec5::new(
                     2.0 * c * x[4] * co + 2.0 * g.a_y * s,

@@ -18,6 +18,5 @@ pub use gekf::{DitherGains, Gekf, UpdateOutcome, interval_gain};
 pub use kinematics::{DiffDriveGeometry, DriveCommand, DriveLimits, Twist, WheelSpeeds, drive_command};
 pub use odometry::{Odometry, Pose, wrap_angle};
 pub use params::{
-    ControllerParams, Design, EscParams, GekfParams, HpfInit, HpfParams, MeasurementModel, Objective,
-    ParamError,
+    ControllerParams, Design, EscParams, GekfParams, HpfInit, HpfParams, MeasurementModel, Objective, ParamError,
 };

@@ -94,6 +94,7 @@ pub struct HpfParams {
     pub enabled: bool,
     /// Corner frequencies `[h1 (x channel), h2 (y channel)]` in rad/s.
     pub h_radps: [f64; 2],
+    /// Zero state or steady state at the first sample.
     pub init: HpfInit,
 }
 
@@ -101,6 +102,7 @@ pub struct HpfParams {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EscParams {
+    /// Classic, GEKF or decay.
     pub design: Design,
     /// Dither frequency w.
     pub omega_radps: f64,
@@ -114,9 +116,11 @@ pub struct EscParams {
     pub alpha: [f64; 2],
     /// Upper bound on each amplitude, so a wild gradient estimate cannot command a huge dither.
     pub a_max: f64,
+    /// The per-channel high-pass filters.
     pub hpf: HpfParams,
     /// Time constant of the optional first-order low-pass on the gradient estimate; 0 = off.
     pub grad_lpf_tau_s: f64,
+    /// The raw value to objective transform.
     pub objective: Objective,
 }
 
@@ -124,6 +128,7 @@ pub struct EscParams {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GekfParams {
+    /// Consistent (derived) or the seed's literal measurement model.
     pub model: MeasurementModel,
     /// Initial covariance, `P0 = p0 I`.
     pub p0: f64,
@@ -148,7 +153,9 @@ pub struct ControllerParams {
     pub dt_s: f64,
     /// Nominal interval between sensor samples (the GEKF's measurement interval).
     pub sample_period_s: f64,
+    /// The controller.
     pub esc: EscParams,
+    /// Its gradient estimator.
     pub gekf: GekfParams,
 }
 
@@ -167,33 +174,22 @@ pub struct ParamError {
     pub param: &'static str,
     /// The offending value, formatted.
     pub value: String,
+    /// What the value must satisfy.
     pub rule: String,
 }
 
 fn finite(param: &'static str, v: f64) -> Result<f64, ParamError> {
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(ParamError { param, value: v.to_string(), rule: "must be finite".into() })
-    }
+    if v.is_finite() { Ok(v) } else { Err(ParamError { param, value: v.to_string(), rule: "must be finite".into() }) }
 }
 
 fn positive(param: &'static str, v: f64) -> Result<f64, ParamError> {
     finite(param, v)?;
-    if v > 0.0 {
-        Ok(v)
-    } else {
-        Err(ParamError { param, value: v.to_string(), rule: "must be > 0".into() })
-    }
+    if v > 0.0 { Ok(v) } else { Err(ParamError { param, value: v.to_string(), rule: "must be > 0".into() }) }
 }
 
 fn non_negative(param: &'static str, v: f64) -> Result<f64, ParamError> {
     finite(param, v)?;
-    if v >= 0.0 {
-        Ok(v)
-    } else {
-        Err(ParamError { param, value: v.to_string(), rule: "must be >= 0".into() })
-    }
+    if v >= 0.0 { Ok(v) } else { Err(ParamError { param, value: v.to_string(), rule: "must be >= 0".into() }) }
 }
 
 impl ControllerParams {
@@ -256,11 +252,7 @@ impl ControllerParams {
         non_negative("gekf.q", g.q)?;
         positive("gekf.r", g.r)?;
         if g.n_substeps == 0 {
-            return Err(ParamError {
-                param: "gekf.n_substeps",
-                value: "0".into(),
-                rule: "must be >= 1".into(),
-            });
+            return Err(ParamError { param: "gekf.n_substeps", value: "0".into(), rule: "must be >= 1".into() });
         }
         positive("gekf.p_max", g.p_max)?;
         if g.p_max <= g.p0 {
@@ -275,8 +267,7 @@ impl ControllerParams {
             return Err(ParamError {
                 param: "gekf.max_interval_fraction",
                 value: frac.to_string(),
-                rule: "must be <= 0.5 (K = (2/sqrt w) sin(w dt/2) loses meaning beyond half a period)"
-                    .into(),
+                rule: "must be <= 0.5 (K = (2/sqrt w) sin(w dt/2) loses meaning beyond half a period)".into(),
             });
         }
         Ok(())

@@ -1,4 +1,5 @@
 //! The controller's closed-loop behaviour on a point robot.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests and benches: a panic is the failure report
 
 use lightseek_core::{ControllerParams, Design, Esc, Measurement};
 

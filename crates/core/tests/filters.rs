@@ -1,4 +1,5 @@
 //! High-pass initial states and the exact discretisation.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests and benches: a panic is the failure report
 
 use lightseek_core::HpfInit;
 use lightseek_core::filters::{HighPass, LowPass};

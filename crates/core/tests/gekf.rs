@@ -1,4 +1,5 @@
 //! The GEKF's gradient estimate against the truth, the seed-literal variant, and the guard.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests and benches: a panic is the failure report
 
 use lightseek_core::{ControllerParams, Design, Esc, Measurement, MeasurementModel, UpdateOutcome};
 use lightseek_core::{DitherGains, Gekf};

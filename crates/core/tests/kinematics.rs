@@ -1,4 +1,5 @@
 //! The offset-point mapping, wheel speeds and saturation.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests and benches: a panic is the failure report
 
 use lightseek_core::kinematics::{offset_point_twist, saturate, twist_to_wheels, wheels_to_twist};
 use lightseek_core::{DiffDriveGeometry, DriveLimits, Twist, drive_command};

@@ -1,4 +1,5 @@
 //! The control tick allocates nothing: counted with a global allocator.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests and benches: a panic is the failure report
 
 use lightseek_core::{ControllerParams, DiffDriveGeometry, DriveLimits, Esc, Measurement, Odometry, Pose};
 use lightseek_testkit::{CountingAlloc, allocations_during};

@@ -1,4 +1,5 @@
 //! Dead reckoning from wrapping encoder ticks.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests and benches: a panic is the failure report
 
 use lightseek_core::{DiffDriveGeometry, Odometry, Pose, wrap_angle};
 

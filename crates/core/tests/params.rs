@@ -1,4 +1,5 @@
 //! Every parameter rule has a rejection test that checks the parameter is named.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests and benches: a panic is the failure report
 
 use lightseek_core::{ControllerParams, Esc, Objective};
 

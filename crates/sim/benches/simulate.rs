@@ -1,4 +1,5 @@
 //! A whole 200 s simulation at 1 kHz (seed-sim and tb3): the offline simulator's speed.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests and benches: a panic is the failure report
 
 use std::hint::black_box;
 

@@ -32,7 +32,9 @@ const PALETTE: [RGBColor; 4] =
 
 /// One run to draw, with its legend label.
 pub struct Series<'a> {
+    /// The legend entry.
     pub label: String,
+    /// The run.
     pub trace: &'a Trace,
 }
 
@@ -40,7 +42,9 @@ pub struct Series<'a> {
 #[derive(Debug, thiserror::Error)]
 #[error("cannot draw {path}: {message}")]
 pub struct PlotError {
+    /// The figure's file.
     pub path: String,
+    /// What the plotting backend said.
     pub message: String,
 }
 
@@ -48,7 +52,9 @@ fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         // A font that fails to load only costs the labels; the curves still draw.
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+        if plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_err() {
+            // Nothing to do: text is skipped.
+        }
     });
 }
 

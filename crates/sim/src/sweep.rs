@@ -14,11 +14,17 @@ use crate::run::{RunOptions, run};
 /// The values to try for each parameter; an empty list keeps the preset's value.
 #[derive(Debug, Clone, Default)]
 pub struct Grid {
+    /// Dither frequencies w [rad/s].
     pub omega_radps: Vec<f64>,
+    /// Gains c.
     pub c: Vec<f64>,
+    /// Initial amplitudes a(0).
     pub a0: Vec<f64>,
+    /// Adaptation rates lambda [1/s].
     pub lambda_per_s: Vec<f64>,
+    /// J gains alpha.
     pub alpha: Vec<f64>,
+    /// High-pass corner frequencies h [rad/s].
     pub hpf_h_radps: Vec<f64>,
     /// Sensor offsets ahead of the axle (TB3 plant only) [m].
     pub sensor_offset_m: Vec<f64>,
@@ -27,12 +33,19 @@ pub struct Grid {
 /// One combination of the grid.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Candidate {
+    /// Dither frequency w.
     pub omega_radps: f64,
+    /// Gain c.
     pub c: f64,
+    /// Initial amplitude a(0), both axes.
     pub a0: f64,
+    /// Adaptation rate, both axes.
     pub lambda_per_s: f64,
+    /// J gain, both axes.
     pub alpha: f64,
+    /// High-pass corner, both axes.
     pub hpf_h_radps: f64,
+    /// Sensor offset ahead of the axle (0 for the point robot).
     pub sensor_offset_m: f64,
 }
 
@@ -112,9 +125,13 @@ impl Grid {
 /// The scenarios each candidate must pass.
 #[derive(Debug, Clone)]
 pub struct Scenarios {
+    /// True start headings to try (TB3).
     pub headings_rad: Vec<f64>,
+    /// Sensor noise seeds to try.
     pub seeds: Vec<u64>,
+    /// The design every run uses.
     pub design: Design,
+    /// Replaces the preset's duration.
     pub duration_s: Option<f64>,
     /// A run whose demand exceeds the limits by more than this factor is rejected
     /// (1 = the controller must never need saturation).
@@ -138,17 +155,23 @@ impl Scenarios {
 /// How one candidate did over all its scenarios.
 #[derive(Debug, Clone, Serialize)]
 pub struct Outcome {
+    /// The combination.
     pub candidate: Candidate,
+    /// The design it ran.
     pub design: Design,
+    /// Runs made (headings x seeds).
     pub runs: usize,
     /// Runs that settled within the radius.
     pub converged: usize,
     /// Worst and median settle time (`None` if any run never settled).
     pub worst_converge_s: Option<f64>,
+    /// Median settle time (`None` if any run never settled).
     pub median_converge_s: Option<f64>,
     /// Worst residual peak-to-peak (max over x and y) over the last 10 s.
     pub worst_residual_ptp_m: f64,
+    /// Median residual peak-to-peak.
     pub median_residual_ptp_m: f64,
+    /// Largest final distance over the runs.
     pub worst_final_distance_m: f64,
     /// Largest demand relative to the limits over all runs.
     pub peak_demand_ratio: f64,

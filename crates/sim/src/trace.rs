@@ -6,28 +6,51 @@ use std::io::Write;
 /// point); `f` is the controller's objective evaluated on the true field.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct TraceRow {
+    /// Time since the start.
     pub t: f64,
+    /// Sensor position, x (true).
     pub x: f64,
+    /// Sensor position, y (true).
     pub y: f64,
+    /// The objective on the true field at the sensor.
     pub f: f64,
+    /// Dither amplitude, x.
     pub a_x: f64,
+    /// Dither amplitude, y.
     pub a_y: f64,
+    /// Source position, x.
     pub src_x: f64,
+    /// Source position, y.
     pub src_y: f64,
+    /// True heading (TB3; 0 for the point).
     pub theta: f64,
+    /// True light value at the sensor.
     pub light: f64,
+    /// The objective the controller measured (0 while stopped).
     pub f_meas: f64,
+    /// Gradient estimate, x.
     pub grad_x: f64,
+    /// Gradient estimate, y.
     pub grad_y: f64,
+    /// True gradient of the objective, x.
     pub true_grad_x: f64,
+    /// True gradient of the objective, y.
     pub true_grad_y: f64,
+    /// Amplitude target, x.
     pub j_x: f64,
+    /// Amplitude target, y.
     pub j_y: f64,
+    /// Planar demand, x (0 while stopped).
     pub ux: f64,
+    /// Planar demand, y.
     pub uy: f64,
+    /// Commanded forward speed (TB3).
     pub v: f64,
+    /// Commanded turn rate (TB3).
     pub omega: f64,
+    /// Commanded left wheel speed (TB3, before the motor path).
     pub wheel_l: f64,
+    /// Commanded right wheel speed.
     pub wheel_r: f64,
 }
 
@@ -59,6 +82,7 @@ pub const COLUMNS: [&str; 23] = [
 ];
 
 impl TraceRow {
+    /// The values in [`COLUMNS`] order.
     pub fn values(&self) -> [f64; 23] {
         [
             self.t,
@@ -96,14 +120,17 @@ impl TraceRow {
 /// All rows of a run, in time order.
 #[derive(Debug, Clone, Default)]
 pub struct Trace {
+    /// The rows, oldest first.
     pub rows: Vec<TraceRow>,
 }
 
 impl Trace {
+    /// An empty trace with room for `n` rows, so a run does not reallocate.
     pub fn with_capacity(n: usize) -> Self {
         Trace { rows: Vec::with_capacity(n) }
     }
 
+    /// Appends a row (rows must come in time order).
     pub fn push(&mut self, row: TraceRow) {
         self.rows.push(row);
     }

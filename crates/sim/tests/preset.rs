@@ -1,4 +1,5 @@
 //! Presets load, and bad ones are refused with the key named.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests and benches: a panic is the failure report
 
 use lightseek_sim::{Preset, PresetError};
 

@@ -1,4 +1,5 @@
 //! The seed's phase-1 simulation and the moving source, reproduced on the point robot.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests and benches: a panic is the failure report
 
 use lightseek_core::Design;
 use lightseek_sim::metrics::{peak_to_peak, settle_time};

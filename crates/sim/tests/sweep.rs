@@ -1,4 +1,5 @@
 //! The sweep ranks by the worst case and rejects what exceeds the limits.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests and benches: a panic is the failure report
 
 use lightseek_core::Design;
 use lightseek_sim::Preset;

@@ -1,4 +1,5 @@
 //! The shipped `tb3` preset on the TB3 plant: worst case over 5 start headings x 3 seeds.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests and benches: a panic is the failure report
 
 use lightseek_core::Design;
 use lightseek_sim::Preset;

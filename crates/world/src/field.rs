@@ -14,8 +14,11 @@ use crate::validate::{ConfigError, finite, non_negative, positive};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(from = "[f64; 3]", into = "[f64; 3]")]
 pub struct Waypoint {
+    /// When the source is here.
     pub t_s: f64,
+    /// Source position, x.
     pub x_m: f64,
+    /// Source position, y.
     pub y_m: f64,
 }
 
@@ -48,9 +51,19 @@ pub enum WaypointMode {
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum SourcePath {
     /// A source that never moves.
-    Fixed { x_m: f64, y_m: f64 },
+    Fixed {
+        /// Source position, x.
+        x_m: f64,
+        /// Source position, y.
+        y_m: f64,
+    },
     /// A source following waypoints with strictly increasing times.
-    Waypoints { mode: WaypointMode, points: Vec<Waypoint> },
+    Waypoints {
+        /// Jump or move linearly between points.
+        mode: WaypointMode,
+        /// `[t_s, x_m, y_m]` entries, times strictly increasing.
+        points: Vec<Waypoint>,
+    },
 }
 
 impl SourcePath {
@@ -128,6 +141,7 @@ pub struct QuadraticField {
     pub kx: f64,
     /// Curvature along y (value per m²), positive so the source is the maximum.
     pub ky: f64,
+    /// Where the peak is over time.
     pub source: SourcePath,
 }
 
@@ -137,6 +151,7 @@ impl QuadraticField {
         QuadraticField { peak: 10.0, kx: 1.0, ky: 3.0, source: SourcePath::fixed(1.0, 1.0) }
     }
 
+    /// Checks every value, naming the key.
     pub fn validate(&self) -> Result<(), ConfigError> {
         finite("peak", self.peak)?;
         positive("kx", self.kx)?;
@@ -169,6 +184,7 @@ pub struct InverseSquareField {
     pub height_m: f64,
     /// Uniform background illuminance in lx.
     pub ambient: f64,
+    /// Where the lamp is over time.
     pub source: SourcePath,
 }
 
@@ -198,6 +214,7 @@ impl InverseSquareField {
         Ok(field)
     }
 
+    /// Checks every value, naming the key.
     pub fn validate(&self) -> Result<(), ConfigError> {
         positive("power", self.power)?;
         positive("height_m", self.height_m)?;
@@ -224,11 +241,14 @@ impl InverseSquareField {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum Field {
+    /// The seed's quadratic objective.
     Quadratic(QuadraticField),
+    /// A lamp above the floor: inverse-square plus ambient.
     InverseSquare(InverseSquareField),
 }
 
 impl Field {
+    /// Checks the field's values, keys relative to the field.
     pub fn validate(&self) -> Result<(), ConfigError> {
         match self {
             Field::Quadratic(q) => q.validate(),

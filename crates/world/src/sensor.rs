@@ -83,6 +83,7 @@ impl LightSensorModel {
         }
     }
 
+    /// Checks every value, naming the key.
     pub fn validate(&self) -> Result<(), ConfigError> {
         positive("period_s", self.period_s)?;
         non_negative("phase_s", self.phase_s)?;
@@ -151,6 +152,7 @@ pub struct LightSensor {
 }
 
 impl LightSensor {
+    /// A sensor at its first sample instant, its noise stream seeded.
     pub fn new(model: LightSensorModel) -> Result<Self, ConfigError> {
         model.validate()?;
         Ok(LightSensor {
@@ -165,6 +167,7 @@ impl LightSensor {
         })
     }
 
+    /// The model it runs.
     pub fn model(&self) -> &LightSensorModel {
         &self.model
     }

@@ -10,28 +10,76 @@ use thiserror::Error;
 pub enum ConfigError {
     /// NaN or infinite.
     #[error("`{field}` must be finite, got {value}")]
-    NonFinite { field: String, value: f64 },
+    NonFinite {
+        /// The dotted key.
+        field: String,
+        /// The offending value.
+        value: f64,
+    },
     /// Below zero where zero or more is required.
     #[error("`{field}` must not be negative, got {value}")]
-    Negative { field: String, value: f64 },
+    Negative {
+        /// The dotted key.
+        field: String,
+        /// The offending value.
+        value: f64,
+    },
     /// Zero or below where strictly positive is required.
     #[error("`{field}` must be positive, got {value}")]
-    NotPositive { field: String, value: f64 },
+    NotPositive {
+        /// The dotted key.
+        field: String,
+        /// The offending value.
+        value: f64,
+    },
     /// Outside an allowed interval.
     #[error("`{field}` must be in {range}, got {value}")]
-    OutOfRange { field: String, value: f64, range: &'static str },
+    OutOfRange {
+        /// The dotted key.
+        field: String,
+        /// The offending value.
+        value: f64,
+        /// The allowed interval.
+        range: &'static str,
+    },
     /// Smaller than another value it depends on.
     #[error("`{field}` must be at least {min} ({reason}), got {value}")]
-    BelowMinimum { field: String, value: f64, min: f64, reason: &'static str },
+    BelowMinimum {
+        /// The dotted key.
+        field: String,
+        /// The offending value.
+        value: f64,
+        /// The minimum.
+        min: f64,
+        /// What the minimum comes from.
+        reason: &'static str,
+    },
     /// Larger than a limit it depends on.
     #[error("`{field}` must be at most {max} ({reason}), got {value}")]
-    AboveMaximum { field: String, value: f64, max: f64, reason: &'static str },
+    AboveMaximum {
+        /// The dotted key.
+        field: String,
+        /// The offending value.
+        value: f64,
+        /// The maximum.
+        max: f64,
+        /// What the maximum comes from.
+        reason: &'static str,
+    },
     /// A list that needs at least one entry is empty.
     #[error("`{field}` must have at least one entry")]
-    Empty { field: String },
+    Empty {
+        /// The dotted key.
+        field: String,
+    },
     /// Waypoint times must increase strictly so every segment has a duration.
     #[error("`{field}` must be later than the previous entry's, got {value}")]
-    NotIncreasing { field: String, value: f64 },
+    NotIncreasing {
+        /// The dotted key.
+        field: String,
+        /// The offending value.
+        value: f64,
+    },
 }
 
 impl ConfigError {

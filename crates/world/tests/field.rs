@@ -1,3 +1,6 @@
+//! Light fields: values, analytic gradients against finite differences, moving sources, validation.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests and benches: a panic is the failure report
+
 use lightseek_world::{ConfigError, Field, InverseSquareField, QuadraticField, SourcePath, Waypoint, WaypointMode};
 use nalgebra::Vector2;
 

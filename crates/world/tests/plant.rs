@@ -1,3 +1,6 @@
+//! The plants: the point integrates exactly, the Burger drives arcs, lags, clamps and counts ticks.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests and benches: a panic is the failure report
+
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 use lightseek_world::{ConfigError, HolonomicPoint, Pose, Tb3Plant, Tb3PlantParams};

@@ -1,3 +1,6 @@
+//! The light sensor model: sample clock, latency, noise, quantisation, limits, first-reading flag.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests and benches: a panic is the failure report
+
 use lightseek_world::{ConfigError, LightSensor, LightSensorModel, SensorReading};
 
 fn close(a: f64, b: f64, tol: f64) -> bool {

@@ -1,3 +1,6 @@
+//! The whole world: stepping, ground truth, command checks, config validation and TOML.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests and benches: a panic is the failure report
+
 use lightseek_world::{
     ConfigError, Field, LightSensorModel, Plant, PlantCommand, PlantConfig, PoseReference, QuadraticField, SourcePath,
     StepError, Tb3PlantParams, Waypoint, WaypointMode, World, WorldConfig,
