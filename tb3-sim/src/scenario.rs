@@ -5,9 +5,6 @@
 use lightseek_sim::{Preset, PresetError};
 use lightseek_world::{ConfigError, PlantConfig, Tb3PlantParams, World};
 
-/// The default physics step of a preset's world: 1 kHz.
-pub const DT_S: f64 = lightseek_world::DEFAULT_DT_S;
-
 /// Why the preset cannot drive the simulator.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
