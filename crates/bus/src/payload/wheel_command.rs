@@ -22,8 +22,9 @@ bus_flags! {
 
 /// Wheel speed command for one control tick.
 ///
-/// The bridge applies `left_radps`/`right_radps`; `linear_mps`/`angular_radps` are the same
-/// command as a unicycle twist, for logs and for a bridge driving a twist interface.
+/// `left_radps`/`right_radps` and `linear_mps`/`angular_radps` are the same motion, both
+/// computed with the publisher's geometry: the bridge sends the XL430 pair the wheel speeds
+/// and the OpenCR the twist, and never converts one into the other.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[type_name("lightseek::WheelCommand")]
