@@ -105,12 +105,16 @@ impl Default for Config {
 
 /// Command-line values that replace file values when given.
 #[derive(Debug, Clone, Default, PartialEq)]
-#[allow(missing_docs)] // each field overrides the `Config` key of the same name
 pub struct Overrides {
+    /// `--port`: `serial.port`.
     pub port: Option<PathBuf>,
+    /// `--mode`: `mode`.
     pub mode: Option<MotorKind>,
+    /// `--prefix`: `bus.prefix`.
     pub prefix: Option<String>,
+    /// `--cmd-timeout-ms`: `cmd_timeout_ms`.
     pub cmd_timeout_ms: Option<u64>,
+    /// `--log-level`: `log_level`.
     pub log_level: Option<String>,
 }
 

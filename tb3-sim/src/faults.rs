@@ -83,23 +83,55 @@ impl Fault {
 
 /// Why a SPEC was rejected; each names the offending item.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[allow(missing_docs)] // every variant's fields: the 1-based item number, its text, the bad part
 pub enum FaultSpecError {
     /// Not three `:`-separated parts.
     #[error("item {index} `{item}`: expected T:kind:DUR (seconds), e.g. 5:garbage:1")]
-    Shape { index: usize, item: String },
+    Shape {
+        /// 1-based item number.
+        index: usize,
+        /// The item's text.
+        item: String,
+    },
     /// The start is not a finite number >= 0.
     #[error("item {index} `{item}`: start `{value}` is not a finite number >= 0")]
-    Start { index: usize, item: String, value: String },
+    Start {
+        /// 1-based item number.
+        index: usize,
+        /// The item's text.
+        item: String,
+        /// The start as written.
+        value: String,
+    },
     /// The duration is not a finite number >= 0.
     #[error("item {index} `{item}`: duration `{value}` is not a finite number >= 0")]
-    Duration { index: usize, item: String, value: String },
+    Duration {
+        /// 1-based item number.
+        index: usize,
+        /// The item's text.
+        item: String,
+        /// The duration as written.
+        value: String,
+    },
     /// A zero duration for a fault that lasts (all but `reset`).
     #[error("item {index} `{item}`: duration must be > 0 for `{kind}`")]
-    ZeroDuration { index: usize, item: String, kind: FaultKind },
+    ZeroDuration {
+        /// 1-based item number.
+        index: usize,
+        /// The item's text.
+        item: String,
+        /// The fault kind.
+        kind: FaultKind,
+    },
     /// No such fault kind.
     #[error("item {index} `{item}`: unknown fault kind `{kind}` (known: {known})", known = known_kinds())]
-    Kind { index: usize, item: String, kind: String },
+    Kind {
+        /// 1-based item number.
+        index: usize,
+        /// The item's text.
+        item: String,
+        /// The kind as written.
+        kind: String,
+    },
 }
 
 fn known_kinds() -> String {
