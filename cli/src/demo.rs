@@ -30,7 +30,7 @@ pub struct Args {
     /// Controller design; default: the preset's.
     #[arg(long)]
     design: Option<Design>,
-    /// Motor device the simulated robot exposes.
+    /// Motor device the simulated robot exposes: opencr or xl430.
     #[arg(long, default_value_t = MotorKind::Opencr)]
     motor: MotorKind,
     /// Sensor noise seed.

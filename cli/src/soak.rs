@@ -26,6 +26,7 @@ pub struct Args {
     /// Seconds a killed process stays down before its restart (systemd's RestartSec=).
     #[arg(long, default_value_t = 1.0)]
     restart_delay: f64,
+    /// Motor device the simulated robot exposes: opencr or xl430.
     #[arg(long, default_value_t = MotorKind::Opencr)]
     motor: MotorKind,
     /// Seed of the choice of victims.
