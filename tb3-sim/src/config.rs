@@ -64,18 +64,28 @@ pub struct Cli {
 /// The TOML file: the same keys as the flags.
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-#[allow(missing_docs)] // each key is the flag of the same name on `Cli`, documented there
 pub struct FileConfig {
+    /// `--light-port`.
     pub light_port: Option<PathBuf>,
+    /// `--motor-port`.
     pub motor_port: Option<PathBuf>,
+    /// `--motor`: `opencr` or `xl430`.
     pub motor: Option<MotorKind>,
+    /// `--preset`.
     pub preset: Option<String>,
+    /// `--prefix`.
     pub prefix: Option<String>,
+    /// `--truth-csv`.
     pub truth_csv: Option<PathBuf>,
+    /// `--timing-log`.
     pub timing_log: Option<PathBuf>,
+    /// `--seed`.
     pub seed: Option<u64>,
+    /// `--start-heading` [rad].
     pub start_heading: Option<f64>,
+    /// `--faults`: the SPEC.
     pub faults: Option<String>,
+    /// `--duration` [s].
     pub duration: Option<f64>,
 }
 
