@@ -1,4 +1,5 @@
-//! The configuration loaders on arbitrary text: the daemon's config and a simulator preset.
+//! The configuration loaders on arbitrary text: the daemon's config, a `[controller]` section
+//! and a simulator preset (controller + world).
 //! Parsing and validation must return an error, never panic.
 #![no_main]
 
@@ -8,6 +9,9 @@ fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else { return };
     if let Ok(cfg) = lightseek_runtime::config::parse_config::<lightseekd::config::DaemonConfig>("fuzz", text) {
         let _ = cfg.validate();
+    }
+    if let Ok(c) = lightseek_control::presets::parse_controller("fuzz", text) {
+        let _ = c.validate();
     }
     if let Ok(p) = lightseek_sim::Preset::parse("fuzz", text) {
         let _ = lightseek_sim::run(&p, &lightseek_sim::RunOptions { duration_s: Some(0.05), ..Default::default() });
