@@ -8,7 +8,8 @@
 //! - [`opencr`], [`xl430`]: the two motor paths implementing it; [`driver`]: the one that
 //!   the configured [`MotorKind`](lightseek_tb3::MotorKind) names;
 //! - [`health`]: the Health record's counters and state;
-//! - [`bridge`]: the process loop (bus, device, reconnects, shutdown).
+//! - [`bridge`]: the process loop (bus, device, reconnects, shutdown);
+//! - [`process`]: the command line and the runtime's process skeleton around the loop.
 
 pub mod bridge;
 pub mod command;
@@ -18,5 +19,6 @@ pub mod driver;
 pub mod health;
 pub mod link;
 pub mod opencr;
+pub mod process;
 pub mod transport;
 pub mod xl430;

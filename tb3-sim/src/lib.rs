@@ -10,7 +10,8 @@
 //! - [`scenario`]: the world a preset describes;
 //! - [`truth`], [`health`]: ground truth CSV and Health record;
 //! - [`timing`]: when lines went in and wheel commands came out, for `lightseek bench`;
-//! - [`world_loop`]: the 1 kHz loop tying it together.
+//! - [`world_loop`]: the 1 kHz loop tying it together;
+//! - [`process`]: the runtime's process skeleton around the loop.
 
 pub mod config;
 pub mod faults;
@@ -18,6 +19,7 @@ pub mod health;
 pub mod light_port;
 pub mod motor;
 pub mod outbox;
+pub mod process;
 pub mod pty;
 pub mod scenario;
 pub mod timing;

@@ -5,7 +5,7 @@
 use lightseek_bus::iceoryx2::prelude::{Node, SignalHandlingMode};
 use lightseek_bus::payload::GroundTruth;
 use lightseek_bus::{Health, HealthState, Ipc, ProcessKind, ServiceNames, TopicPublisher, create_node};
-use lightseek_runtime::{Exit, Shutdown, Systemd, monotonic_ns, sleep_until_ns};
+use lightseek_runtime::{Exit, ExitReason, Shutdown, Systemd, monotonic_ns, sleep_until_ns};
 use lightseek_world::{Plant, PlantCommand, World};
 use tracing::{info, warn};
 
@@ -60,9 +60,9 @@ pub enum RunError {
     },
 }
 
-impl RunError {
+impl ExitReason for RunError {
     /// The process exit code for this error.
-    pub fn exit(&self) -> Exit {
+    fn exit(&self) -> Exit {
         match self {
             RunError::Scenario(_)
             | RunError::Csv(_)
