@@ -2,13 +2,15 @@
 
 use lightseek_tb3::*;
 
+// The teleop limit on a wheel (0.22 / 0.033 = 6.67 rad/s) is above the XL430's, so straight
+// ahead the wheel limit binds first.
+const _: () = assert!(MAX_LINEAR_MPS / WHEEL_RADIUS_M > MAX_WHEEL_RADPS);
+
 #[test]
 fn derived_limits_match_the_published_figures() {
-    assert!((MAX_WHEEL_RADPS - 6.354_93).abs() < 1e-5, "{MAX_WHEEL_RADPS}");
+    assert!((MAX_WHEEL_RADPS - 6.354_92).abs() < 1e-5, "{MAX_WHEEL_RADPS}");
     assert!((OPENCR_MAX_LINEAR_MPS - 0.210_8).abs() < 1e-4, "{OPENCR_MAX_LINEAR_MPS}");
     assert!((OPENCR_MAX_ANGULAR_RADPS - 2.635).abs() < 1e-3, "{OPENCR_MAX_ANGULAR_RADPS}");
-    // The teleop limit on a wheel (0.22 / 0.033 = 6.67 rad/s) is above the XL430's.
-    assert!(MAX_LINEAR_MPS / WHEEL_RADIUS_M > MAX_WHEEL_RADPS);
 }
 
 #[test]
