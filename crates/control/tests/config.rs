@@ -106,7 +106,7 @@ fn limits_may_tighten_the_burger_but_never_widen_it() {
     for (limits, key) in [
         (DriveLimits { max_linear_mps: 0.3, ..b }, "controller.drive.limits.max_linear_mps"),
         (DriveLimits { max_angular_radps: 3.0, ..b }, "controller.drive.limits.max_angular_radps"),
-        // The old presets' rounded 6.355 is above the exact 265 x 0.229 rpm = 6.35493 rad/s.
+        // The old presets' rounded 6.355 is above the exact 265 x 0.229 rpm = 6.35492 rad/s.
         (DriveLimits { max_wheel_radps: 6.355, ..b }, "controller.drive.limits.max_wheel_radps"),
         (DriveLimits { max_linear_mps: 0.0, ..b }, "controller.drive.limits.max_linear_mps"),
         (DriveLimits { max_angular_radps: f64::INFINITY, ..b }, "controller.drive.limits.max_angular_radps"),

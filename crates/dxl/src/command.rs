@@ -30,7 +30,7 @@ pub fn xl430_goal_raw(wheels: WheelSpeeds, limits: &DriveLimits) -> (i32, i32) {
 }
 
 /// Largest raw magnitude not above `limit_raw`; a tiny tolerance absorbs representation
-/// error such as 0.22 x 100 = 22.000000000000004 or 6.35493 rad/s = 264.99999999999994 units.
+/// error such as 0.22 x 100 = 22.000000000000004 or 6.35492 rad/s = 264.99999999999994 units.
 /// A negative or non-finite limit allows nothing.
 fn bound(limit_raw: f64) -> i32 {
     let limit = limit_raw + 1e-9;
