@@ -7,9 +7,10 @@
 
 use std::collections::HashMap;
 use std::path::Path;
-use std::process::{Command, Stdio};
+use std::time::Duration;
 
 use lightseek::latency_report::{Cost, Entry, LatencyReport, Summary};
+use lightseek_testkit::process::Spawn;
 
 /// The latency entries the quick run must have (measured or skipped with a reason).
 const LATENCY_KEYS: [&str; 14] = [
@@ -66,16 +67,11 @@ fn check_cost(key: &str, v: &Entry<Vec<Cost>>) {
 /// Runs the bench; returns latency.json, read with the type the bench wrote it with, and the
 /// bench's pid.
 fn run_quick(dir: &Path) -> (LatencyReport, u32) {
-    let child = Command::new(env!("CARGO_BIN_EXE_lightseek"))
-        .args(["bench", "--quick", "--out"])
-        .arg(dir)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("lightseek bench starts");
-    let pid = child.id();
-    let out = child.wait_with_output().expect("lightseek bench runs");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let bench = Spawn::bin("lightseek").args(["bench", "--quick", "--out"]).arg(dir).spawn();
+    let pid = bench.pid();
+    // Far beyond a quick run's minute or two: only a hang reaches it (and is killed).
+    let out = bench.finish(Duration::from_secs(900));
+    assert!(out.status.success(), "{}", out.stderr);
     let text = std::fs::read_to_string(dir.join("latency.json")).expect("latency.json written");
     (serde_json::from_str(&text).unwrap_or_else(|e| panic!("latency.json parses: {e}\n{text}")), pid)
 }

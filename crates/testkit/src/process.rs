@@ -200,14 +200,7 @@ impl Spawn {
     /// panics, showing its stderr), and returns its status and output.
     #[track_caller]
     pub fn run(self, timeout: Duration) -> Finished {
-        let mut p = self.spawn();
-        let Some(status) = p.wait_timeout(timeout) else {
-            p.kill();
-            panic!("{} still running after {timeout:?}; stderr:\n{}", p.name, p.stderr_text());
-        };
-        p.stdout.finish();
-        p.stderr.finish();
-        Finished { status, stdout: p.stdout_text(), stderr: p.stderr_text() }
+        self.spawn().finish(timeout)
     }
 }
 
@@ -355,6 +348,19 @@ impl TestProcess {
         }
     }
 
+    /// Waits at most `timeout` for the exit (then kills it and panics, showing its stderr)
+    /// and returns its status and all of its output.
+    #[track_caller]
+    pub fn finish(mut self, timeout: Duration) -> Finished {
+        let Some(status) = self.wait_timeout(timeout) else {
+            self.kill();
+            panic!("{} still running after {timeout:?}; stderr:\n{}", self.name, self.stderr_text());
+        };
+        self.stdout.finish();
+        self.stderr.finish();
+        Finished { status, stdout: self.stdout_text(), stderr: self.stderr_text() }
+    }
+
     /// SIGTERM and the exit status within `timeout`; `None` if it had to be killed.
     pub fn stop(&mut self, timeout: Duration) -> Option<ExitStatus> {
         self.terminate();
@@ -478,6 +484,15 @@ mod tests {
         }
         assert!(p.wait_timeout(Duration::from_secs(10)).is_some_and(|s| s.success()));
         crate::wait_until("its answer", Duration::from_secs(10), crate::POLL, || p.stdout_text() == "got:hi\n");
+    }
+
+    #[test]
+    fn finish_gives_the_output_of_a_process_started_earlier() {
+        let p = sh("sleep 0.05; echo done").spawn();
+        let pid = p.pid();
+        let done = p.finish(Duration::from_secs(10));
+        assert!(pid > 0 && done.status.success());
+        assert_eq!(done.stdout, "done\n");
     }
 
     #[test]
