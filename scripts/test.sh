@@ -5,6 +5,12 @@ cd "$(dirname "$0")/.."
 ./scripts/setup.sh
 # Two cores: keep rustc from starving the tests that share the machine.
 export CARGO_BUILD_JOBS="${CARGO_BUILD_JOBS:-2}"
+# The conventions of DEVELOPERS.md, enforced: formatting, then every lint of
+# [workspace.lints] (unwrap/expect, ignored must-use results, missing docs) as an error.
+cargo fmt --all -- --check
+python3 scripts/check-module-cycles.py
+cargo clippy --workspace --all-targets --quiet -- -D warnings
+cargo clippy -p lightseek --no-default-features --quiet -- -D warnings
 # The systemd units of deploy/ must pass systemd-analyze verify.
 ./deploy/verify-units.sh
 ./deploy/test-install.sh
