@@ -28,7 +28,7 @@ export BINDGEN_EXTRA_CLANG_ARGS_aarch64_unknown_linux_gnu="--sysroot=/usr/aarch6
 export CARGO_BUILD_JOBS="${CARGO_BUILD_JOBS:-2}"
 if [ "${1:-}" = "--test" ]; then
   # The pure crates' tests, run on emulated aarch64 (qemu-user has no pty termios ioctls).
-  LIGHTSEEK_NO_PTY=1 cargo test --target "$target" -p lightseek-core -p lightseek-dxl -p lightseek-lux -p lightseek-world --quiet
+  LIGHTSEEK_NO_PTY=1 cargo test --target "$target" -p lightseek-tb3 -p lightseek-core -p lightseek-control -p lightseek-dxl -p lightseek-lux -p lightseek-world -p lightseek-emu --quiet
   shift
 fi
 # --no-default-features applies to every package named: it leaves out lightseek's developer
