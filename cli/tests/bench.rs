@@ -33,7 +33,11 @@ const LATENCY_KEYS: [&str; 14] = [
 const E2E_HOPS: [&str; 6] =
     ["line_to_read", "read_to_publish", "publish_to_use", "tick_to_publish", "command_to_written", "written_to_device"];
 
-fn check_latency(key: &str, figures: Result<&Summary, &str>) {
+/// Checks one latency entry's figures. `zero_median_possible` is for an e2e hop between stamps
+/// that two processes take: the bench counts a hop whose stamps raced as 0 (docs/benchmarks.md),
+/// and `written_to_device` races most of the time on a fast machine (the device's read returns
+/// before the bridge's write does), so its median may be 0.
+fn check_latency_with(key: &str, figures: Result<&Summary, &str>, zero_median_possible: bool) {
     let s = match figures {
         Err(reason) => {
             assert!(!reason.is_empty(), "{key}: empty skip reason");
@@ -50,7 +54,13 @@ fn check_latency(key: &str, figures: Result<&Summary, &str>) {
         s.p50_us <= s.p90_us && s.p90_us <= s.p99_us && s.p99_us <= s.p999_us && s.p999_us <= s.max_us,
         "{key}: {s:?}"
     );
-    assert!(s.p50_us > 0.0, "{key}: zero median");
+    if !zero_median_possible {
+        assert!(s.p50_us > 0.0, "{key}: zero median");
+    }
+}
+
+fn check_latency(key: &str, figures: Result<&Summary, &str>) {
+    check_latency_with(key, figures, false);
 }
 
 fn check_cost(key: &str, v: &Entry<Vec<Cost>>) {
@@ -106,11 +116,11 @@ fn quick_run_writes_every_entry_with_consistent_figures() {
             doc.e2e.total.measured().unwrap_or_else(|| panic!("e2e skipped although the stack ran: {:?}", doc.e2e));
         let keys = ["e2e", "e2e.tick_to_written", "e2e.sample_age"]
             .into_iter()
-            .map(str::to_owned)
-            .chain(E2E_HOPS.iter().map(|h| format!("e2e.hops.{h}")));
-        for key in keys {
+            .map(|k| (k.to_owned(), false))
+            .chain(E2E_HOPS.iter().map(|h| (format!("e2e.hops.{h}"), true)));
+        for (key, is_hop) in keys {
             let v = *latencies.get(&key).unwrap_or_else(|| panic!("latency.json lacks {key}"));
-            check_latency(&key, v);
+            check_latency_with(&key, v, is_hop);
             // Each part lies within the whole path's range.
             let p50 = v.map_or(f64::NAN, |s| s.p50_us);
             assert!(p50 <= e2e.summary.max_us, "{key}: {v:?} vs e2e {e2e:?}");
