@@ -195,8 +195,8 @@ fn e2e_entries(cfg: &StackConfig, probe: &Probe) -> std::result::Result<E2e, Str
     }
     let loop_period_ns = (1e9 / lightseekd::config::DaemonConfig::default().rate_hz).round() as u64;
     // The sensor period lightseekd expects of the tb3 preset (its [controller]).
-    let sensor_period_ns =
-        lightseek_control::presets::load_controller("tb3").map_or(0, |c| (c.sample_period_s * 1e9).round() as u64);
+    let sensor_period_ns = lightseek_control::presets::load_controller("tb3")
+        .map_or(0, |c| lightseek_control::seconds_to_ns(c.sample_period_s));
     Ok(joined.entries(WHAT, loop_period_ns + sensor_period_ns, probe.records().missed_commands))
 }
 

@@ -121,7 +121,9 @@ fn positive(key: &str, v: f64) -> Result<f64, ControllerConfigError> {
     if v.is_finite() && v > 0.0 { Ok(v) } else { Err(ControllerConfigError::new(key, v, "must be finite and > 0")) }
 }
 
-fn seconds_to_ns(s: f64) -> u64 {
+/// Seconds to nanoseconds on the controller's clock (rounded), the one conversion every caller
+/// that feeds the tick or derives its timeouts uses.
+pub fn seconds_to_ns(s: f64) -> u64 {
     (s * 1e9).round() as u64
 }
 

@@ -15,6 +15,6 @@ pub mod config;
 pub mod presets;
 pub mod tick;
 
-pub use config::{ControllerConfig, ControllerConfigError, DriveConfig, ValidControllerConfig};
+pub use config::{ControllerConfig, ControllerConfigError, DriveConfig, ValidControllerConfig, seconds_to_ns};
 pub use presets::PresetError;
 pub use tick::{Control, ControlCounters, PlanarDemand, TickOutput};

@@ -6,7 +6,7 @@
 //! stop on stale input, saturation and the motor's command resolution.
 
 use lightseek_bus::{LightFlags, LightSample, WheelCommand, WheelState};
-use lightseek_control::{Control, DriveConfig, TickOutput};
+use lightseek_control::{Control, DriveConfig, TickOutput, seconds_to_ns};
 use lightseek_core::{Design, Objective};
 use lightseek_emu::motor_path::applied_wheels;
 use lightseek_tb3::{DriveLimits, MotorKind, Twist, WheelSpeeds};
@@ -64,17 +64,12 @@ pub struct TickRecord {
     pub output: TickOutput,
 }
 
-/// Seconds to nanoseconds on the controller's clock.
-fn ns(t_s: f64) -> u64 {
-    (t_s * 1e9).round() as u64
-}
-
 /// The bus payload a sensor driver would publish for `reading`, as the `seq`-th sample.
 pub fn light_sample(reading: &SensorReading, seq: u64) -> LightSample {
     let mut s = LightSample::zeroed();
     s.seq = seq;
-    s.t_read_ns = ns(reading.t_measured_s);
-    s.t_publish_ns = ns(reading.t_delivered_s);
+    s.t_read_ns = seconds_to_ns(reading.t_measured_s);
+    s.t_publish_ns = seconds_to_ns(reading.t_delivered_s);
     s.device_seq = seq as u32;
     s.device_ms = (reading.t_measured_s * 1e3) as u32;
     s.value = reading.value;
@@ -153,7 +148,7 @@ pub fn run_with(
     let drive = *controller.drive();
 
     let dt_s = world.dt_s();
-    let dt_ns = ns(dt_s);
+    let dt_ns = seconds_to_ns(dt_s);
     let steps_per_tick = (preset.controller.dt_s / dt_s).round() as u64;
     let total_steps = (preset.duration_s / dt_s).round() as u64;
     let record_every = u64::from(opts.record_every.max(1));
