@@ -17,7 +17,7 @@ use crate::device::{ConnectError, MotorDevice, Readback};
 use crate::driver::driver;
 use crate::health::{self, BridgeCounters, Status};
 use crate::link::{Link, LinkError};
-use crate::spin::{SPIN_AFTER_NS, SpinLead};
+use crate::spin::{CommandGrid, SPIN_AFTER_NS, SpinLead};
 use crate::transport::SerialTransport;
 
 /// Health records go out at least this often.
@@ -217,6 +217,7 @@ impl<'s> Loop<'s> {
         // The daemon's rhythm: once its command is overdue, ask iceoryx2 whether it died.
         let mut daemon = ProducerWatch::new(OVERDUE_SLACK_NS);
         let mut spin_lead = SpinLead::default();
+        let mut grid = CommandGrid::default();
         let mut spins = (0_u64, 0_u64);
         loop {
             if shutdown.requested() {
@@ -235,6 +236,7 @@ impl<'s> Loop<'s> {
                     if let Some(t_ns) = new_command {
                         // The daemon's publish stamp: its rhythm without our wake-up's jitter.
                         daemon.arrived(t_ns.min(now_ns));
+                        grid.published(t_ns.min(now_ns), daemon.interval_ns());
                     }
                 }
                 Err(e) => {
@@ -281,7 +283,7 @@ impl<'s> Loop<'s> {
             }
             // The daemon's next command is due at `due`: be awake just before, then poll.
             let rhythmic = daemon.interval_ns().is_some_and(|i| i >= MIN_SPIN_INTERVAL_NS);
-            let due = daemon.expected_ns().filter(|_| self.settings.spin && rhythmic);
+            let due = grid.due_ns().filter(|_| self.settings.spin && rhythmic);
             let lead_ns = spin_lead.lead_ns();
             if let Some(due) = due
                 && now_ns + lead_ns >= due

@@ -41,6 +41,43 @@ impl SpinLead {
     }
 }
 
+/// When the daemon's next command is due, on its tick grid. A command that comes late once (a
+/// tick that waited for a late light sample, a preempted daemon) leaves the grid where it was:
+/// following it would start the next poll after the next, on-time, command. Two late in a
+/// row move it (the daemon's phase lock stepped its grid).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct CommandGrid {
+    due_ns: Option<u64>,
+    late: bool,
+}
+
+impl CommandGrid {
+    /// A command published at `t_ns`, with the daemon's rhythm (`None` until it is learnt).
+    pub fn published(&mut self, t_ns: u64, interval_ns: Option<u64>) {
+        let Some(interval) = interval_ns.filter(|i| *i > 0) else {
+            *self = CommandGrid::default();
+            return;
+        };
+        let base = match self.due_ns {
+            // Late, but not so late that a whole tick is missing: keep the grid, once.
+            Some(due) if !self.late && t_ns > due + SPIN_AFTER_NS && t_ns < due + interval / 2 => {
+                self.late = true;
+                due
+            }
+            _ => {
+                self.late = false;
+                t_ns
+            }
+        };
+        self.due_ns = Some(base + interval);
+    }
+
+    /// When the next command is due, once the rhythm is known.
+    pub fn due_ns(&self) -> Option<u64> {
+        self.due_ns
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -65,5 +102,33 @@ mod tests {
         // Early returns count as on time.
         s.woke(1_000_000, 900_000);
         assert_eq!(s.lead_ns(), MIN_LEAD_NS);
+    }
+
+    const I: u64 = 10_000_000;
+
+    #[test]
+    fn one_late_command_leaves_the_grid_and_two_move_it() {
+        let mut g = CommandGrid::default();
+        g.published(0, None);
+        assert_eq!(g.due_ns(), None);
+        g.published(I, Some(I));
+        assert_eq!(g.due_ns(), Some(2 * I));
+        // A tick that waited 400 us for its light sample: the next is still due on the grid.
+        g.published(2 * I + 400_000, Some(I));
+        assert_eq!(g.due_ns(), Some(3 * I));
+        // On time again: followed exactly, early or late within the poll's window.
+        g.published(3 * I + 20_000, Some(I));
+        assert_eq!(g.due_ns(), Some(4 * I + 20_000));
+        // The daemon's grid moved 600 us: the first is taken as late, the second is followed.
+        g.published(4 * I + 620_000, Some(I));
+        assert_eq!(g.due_ns(), Some(5 * I + 20_000));
+        g.published(5 * I + 620_000, Some(I));
+        assert_eq!(g.due_ns(), Some(6 * I + 620_000));
+        // After an outage (a missing tick) the grid restarts from the command.
+        g.published(9 * I + 300_000, Some(I));
+        assert_eq!(g.due_ns(), Some(10 * I + 300_000));
+        // Forgetting the rhythm forgets the grid.
+        g.published(10 * I, None);
+        assert_eq!(g.due_ns(), None);
     }
 }

@@ -275,9 +275,10 @@ impl Records {
     /// `t_sample_ns,t_tick_ns` of every command that used a fresh sample, in order: the raw
     /// material of `e2e.sample_age`, for looking at the tick's phase over a run.
     pub fn ages_csv(&self) -> String {
-        let mut out = String::from("t_sample_ns,t_tick_ns\n");
+        let mut out = String::from("t_sample_ns,t_tick_ns,t_publish_ns,t_written_ns\n");
         for c in &self.commands {
-            out.push_str(&format!("{},{}\n", c.t_sample_ns, c.t_tick_ns));
+            let written = self.written.get(&c.seq).map_or(String::new(), u64::to_string);
+            out.push_str(&format!("{},{},{},{written}\n", c.t_sample_ns, c.t_tick_ns, c.t_ns));
         }
         out
     }

@@ -179,6 +179,10 @@ pub fn stack_run(
     if let Some(dir) = std::env::var_os("LIGHTSEEK_BENCH_DUMP_DIR") {
         let path = Path::new(&dir).join("e2e_ages.csv");
         std::fs::write(&path, probe.records().ages_csv()).map_err(|e| format!("{}: {e}", path.display()))?;
+        for p in Proc::ALL {
+            let log = Path::new(&dir).join(format!("{}.log", p.binary()));
+            std::fs::copy(cfg.log(p), &log).map_err(|e| format!("{}: {e}", log.display()))?;
+        }
     }
     Ok(StackRun {
         processes: Processes {
