@@ -272,8 +272,9 @@ impl Probe {
 }
 
 impl Records {
-    /// `t_sample_ns,t_tick_ns` of every command that used a fresh sample, in order: the raw
-    /// material of `e2e.sample_age`, for looking at the tick's phase over a run.
+    /// `t_sample_ns,t_tick_ns,t_publish_ns,t_written_ns` of every command that used a fresh
+    /// sample, in order (written empty if the bridge never wrote it): the raw material of
+    /// `e2e.sample_age` and `e2e.tick_to_written`, for looking at single ticks and commands.
     pub fn ages_csv(&self) -> String {
         let mut out = String::from("t_sample_ns,t_tick_ns,t_publish_ns,t_written_ns\n");
         for c in &self.commands {
