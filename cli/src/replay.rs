@@ -87,12 +87,26 @@ pub struct TickRecord {
     pub wheels: Option<WheelState>,
 }
 
+/// Forward only: records of a topic are in publish order, and a restarted driver numbers its
+/// samples from 1 again, so an earlier record with the same seq is another process' sample.
 fn find_from<T>(items: &[T], from: usize, pred: impl Fn(&T) -> bool) -> Option<usize> {
-    items[from.min(items.len())..].iter().position(&pred).map(|i| i + from).or_else(|| items.iter().position(pred))
+    items[from.min(items.len())..].iter().position(&pred).map(|i| i + from)
 }
 
-/// Every tick of the recording with its inputs, from the daemon's first tick on.
-pub fn ticks(rec: &Recording) -> Result<Vec<TickRecord>, ReplayError> {
+/// The recording's ticks with their inputs.
+#[derive(Debug, Clone)]
+pub struct Ticks {
+    /// Every tick from the daemon's first on whose inputs are all in the file.
+    pub ticks: Vec<TickRecord>,
+    /// Ticks after those, left out because the file ends torn before their inputs (the
+    /// recorder writes a tick's telemetry and its light samples in different polls).
+    pub cut: usize,
+}
+
+/// Every tick of the recording with its inputs, from the daemon's first tick on. A file that
+/// ends torn (`rec.truncated`) ends at the first tick whose inputs it lacks; in any other file
+/// a missing input is an error.
+pub fn ticks(rec: &Recording) -> Result<Ticks, ReplayError> {
     let path = rec.path.display().to_string();
     let first = rec.telemetry.first().ok_or_else(|| ReplayError::NoTelemetry { path: path.clone() })?;
     if first.tick != 1 {
@@ -102,7 +116,11 @@ pub fn ticks(rec: &Recording) -> Result<Vec<TickRecord>, ReplayError> {
     let commands: HashMap<u64, WheelCommand> = rec.wheel_cmd.iter().map(|c| (c.t_tick_ns, *c)).collect();
     let mut out = Vec::with_capacity(rec.telemetry.len());
     let (mut light_pos, mut wheel_pos) = (0_usize, 0_usize);
-    for (expected_tick, t) in (1_u64..).zip(&rec.telemetry) {
+    for (i, (expected_tick, t)) in (1_u64..).zip(&rec.telemetry).enumerate() {
+        let cut = |e: ReplayError, out: Vec<TickRecord>| match rec.truncated {
+            Some(_) => Ok(Ticks { ticks: out, cut: rec.telemetry.len() - i }),
+            None => Err(e),
+        };
         if t.tick < expected_tick {
             break; // the daemon restarted: another run
         }
@@ -112,33 +130,26 @@ pub fn ticks(rec: &Recording) -> Result<Vec<TickRecord>, ReplayError> {
         let mut light = Vec::new();
         if t.light_count > 0 {
             let n = t.light_count as usize;
-            let j =
-                find_from(&rec.light, light_pos, |s| s.seq == t.light_seq).filter(|j| j + 1 >= n).ok_or_else(|| {
-                    ReplayError::MissingInput {
-                        path: path.clone(),
-                        tick: t.tick,
-                        what: format!("light sample seq {} (and the {} before it)", t.light_seq, n - 1),
-                    }
-                })?;
+            let Some(j) = find_from(&rec.light, light_pos, |s| s.seq == t.light_seq).filter(|j| j + 1 >= n) else {
+                let what = format!("light sample seq {} (and the {} before it)", t.light_seq, n - 1);
+                return cut(ReplayError::MissingInput { path, tick: t.tick, what }, out);
+            };
             light.extend_from_slice(&rec.light[j + 1 - n..=j]);
             light_pos = j + 1;
         }
         let wheels = if t.wheel_seq == 0 {
             None
         } else {
-            let j = find_from(&rec.wheel_state, wheel_pos, |w| w.seq == t.wheel_seq).ok_or_else(|| {
-                ReplayError::MissingInput {
-                    path: path.clone(),
-                    tick: t.tick,
-                    what: format!("wheel state seq {}", t.wheel_seq),
-                }
-            })?;
+            let Some(j) = find_from(&rec.wheel_state, wheel_pos, |w| w.seq == t.wheel_seq) else {
+                let what = format!("wheel state seq {}", t.wheel_seq);
+                return cut(ReplayError::MissingInput { path, tick: t.tick, what }, out);
+            };
             wheel_pos = j;
             Some(rec.wheel_state[j])
         };
         out.push(TickRecord { telemetry: *t, command: commands.get(&t.t_tick_ns).copied(), light, wheels });
     }
-    Ok(out)
+    Ok(Ticks { ticks: out, cut: 0 })
 }
 
 /// The daemon config a recording names, with `preset`/`design`/`config` over it.
@@ -376,4 +387,36 @@ pub fn write_comparison(path: &Path, rows: &[CompareRow]) -> std::io::Result<()>
 pub fn default_comparison_path(file: &Path) -> PathBuf {
     let stem = file.file_stem().map_or_else(|| "recording".into(), |s| s.to_string_lossy().into_owned());
     file.with_file_name(format!("{stem}.replay.csv"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Ticks 1-3, each handed one sample: seq 1 and 2 of one driver, then seq 1 of its
+    /// restarted successor, the file ending before that sample.
+    fn recording(truncated: bool) -> Recording {
+        let sample = |seq, t_read_ns| LightSample { seq, t_read_ns, ..LightSample::zeroed() };
+        let tick = |tick, light_seq| EscTelemetry { tick, light_seq, light_count: 1, ..EscTelemetry::zeroed() };
+        Recording {
+            light: vec![sample(1, 10), sample(2, 20)],
+            telemetry: vec![tick(1, 1), tick(2, 2), tick(3, 1)],
+            truncated: truncated.then(|| "no footer".to_owned()),
+            ..Recording::default()
+        }
+    }
+
+    #[test]
+    fn a_torn_file_ends_at_the_first_tick_it_lacks_inputs_for() {
+        let t = ticks(&recording(true)).unwrap();
+        // Not the first driver's seq 1: that is another process' sample.
+        assert_eq!((t.ticks.len(), t.cut), (2, 1));
+        assert_eq!(t.ticks[1].light[0].t_read_ns, 20);
+    }
+
+    #[test]
+    fn a_whole_file_missing_an_input_is_an_error_naming_the_tick() {
+        let e = ticks(&recording(false)).unwrap_err();
+        assert!(matches!(e, ReplayError::MissingInput { tick: 3, .. }), "{e}");
+    }
 }

@@ -30,7 +30,10 @@ pub fn run(args: &Args) -> Result<()> {
     if let Some(t) = &rec.truncated {
         eprintln!("note: {}: {t}", args.file.display());
     }
-    let ticks = replay::ticks(&rec)?;
+    let replay::Ticks { ticks, cut } = replay::ticks(&rec)?;
+    if cut > 0 {
+        eprintln!("note: {}: the last {cut} ticks' inputs are past its torn end; not replayed", args.file.display());
+    }
     let other = args.preset.is_some() || args.design.is_some() || args.config.is_some();
     let cfg = replay::daemon_config(&rec, args.config.as_deref(), args.preset.as_deref(), args.design)?;
     if other {
