@@ -235,8 +235,9 @@ impl<'s> Loop<'s> {
                     pending |= fresh;
                     if let Some(t_ns) = new_command {
                         // The daemon's publish stamp: its rhythm without our wake-up's jitter.
-                        daemon.arrived(t_ns.min(now_ns));
-                        grid.published(t_ns.min(now_ns), daemon.interval_ns());
+                        let published_ns = t_ns.min(now_ns);
+                        daemon.arrived(published_ns);
+                        grid.published(published_ns, daemon.interval_ns());
                     }
                 }
                 Err(e) => {

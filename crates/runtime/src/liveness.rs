@@ -75,11 +75,6 @@ impl ProducerWatch {
         self.next_scan_ns = 0;
     }
 
-    /// When the next input is due (the last one plus the rhythm), once both are known.
-    pub fn expected_ns(&self) -> Option<u64> {
-        Some(self.last_ns?.saturating_add(self.rhythm_ns()?))
-    }
-
     /// The rhythm learnt so far, once [`LEARN_INTERVALS`] intervals were seen.
     pub fn interval_ns(&self) -> Option<u64> {
         self.rhythm_ns()
