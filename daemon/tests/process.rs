@@ -121,14 +121,11 @@ fn ticks_lock_to_the_samples_and_wait_for_a_late_one() {
     // The feeder and the daemon under SCHED_FIFO, as deployed, where the OS permits: on a
     // loaded machine the normal scheduler delays both by milliseconds (a suite run with two
     // CPU hogs: 213 of 288 within 2.5 ms), which is the scheduler's doing, not the lock's.
-    let rt = lightseek_runtime::rt::apply(&lightseek_runtime::rt::RtSettings {
-        fifo_priority: Some(40),
-        ..Default::default()
-    });
+    let fifo = lightseek_testkit::rt::fifo_as_deployed("the normal scheduler's delays");
     let bus = TestBus::new("ls-daemon-lock");
     let light = bus.publish(bus.names().light());
     let cmds = bus.subscribe(bus.names().wheel_cmd());
-    let mut child = spawn(bus.prefix(), if rt.fifo { &["--fifo-priority", "50"] } else { &[] });
+    let mut child = spawn(bus.prefix(), if fifo { &["--fifo-priority", "50"] } else { &[] });
     // 50 Hz on an absolute schedule; every 25th sample (4 %, fewer than the lock's 5 % above
     // its point) comes 0.8 ms late, within the daemon's 1.25 ms late wait.
     const LATE_NS: u64 = 800_000;
@@ -160,9 +157,8 @@ fn ticks_lock_to_the_samples_and_wait_for_a_late_one() {
     // sample that is not waited for misses its tick and waits ~9 ms.
     let (fresh, n) = (within(&on_time, 2_500_000), on_time.len());
     let (waited, m) = (within(&late_stamps, 2_500_000), late_stamps.len());
-    eprintln!("within 2.5 ms: {fresh} of {n} on time, {waited} of {m} late (SCHED_FIFO: {})", rt.fifo);
-    if !rt.fifo {
-        eprintln!("SCHED_FIFO refused ({:?}): the normal scheduler's delays are not judged", rt.warnings);
+    eprintln!("within 2.5 ms: {fresh} of {n} on time, {waited} of {m} late (SCHED_FIFO: {fifo})");
+    if !fifo {
         return;
     }
     assert!(fresh * 10 >= n * 8, "{fresh} of {n} samples used within 2.5 ms");

@@ -10,7 +10,6 @@ use common::{DxlHost, Sim, Status, between, frame, read_csv};
 use lightseek_bus::monotonic_ns;
 use lightseek_dxl::instruction::{read, sync_read, sync_write, write};
 use lightseek_dxl::table::xl430;
-use lightseek_runtime::rt::RtSettings;
 use lightseek_tb3::RADPS_PER_VELOCITY_UNIT as DXL_VELOCITY_UNIT_RADPS;
 
 const MS: u64 = 1_000_000;
@@ -43,7 +42,7 @@ fn sync_write_sync_read_and_the_bus_watchdog() {
     // The trip's timing is judged as deployed, under SCHED_FIFO where the OS permits (tb3-sim
     // inherits it): under the normal scheduler a loaded machine can hold the sim's read of
     // the arming write back past any bound.
-    let rt = lightseek_runtime::rt::apply(&RtSettings { fifo_priority: Some(40), ..RtSettings::default() });
+    let fifo = lightseek_testkit::rt::fifo_as_deployed("the trip's timing");
     let mut sim = Sim::start("xl430", &[]);
     let mut host = DxlHost::open(&sim.motor);
 
@@ -117,12 +116,10 @@ fn sync_write_sync_read_and_the_bus_watchdog() {
     }
     let quiet = between(&rows, t_quiet, t_tripped);
     assert!(quiet.iter().any(|r| r.motor_zeroed == 1), "the trip shows in the truth");
-    if rt.fifo {
+    if fifo {
         for r in between(&rows, t_quiet + 450 * MS, t_tripped) {
             assert_eq!((r.motor_zeroed, r.cmd_v), (1, 0.0), "{r:?}");
         }
-    } else {
-        eprintln!("SCHED_FIFO refused ({:?}): the trip's timing is not judged", rt.warnings);
     }
     assert!(between(&rows, t_clear + 300 * MS, u64::MAX).iter().all(|r| r.motor_zeroed == 0));
 }

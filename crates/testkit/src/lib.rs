@@ -5,6 +5,7 @@
 //! - [`pty`]: pseudo-terminal devices ([`pty::Pty`]), a re-pointable port symlink
 //!   ([`pty::PortLink`]) and reads with timeouts ([`pty::Terminal`]);
 //! - `bus` (feature `bus`): a unique service prefix per test, ports, receiving with timeouts;
+//! - `rt` (feature `rt`): a test's processes under SCHED_FIFO, as deployed, where permitted;
 //! - [`dxl`]: an independent Dynamixel 2.0 client (own CRC and encoder) to drive the fakes;
 //! - [`wait`]: [`wait_until`] a condition holds, naming it when it does not;
 //! - [`or_panic`]: [`ok`] and [`OrPanic`], unwrapping with the error's message;
@@ -20,6 +21,8 @@ pub mod lock;
 pub mod or_panic;
 pub mod process;
 pub mod pty;
+#[cfg(feature = "rt")]
+pub mod rt;
 pub mod temp;
 pub mod wait;
 
