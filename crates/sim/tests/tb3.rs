@@ -1,7 +1,7 @@
 //! The shipped `tb3` preset (the homing design) on the TB3 plant, judged like issue 12's
 //! target: from 2 m (lamp 0.5 m, 1 % + 5 lx noise, 50 ms lag) over 5 headings x 3 seeds, both
-//! motor paths. Measured (release, 2026-12-17): worst settle 18.2 s, found in 15/15 by 35 s,
-//! standing at most 0.034 m from the lamp once found, direction error of the estimate ~7 deg
+//! motor paths. Measured (release, 2026-12-18): worst settle 18.2 s, found in 15/15 by 36 s,
+//! standing at most 0.031 m from the lamp once found, direction error of the estimate ~7 deg
 //! median. The asserts keep margins for other machines' rounding, not for a slower design.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests and benches: a panic is the failure report
 
@@ -127,4 +127,30 @@ fn the_estimate_points_at_the_lamp_over_a_sub_matrix() {
     assert!(median < DIR_MEDIAN_BOUND_DEG, "median direction error {median:.1} deg ({medians:?})");
     let most = medians.iter().filter(|&&d| d < DIR_MOST_BOUND_DEG).count();
     assert!(most >= 5, "only {most} of 6 runs point within {DIR_MOST_BOUND_DEG} deg ({medians:?})");
+}
+
+/// A sensor three times noisier than the filter's model (3 % against 1 %) under the matrix's
+/// tallest lamp: before the filter measured its own noise, two of these runs reported found
+/// 0.10 m from the lamp on a gradient estimate 10x low (docs/tuning-tb3.md, "The finish,
+/// made honest"). Now a found flag means the lamp is near, and every run settles.
+#[test]
+fn a_sensor_noisier_than_the_model_never_reports_found_away_from_the_lamp() {
+    let p = Preset::load("tb3").unwrap();
+    let mut axes = Axes::full();
+    axes.distances_m = vec![2.0];
+    axes.heights_m = vec![0.8];
+    axes.corners = vec![[0.03, 5.0, 0.05], [0.03, 5.0, 0.1]];
+    let specs = axes.specs();
+    assert_eq!(specs.len(), 30);
+    let (mut found, mut farthest_m) = (0, 0.0_f64);
+    for spec in &specs {
+        let j = judge(&p, spec, None);
+        assert!(j.settle_s.is_some(), "{spec:?}: never settled");
+        if j.found_s.is_some() {
+            found += 1;
+            farthest_m = farthest_m.max(j.found_dist_m);
+        }
+        assert!(j.found_dist_m <= 0.08, "{spec:?}: found {:.3} m from the lamp", j.found_dist_m);
+    }
+    eprintln!("found in {found} of 30 runs, at most {farthest_m:.3} m from the lamp");
 }
