@@ -365,34 +365,40 @@ fn a_killed_recorder_leaves_a_readable_file_and_replay_crosses_a_dead_sensor() {
         std::thread::sleep(Duration::from_millis(20));
     };
     let mut stack = Stack::start(tb3_stack(dir.path(), names.prefix(), 5)).unwrap();
-    // Telemetry over `d`: (records, records flagged LIGHT_GONE); every record's t_ns kept.
+    // Telemetry over `d`, or until `enough` holds; every record's t_ns kept.
     let mut seen_ns: Vec<u64> = Vec::new();
-    let mut window = |d: Duration| {
+    let mut window = |d: Duration, enough: &dyn Fn(&Seen) -> bool| {
         let end = Instant::now() + d;
-        let (mut n, mut gone) = (0_u64, 0_u64);
-        while Instant::now() < end {
+        let mut seen = Seen::default();
+        while Instant::now() < end && !enough(&seen) {
             std::thread::sleep(Duration::from_millis(50));
             while let Some(t) = telemetry.receive().unwrap() {
-                n += 1;
-                gone += u64::from(t.flags.contains(TelemetryFlags::LIGHT_GONE));
+                seen.add(t.flags);
                 seen_ns.push(t.t_ns);
             }
         }
-        (n, gone)
+        seen
     };
-    window(Duration::from_secs(3));
+    let daemon_log_path = stack.config().log(Proc::Daemon);
+    let daemon_log = || std::fs::read_to_string(&daemon_log_path).unwrap_or_default();
+    window(Duration::from_secs(3), &|_| false);
+    // The daemon seeks on fresh light (it has learnt the sensor's rhythm) before the kill: a
+    // stack slow to start on a loaded machine must not turn into a missed death.
+    let fresh = window(Duration::from_secs(20), &|s| s.fresh_run >= 100);
+    assert!(fresh.fresh_run >= 100, "the daemon never ran 1 s on fresh light: {fresh:?}\n{}", daemon_log());
     // The sensor-driver dies: the daemon zeroes from its dead-node event on (LIGHT_GONE).
     stack.kill(Proc::SensorDriver, libc::SIGKILL);
-    let (_, gone) = window(Duration::from_secs(1));
-    assert!(gone > 10, "{gone} ticks flagged LIGHT_GONE within 1 s of the sensor-driver's death");
+    let dead = window(Duration::from_secs(1), &|_| false);
+    assert!(dead.gone > 10, "within 1 s of the sensor-driver's death: {dead:?}\n{}", daemon_log());
     stack.restart(Proc::SensorDriver).unwrap();
-    window(Duration::from_secs(2));
+    window(Duration::from_secs(2), &|_| false);
     recorder.signal(libc::SIGKILL);
     let killed_ns = monotonic_ns();
     let status = recorder.wait_timeout(Duration::from_secs(5)).expect("a killed recorder is reaped");
     assert_eq!(std::os::unix::process::ExitStatusExt::signal(&status), Some(libc::SIGKILL));
     // The stack keeps running without its recorder.
-    let (n_after, gone_after) = window(Duration::from_secs(1));
+    let after = window(Duration::from_secs(1), &|_| false);
+    let (n_after, gone_after) = (after.n, after.gone);
     assert!(n_after >= 40 && gone_after == 0, "{n_after} ticks in the second after the kill, {gone_after} zeroed");
     assert!(stack.exited().is_empty(), "a stack process exited");
     stack.stop();
@@ -434,6 +440,26 @@ fn a_killed_recorder_leaves_a_readable_file_and_replay_crosses_a_dead_sensor() {
     let r = lightseek(&["replay", file.to_str().unwrap()]);
     assert!(r.status.success(), "{}\n{}", r.stdout, r.stderr);
     assert!(r.stdout.contains("reproduced bit for bit"), "{}\n{}", r.stdout, r.stderr);
+}
+
+/// Telemetry records seen: how many, how many flagged LIGHT_GONE and STALE_INPUT, and how
+/// many in a row up to the newest were not stale.
+#[derive(Debug, Default)]
+struct Seen {
+    n: u64,
+    gone: u64,
+    stale: u64,
+    fresh_run: u64,
+}
+
+impl Seen {
+    fn add(&mut self, flags: lightseek_bus::TelemetryFlags) {
+        let stale = flags.contains(lightseek_bus::TelemetryFlags::STALE_INPUT);
+        self.n += 1;
+        self.gone += u64::from(flags.contains(lightseek_bus::TelemetryFlags::LIGHT_GONE));
+        self.stale += u64::from(stale);
+        self.fresh_run = if stale { 0 } else { self.fresh_run + 1 };
+    }
 }
 
 /// The tb3 stack through the OpenCR under `prefix`, its logs in `dir/logs`.
