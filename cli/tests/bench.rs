@@ -77,7 +77,12 @@ fn check_cost(key: &str, v: &Entry<Vec<Cost>>) {
 /// Runs the bench; returns latency.json, read with the type the bench wrote it with, and the
 /// bench's pid.
 fn run_quick(dir: &Path) -> (LatencyReport, u32) {
-    let bench = Spawn::bin("lightseek").args(["bench", "--quick", "--out"]).arg(dir).spawn();
+    // The dump's directory is not there: the bench makes it.
+    let bench = Spawn::bin("lightseek")
+        .args(["bench", "--quick", "--out"])
+        .arg(dir)
+        .env("LIGHTSEEK_BENCH_DUMP_DIR", dir.join("dump").join("stack"))
+        .spawn();
     let pid = bench.pid();
     // Far beyond a quick run's minute or two: only a hang reaches it (and is killed).
     let out = bench.finish(Duration::from_secs(900));
@@ -129,6 +134,13 @@ fn quick_run_writes_every_entry_with_consistent_figures() {
         assert!(e2e.summary.n >= 100, "{e2e:?}");
         let age_max = doc.e2e.sample_age.as_ref().map_or(f64::NAN, |a| a.summary.max_us);
         assert!(age_max < 1e6, "a sample was used {age_max} us after it was read");
+        // The dump: a row per command after the header, and the four processes' logs.
+        let dump = dir.path().join("dump").join("stack");
+        let ages = std::fs::read_to_string(dump.join("e2e_ages.csv")).expect("e2e_ages.csv dumped");
+        assert!(ages.lines().count() > 100, "{} rows dumped", ages.lines().count());
+        for name in ["tb3-sim", "motor-bridge", "sensor-driver", "lightseekd"] {
+            assert!(dump.join(format!("{name}.log")).exists(), "{name}.log not dumped");
+        }
     }
 
     let md = std::fs::read_to_string(dir.path().join("latency.md")).expect("latency.md written");

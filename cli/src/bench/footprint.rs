@@ -13,7 +13,7 @@ use lightseek_core::{ControllerParams, Esc, Measurement};
 use lightseek_runtime::Shutdown;
 use lightseek_tb3::MotorKind;
 
-use super::e2e::{self, Probe};
+use super::e2e::{self, Probe, Records};
 use super::os::thread_cpu_ns;
 
 /// Pause between two drains of the bus observer (and checks of the stack).
@@ -176,13 +176,11 @@ pub fn stack_run(
         );
     }
     stack.stop();
-    if let Some(dir) = std::env::var_os("LIGHTSEEK_BENCH_DUMP_DIR") {
-        let path = Path::new(&dir).join("e2e_ages.csv");
-        std::fs::write(&path, probe.records().ages_csv()).map_err(|e| format!("{}: {e}", path.display()))?;
-        for p in Proc::ALL {
-            let log = Path::new(&dir).join(format!("{}.log", p.binary()));
-            std::fs::copy(cfg.log(p), &log).map_err(|e| format!("{}: {e}", log.display()))?;
-        }
+    if let Some(dir) = std::env::var_os("LIGHTSEEK_BENCH_DUMP_DIR")
+        && let Err(e) = dump(Path::new(&dir), &cfg, probe.records())
+    {
+        // The dump is an aid: failing it must not cost the run's figures.
+        eprintln!("bench: LIGHTSEEK_BENCH_DUMP_DIR: {e}");
     }
     Ok(StackRun {
         processes: Processes {
@@ -193,6 +191,18 @@ pub fn stack_run(
         },
         e2e: e2e_entries(&cfg, &probe, &sched),
     })
+}
+
+/// Writes each command's stamps (`e2e_ages.csv`) and the processes' logs into `dir`.
+fn dump(dir: &Path, cfg: &StackConfig, records: &Records) -> std::result::Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let path = dir.join("e2e_ages.csv");
+    std::fs::write(&path, records.ages_csv()).map_err(|e| format!("{}: {e}", path.display()))?;
+    for p in Proc::ALL {
+        let log = dir.join(format!("{}.log", p.binary()));
+        std::fs::copy(cfg.log(p), &log).map_err(|e| format!("{}: {e}", log.display()))?;
+    }
+    Ok(())
 }
 
 /// Joins the bus records with tb3-sim's timing log into the `e2e*` entries.
