@@ -150,20 +150,33 @@ fn status_run_by_another_user_names_the_bus_owner_and_the_sudo_command() {
     assert!(out.stderr.contains("sudo -u root lightseek status"), "{}", out.stderr);
 }
 
-/// `WATCHDOG=1` messages each socket received within `window`, in socket order.
+/// `WATCHDOG=1` messages each socket received within `window` (and all queued at its end), in
+/// socket order. A zero window only drains what is queued.
 fn watchdog_pings(sockets: &[UnixDatagram], window: Duration) -> Vec<usize> {
     let mut counts = vec![0; sockets.len()];
     let end = Instant::now() + window;
     let mut buf = [0u8; 512];
-    while Instant::now() < end {
+    loop {
         for (i, s) in sockets.iter().enumerate() {
             while let Ok(n) = s.recv(&mut buf) {
                 counts[i] += usize::from(String::from_utf8_lossy(&buf[..n]).lines().any(|l| l == "WATCHDOG=1"));
             }
         }
+        if Instant::now() >= end {
+            return counts;
+        }
         std::thread::sleep(Duration::from_millis(20));
     }
-    counts
+}
+
+/// True once every thread of `pid` is stopped by a signal (state `T` in /proc).
+fn all_threads_stopped(pid: i32) -> bool {
+    let Ok(tasks) = std::fs::read_dir(format!("/proc/{pid}/task")) else { return false };
+    tasks.filter_map(Result::ok).all(|t| {
+        let stat = std::fs::read_to_string(t.path().join("stat")).unwrap_or_default();
+        // The state follows the command name, which is in parentheses and may hold spaces.
+        stat.rsplit_once(") ").is_some_and(|(_, rest)| rest.starts_with('T'))
+    })
 }
 
 #[test]
@@ -192,6 +205,9 @@ fn a_hung_daemon_bridge_or_driver_stops_its_watchdog_and_shows_as_failed() {
         let pid = stack.pid(*p).expect("running") as i32;
         // SAFETY: kill(2) on a child of this test's stack; SIGSTOP hangs it on purpose.
         unsafe { libc::kill(pid, libc::SIGSTOP) };
+        // A ping sent just before the stop may still be queued: count only from the stop on.
+        wait_until("the process to stop", UP, Duration::from_millis(1), || all_threads_stopped(pid));
+        watchdog_pings(&sockets, Duration::ZERO);
         // A status listening past the 2 s health silence (a stopped publisher delivers no
         // history to a new subscriber, so a shorter window cannot tell), while the sockets
         // listen: systemd (WatchdogSec=1s) would have killed it by now.
