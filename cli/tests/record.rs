@@ -398,8 +398,7 @@ fn a_killed_recorder_leaves_a_readable_file_and_replay_crosses_a_dead_sensor() {
     assert_eq!(std::os::unix::process::ExitStatusExt::signal(&status), Some(libc::SIGKILL));
     // The stack keeps running without its recorder.
     let after = window(Duration::from_secs(1), &|_| false);
-    let (n_after, gone_after) = (after.n, after.gone);
-    assert!(n_after >= 40 && gone_after == 0, "{n_after} ticks in the second after the kill, {gone_after} zeroed");
+    assert!(after.n >= 40 && after.gone == 0, "in the second after the kill: {after:?}");
     assert!(stack.exited().is_empty(), "a stack process exited");
     stack.stop();
 

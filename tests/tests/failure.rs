@@ -18,13 +18,18 @@ use lightseek_tests::{logs, remove_run_dir, stack_config};
 /// Generous bounds: a debug build on a loaded two-core machine.
 const UP: Duration = Duration::from_secs(60);
 
+/// A /proc `stat` line (`pid (comm) state ppid ...`) split into the command name and what
+/// follows it, from the state on. The name is in parentheses and may hold spaces.
+fn split_stat(stat: &str) -> Option<(&str, &str)> {
+    stat.split_once(" (")?.1.rsplit_once(") ")
+}
+
 /// The pid of the child of `parent` whose command name is `comm`.
 fn child_pid(parent: u32, comm: &str) -> Option<i32> {
     std::fs::read_dir("/proc").ok()?.flatten().find_map(|e| {
         let pid: i32 = e.file_name().to_str()?.parse().ok()?;
         let stat = std::fs::read_to_string(e.path().join("stat")).ok()?;
-        // pid (comm) state ppid ...
-        let (name, rest) = stat.split_once(" (")?.1.rsplit_once(") ")?;
+        let (name, rest) = split_stat(&stat)?;
         let ppid: u32 = rest.split_whitespace().nth(1)?.parse().ok()?;
         (ppid == parent && comm.starts_with(name)).then_some(pid)
     })
@@ -174,8 +179,7 @@ fn all_threads_stopped(pid: i32) -> bool {
     let Ok(tasks) = std::fs::read_dir(format!("/proc/{pid}/task")) else { return false };
     tasks.filter_map(Result::ok).all(|t| {
         let stat = std::fs::read_to_string(t.path().join("stat")).unwrap_or_default();
-        // The state follows the command name, which is in parentheses and may hold spaces.
-        stat.rsplit_once(") ").is_some_and(|(_, rest)| rest.starts_with('T'))
+        split_stat(&stat).is_some_and(|(_, rest)| rest.starts_with('T'))
     })
 }
 
