@@ -5,7 +5,8 @@ use crate::events;
 use crate::layout::PayloadLayout;
 use crate::payload::ALL_LAYOUTS;
 use crate::payload::{
-    CommandFlags, HealthState, LightFlags, ProcessKind, TelemetryFlags, WheelStateFlags, counters, fault,
+    CommandFlags, CommandSource, HealthState, LightFlags, ModeAction, ModeCause, OperatingMode, ProcessKind,
+    RequestResult, TelemetryFlags, WheelStateFlags, counters, fault,
 };
 use crate::qos::{self, TopicQos};
 
@@ -96,12 +97,15 @@ fn flag_tables_match_the_flag_constants() {
 fn service_table_matches_types_and_sizes() {
     let doc = doc();
     let rows = table_with_header(&doc, "| service | payload type name |");
-    let expected: [(&str, &PayloadLayout); 5] = [
+    let expected: [(&str, &PayloadLayout); 8] = [
         ("lightseek/light", ALL_LAYOUTS[0]),
         ("lightseek/wheel_cmd", ALL_LAYOUTS[1]),
         ("lightseek/wheel_state", ALL_LAYOUTS[2]),
         ("lightseek/telemetry", ALL_LAYOUTS[3]),
         ("lightseek/health/<process>", ALL_LAYOUTS[4]),
+        ("lightseek/mode", ALL_LAYOUTS[5]),
+        ("lightseek/mode_request", ALL_LAYOUTS[6]),
+        ("lightseek/manual_cmd", ALL_LAYOUTS[7]),
     ];
     assert_eq!(rows.len(), expected.len());
     for (row, (name, layout)) in rows.iter().zip(expected) {
@@ -118,12 +122,15 @@ fn service_table_matches_types_and_sizes() {
 fn qos_table_matches_qos_rs() {
     let doc = doc();
     let rows = table_with_header(&doc, "| service | history |");
-    let expected: [(&str, TopicQos); 5] = [
+    let expected: [(&str, TopicQos); 8] = [
         ("light", qos::LIGHT),
         ("wheel_cmd", qos::WHEEL_CMD),
         ("wheel_state", qos::WHEEL_STATE),
         ("telemetry", qos::TELEMETRY),
         ("health/<process>", qos::HEALTH),
+        ("mode", qos::MODE),
+        ("mode_request", qos::MODE_REQUEST),
+        ("manual_cmd", qos::MANUAL_CMD),
     ];
     assert_eq!(rows.len(), expected.len());
     for (row, (name, q)) in rows.iter().zip(expected) {
@@ -146,7 +153,9 @@ fn qos_table_matches_qos_rs() {
         assert_eq!(d.subscriber_max_borrowed_samples, 2, "{name}: doc says 2");
         assert_eq!(d.publisher_max_loaned_samples, 2, "{name}: doc says 2");
         assert_eq!(format!("{:?}", d.backpressure), "DiscardData", "{name}");
-        assert_eq!(q.event, qos::EVENT, "{name}");
+        // One notifier per publisher: the event QoS is the shared one but for that.
+        assert_eq!(q.event.max_notifiers, d.max_publishers, "{name}");
+        assert_eq!(qos::EventQos { max_notifiers: qos::EVENT.max_notifiers, ..q.event }, qos::EVENT, "{name}");
     }
     let e = qos::EVENT;
     let sentence = format!(
@@ -213,4 +222,31 @@ fn counter_table_matches_the_slot_constants() {
     }
     let header: Vec<&str> = ProcessKind::ALL.iter().map(|k| k.service_segment()).collect();
     assert!(doc.contains(&format!("| slot | {} |", header.join(" | "))));
+}
+
+/// `(code, name)` of every row of the table whose header starts with `header_start`.
+fn code_rows(doc: &str, header_start: &str) -> Vec<(u32, String)> {
+    table_with_header(doc, header_start).iter().map(|r| (num(&r[0]) as u32, r[1].clone())).collect()
+}
+
+#[test]
+fn mode_code_tables_match_the_enums() {
+    let doc = doc();
+    fn code<T: Copy>(all: &[T], code: fn(T) -> u32, name: fn(T) -> &'static str) -> Vec<(u32, String)> {
+        all.iter().map(|v| (code(*v), name(*v).to_owned())).collect()
+    }
+    assert_eq!(
+        code_rows(&doc, "| `mode` | name |"),
+        code(OperatingMode::ALL, OperatingMode::code, OperatingMode::name)
+    );
+    assert_eq!(code_rows(&doc, "| `cause` | name |"), code(ModeCause::ALL, ModeCause::code, ModeCause::name));
+    assert_eq!(
+        code_rows(&doc, "| `request_result` | name |"),
+        code(RequestResult::ALL, RequestResult::code, RequestResult::name)
+    );
+    assert_eq!(code_rows(&doc, "| `action` | name |"), code(ModeAction::ALL, ModeAction::code, ModeAction::name));
+    assert_eq!(
+        code_rows(&doc, "| `source` | name |"),
+        code(CommandSource::ALL, CommandSource::code, CommandSource::name)
+    );
 }

@@ -16,6 +16,7 @@
 //! the service (dead-node cleanup).
 
 pub mod clock;
+mod codes;
 #[cfg(test)]
 mod doc_tables;
 pub mod events;
@@ -39,8 +40,9 @@ pub use names::{DEFAULT_PREFIX, Endpoint, PrefixError, ServiceNames};
 pub use node::{Ipc, NodeError, create_node, create_waitset};
 pub use open::OpenError;
 pub use payload::{
-    CommandFlags, EscTelemetry, GroundTruth, Health, HealthState, LightFlags, LightSample, ProcessKind, TelemetryFlags,
-    WheelCommand, WheelState, WheelStateFlags,
+    CommandFlags, CommandSource, EscTelemetry, GroundTruth, Health, HealthState, LightFlags, LightSample,
+    ManualCommand, ModeAction, ModeCause, ModeRequest, ModeState, OperatingMode, ProcessKind, RequestResult,
+    TelemetryFlags, WheelCommand, WheelState, WheelStateFlags,
 };
 pub use port::{Drained, Latest, ReceiveError, SendError, TopicPublisher, TopicSubscriber};
 pub use topic::Topic;

@@ -1,7 +1,8 @@
 //! Service names, derived from one configurable prefix.
 //!
 //! Default prefix `lightseek` gives `lightseek/light`, `lightseek/wheel_cmd`,
-//! `lightseek/wheel_state`, `lightseek/telemetry`, `lightseek/health/<process>`, each with an
+//! `lightseek/wheel_state`, `lightseek/telemetry`, `lightseek/health/<process>`,
+//! `lightseek/mode`, `lightseek/mode_request`, `lightseek/manual_cmd`, each with an
 //! event service `<name>/event`. Tests use a unique prefix per test (see
 //! [`ServiceNames::unique`]) so they can run in parallel against the same /dev/shm.
 
@@ -12,7 +13,10 @@ use core::sync::atomic::{AtomicU64, Ordering};
 use iceoryx2::prelude::ServiceName;
 use iceoryx2::service::service_name::ServiceNameError;
 
-use crate::payload::{EscTelemetry, GroundTruth, Health, LightSample, ProcessKind, WheelCommand, WheelState};
+use crate::payload::{
+    EscTelemetry, GroundTruth, Health, LightSample, ManualCommand, ModeRequest, ModeState, ProcessKind, WheelCommand,
+    WheelState,
+};
 use crate::topic::Topic;
 
 /// The production prefix.
@@ -154,6 +158,9 @@ pub struct ServiceNames {
     telemetry: Endpoint<EscTelemetry>,
     health: [Endpoint<Health>; ProcessKind::ALL.len()],
     ground_truth: Endpoint<GroundTruth>,
+    mode: Endpoint<ModeState>,
+    mode_request: Endpoint<ModeRequest>,
+    manual_cmd: Endpoint<ManualCommand>,
 }
 
 /// Counter that makes [`ServiceNames::unique`] prefixes distinct within one process.
@@ -173,6 +180,9 @@ impl ServiceNames {
             telemetry: Endpoint::new(&format!("{prefix}/telemetry"))?,
             health: [a?, b?, c?, d?],
             ground_truth: Endpoint::new(&format!("{prefix}/ground_truth"))?,
+            mode: Endpoint::new(&format!("{prefix}/mode"))?,
+            mode_request: Endpoint::new(&format!("{prefix}/mode_request"))?,
+            manual_cmd: Endpoint::new(&format!("{prefix}/manual_cmd"))?,
         })
     }
 
@@ -230,6 +240,21 @@ impl ServiceNames {
         &self.ground_truth
     }
 
+    /// `<prefix>/mode`: [`ModeState`] from the daemon.
+    pub fn mode(&self) -> &Endpoint<ModeState> {
+        &self.mode
+    }
+
+    /// `<prefix>/mode_request`: [`ModeRequest`]s to the daemon (the cli, the ROS 2 process).
+    pub fn mode_request(&self) -> &Endpoint<ModeRequest> {
+        &self.mode_request
+    }
+
+    /// `<prefix>/manual_cmd`: [`ManualCommand`]s to the daemon from teleop sources.
+    pub fn manual_cmd(&self) -> &Endpoint<ManualCommand> {
+        &self.manual_cmd
+    }
+
     /// Every (data, event) service name pair, for listing and cleanup checks.
     pub fn all(&self) -> Vec<(ServiceName, ServiceName)> {
         let mut v = vec![
@@ -237,6 +262,9 @@ impl ServiceNames {
             (self.wheel_cmd.data, self.wheel_cmd.event),
             (self.wheel_state.data, self.wheel_state.event),
             (self.telemetry.data, self.telemetry.event),
+            (self.mode.data, self.mode.event),
+            (self.mode_request.data, self.mode_request.event),
+            (self.manual_cmd.data, self.manual_cmd.event),
         ];
         v.extend(self.health.iter().map(|h| (h.data, h.event)));
         v
@@ -264,7 +292,10 @@ mod tests {
         assert_eq!(n.health(ProcessKind::Daemon).data_name().as_str(), "lightseek/health/daemon");
         assert_eq!(n.health(ProcessKind::MotorBridge).event_name().as_str(), "lightseek/health/motor_bridge/event");
         assert_eq!(n.health(ProcessKind::Sim).data_name().as_str(), "lightseek/health/sim");
-        assert_eq!(n.all().len(), 8);
+        assert_eq!(n.all().len(), 11);
+        assert_eq!(n.mode().data_name().as_str(), "lightseek/mode");
+        assert_eq!(n.mode_request().event_name().as_str(), "lightseek/mode_request/event");
+        assert_eq!(n.manual_cmd().data_name().as_str(), "lightseek/manual_cmd");
         assert_eq!(n.ground_truth().data_name().as_str(), "lightseek/ground_truth");
         assert_eq!(n.ground_truth().event_name().as_str(), "lightseek/ground_truth/event");
     }

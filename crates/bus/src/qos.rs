@@ -10,7 +10,9 @@
 //! - **One publisher per topic**: each topic has exactly one producing process; a second one
 //!   is a misconfiguration (two daemons steering the same wheels) and must fail loudly. A
 //!   crashed publisher's slot is freed by iceoryx2's dead-node cleanup when the restarted
-//!   process opens the service.
+//!   process opens the service. The two inputs *to* the daemon are the exception
+//!   (`mode_request`, `manual_cmd`): several local tools may ask (the cli, the ROS 2 process,
+//!   a test), and the daemon, their one subscriber that acts, arbitrates by source.
 //! - **Eight subscribers**: the consumer plus status tool, recorder, benchmark and tests.
 //! - **No history on control data**: a subscriber that (re)connects must never be handed an
 //!   old light sample or wheel command; freshness is judged by the timestamps anyway. Only
@@ -98,7 +100,22 @@ const fn data_buffered(
     }
 }
 
-/// The event QoS shared by all topics.
+/// A data QoS for an input to the daemon that `max_publishers` processes may send on: no
+/// history (a restarted daemon must not act on an old request or velocity).
+const fn data_shared(max_publishers: usize, subscriber_max_buffer_size: usize) -> PubSubQos {
+    let mut d = data(subscriber_max_buffer_size, 0);
+    d.max_publishers = max_publishers;
+    d
+}
+
+/// The event QoS of a topic with `max_notifiers` publishers.
+const fn event_shared(max_notifiers: usize) -> EventQos {
+    let mut e = EVENT;
+    e.max_notifiers = max_notifiers;
+    e
+}
+
+/// The event QoS shared by all single-publisher topics.
 pub const EVENT: EventQos = EventQos {
     max_notifiers: 1,
     max_listeners: MAX_SUBSCRIBERS,
@@ -134,25 +151,52 @@ pub const GROUND_TRUTH: TopicQos = TopicQos { data: data(64, 0), event: EVENT };
 /// process' last record; buffer 4 (records are slow, ~1 Hz plus state changes).
 pub const HEALTH: TopicQos = TopicQos { data: data(4, 1), event: EVENT };
 
+/// `mode` (the daemon's [`ModeState`](crate::ModeState)): history 1 like health, so a status
+/// tool or the ROS 2 process that connects late has the mode at once; buffer 8 so a
+/// requester waiting for its echo keeps the records of a burst of changes.
+pub const MODE: TopicQos = TopicQos { data: data(8, 1), event: EVENT };
+
+/// Publishers of `mode_request`: the cli invocations that overlap, the ROS 2 process, tests.
+pub const MODE_REQUEST_PUBLISHERS: usize = 4;
+
+/// `mode_request`: up to [`MODE_REQUEST_PUBLISHERS`] requesters, buffer 8 (the daemon takes
+/// them all at its next tick), no history.
+pub const MODE_REQUEST: TopicQos =
+    TopicQos { data: data_shared(MODE_REQUEST_PUBLISHERS, 8), event: event_shared(MODE_REQUEST_PUBLISHERS) };
+
+/// Publishers of `manual_cmd`: the ROS 2 process, a local teleop tool, tests.
+pub const MANUAL_CMD_PUBLISHERS: usize = 4;
+
+/// `manual_cmd`: up to [`MANUAL_CMD_PUBLISHERS`] teleop sources, buffer 16 (the daemon takes
+/// them all each tick, the newest of the source holding manual wins), no history: a
+/// restarted daemon never drives on a velocity from before it started.
+pub const MANUAL_CMD: TopicQos =
+    TopicQos { data: data_shared(MANUAL_CMD_PUBLISHERS, 16), event: event_shared(MANUAL_CMD_PUBLISHERS) };
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    const ALL: [(&str, TopicQos); 5] = [
+    const ALL: [(&str, TopicQos); 8] = [
         ("light", LIGHT),
         ("wheel_cmd", WHEEL_CMD),
         ("wheel_state", WHEEL_STATE),
         ("telemetry", TELEMETRY),
         ("health", HEALTH),
+        ("mode", MODE),
+        ("mode_request", MODE_REQUEST),
+        ("manual_cmd", MANUAL_CMD),
     ];
 
     #[test]
-    fn publishers_never_block_and_are_unique() {
+    fn publishers_never_block_and_are_unique_except_the_daemons_inputs() {
         for (name, qos) in ALL {
             assert!(qos.data.safe_overflow, "{name}");
             assert_eq!(qos.data.backpressure, BackpressureStrategy::DiscardData, "{name}");
-            assert_eq!(qos.data.max_publishers, 1, "{name}");
-            assert_eq!(qos.event.max_notifiers, 1, "{name}");
+            let shared = matches!(name, "mode_request" | "manual_cmd");
+            let publishers = if shared { 4 } else { 1 };
+            assert_eq!(qos.data.max_publishers, publishers, "{name}");
+            assert_eq!(qos.event.max_notifiers, publishers, "{name}");
         }
     }
 
@@ -163,6 +207,9 @@ mod tests {
         assert_eq!(WHEEL_STATE.data.history_size, 0);
         assert_eq!(TELEMETRY.data.history_size, 0);
         assert_eq!(HEALTH.data.history_size, 1);
+        assert_eq!(MODE.data.history_size, 1);
+        assert_eq!(MODE_REQUEST.data.history_size, 0);
+        assert_eq!(MANUAL_CMD.data.history_size, 0);
     }
 
     #[test]

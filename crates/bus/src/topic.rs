@@ -4,7 +4,9 @@ use core::fmt::Debug;
 
 use iceoryx2::prelude::ZeroCopySend;
 
-use crate::payload::{EscTelemetry, GroundTruth, Health, LightSample, WheelCommand, WheelState};
+use crate::payload::{
+    EscTelemetry, GroundTruth, Health, LightSample, ManualCommand, ModeRequest, ModeState, WheelCommand, WheelState,
+};
 use crate::qos::{self, TopicQos};
 
 /// A payload type carried on the bus.
@@ -43,6 +45,9 @@ impl_topic!(WheelState, qos::WHEEL_STATE);
 impl_topic!(EscTelemetry, qos::TELEMETRY);
 impl_topic!(Health, qos::HEALTH);
 impl_topic!(GroundTruth, qos::GROUND_TRUTH);
+impl_topic!(ModeState, qos::MODE);
+impl_topic!(ModeRequest, qos::MODE_REQUEST);
+impl_topic!(ManualCommand, qos::MANUAL_CMD);
 
 #[cfg(test)]
 mod tests {

@@ -8,6 +8,9 @@
 mod ground_truth;
 mod health;
 mod light;
+mod manual_command;
+mod mode;
+mod mode_request;
 mod telemetry;
 mod wheel_command;
 mod wheel_state;
@@ -15,6 +18,9 @@ mod wheel_state;
 pub use ground_truth::GroundTruth;
 pub use health::{HEALTH_COUNTERS, Health, HealthState, ProcessKind, counters, fault};
 pub use light::{LightFlags, LightSample};
+pub use manual_command::{MANUAL_DEADMAN_NS, ManualCommand};
+pub use mode::{MODE_PERIOD_NS, ModeCause, ModeState, OperatingMode, RequestResult};
+pub use mode_request::{CommandSource, ModeAction, ModeRequest};
 pub use telemetry::{EscTelemetry, TelemetryFlags};
 pub use wheel_command::{CommandFlags, WheelCommand};
 pub use wheel_state::{WheelState, WheelStateFlags};
@@ -22,8 +28,16 @@ pub use wheel_state::{WheelState, WheelStateFlags};
 use crate::layout::PayloadLayout;
 
 /// Every payload layout on the bus, in the order docs/bus.md lists them.
-pub const ALL_LAYOUTS: [&PayloadLayout; 5] =
-    [&LightSample::LAYOUT, &WheelCommand::LAYOUT, &WheelState::LAYOUT, &EscTelemetry::LAYOUT, &Health::LAYOUT];
+pub const ALL_LAYOUTS: [&PayloadLayout; 8] = [
+    &LightSample::LAYOUT,
+    &WheelCommand::LAYOUT,
+    &WheelState::LAYOUT,
+    &EscTelemetry::LAYOUT,
+    &Health::LAYOUT,
+    &ModeState::LAYOUT,
+    &ModeRequest::LAYOUT,
+    &ManualCommand::LAYOUT,
+];
 
 #[cfg(test)]
 mod tests {
@@ -134,6 +148,65 @@ mod tests {
     }
 
     #[test]
+    fn mode_state_matches_its_table() {
+        assert_layout!(
+            ModeState,
+            ModeState::zeroed(),
+            [
+                seq,
+                t_ns,
+                mode,
+                cause,
+                t_mode_ns,
+                request_id,
+                request_action,
+                request_result,
+                request_source,
+                manual_source,
+                manual_linear_mps,
+                manual_angular_radps,
+                manual_accepted,
+                manual_refused,
+                manual_clamped,
+                deadman_stops,
+                requests
+            ]
+        );
+    }
+
+    #[test]
+    fn mode_request_matches_its_table() {
+        assert_layout!(ModeRequest, ModeRequest::zeroed(), [seq, t_ns, request_id, action, source]);
+    }
+
+    #[test]
+    fn manual_command_matches_its_table() {
+        assert_layout!(ManualCommand, ManualCommand::zeroed(), [seq, t_ns, linear_mps, angular_radps, source, _pad]);
+    }
+
+    #[test]
+    fn mode_codes_round_trip_and_zero_is_unset() {
+        for (i, m) in OperatingMode::ALL.iter().enumerate() {
+            assert_eq!(m.code() as usize, i + 1);
+            assert_eq!(OperatingMode::from_code(m.code()), Some(*m));
+        }
+        assert_eq!(OperatingMode::from_code(0), None);
+        assert_eq!(OperatingMode::name_of(0), "unset");
+        assert_eq!(OperatingMode::name_of(9), "unknown");
+        assert_eq!(OperatingMode::Paused.name(), "paused");
+        assert_eq!(ModeAction::from_code(3), Some(ModeAction::Resume));
+        assert_eq!(CommandSource::name_of(2), "ros2");
+        assert_eq!(ModeCause::name_of(4), "deadman");
+        assert_eq!(RequestResult::from_code(2), Some(RequestResult::Unchanged));
+        let r = ModeRequest::new(ModeAction::Pause, CommandSource::Cli, 7, 11);
+        assert_eq!((r.action, r.source, r.request_id, r.t_ns), (2, 1, 7, 11));
+        let m = ManualCommand::new(CommandSource::Ros2, 0.1, -0.5, 3);
+        assert_eq!((m.source, m.linear_mps, m.angular_radps, m.t_ns), (2, 0.1, -0.5, 3));
+        assert_eq!(ModeState::zeroed().operating_mode(), None);
+        assert_eq!(MANUAL_DEADMAN_NS, 500_000_000);
+    }
+
+    #[test]
     fn iceoryx2_type_names_equal_the_constants() {
         // SAFETY (for the unsafe calls): `type_name` only returns a static string.
         let names = unsafe {
@@ -143,6 +216,9 @@ mod tests {
                 WheelState::type_name(),
                 EscTelemetry::type_name(),
                 Health::type_name(),
+                ModeState::type_name(),
+                ModeRequest::type_name(),
+                ManualCommand::type_name(),
             ]
         };
         assert_eq!(
@@ -153,6 +229,9 @@ mod tests {
                 "lightseek::WheelState",
                 "lightseek::EscTelemetry",
                 "lightseek::Health",
+                "lightseek::ModeState",
+                "lightseek::ModeRequest",
+                "lightseek::ManualCommand",
             ]
         );
         assert_eq!(names[0], LightSample::TYPE_NAME);
@@ -160,6 +239,9 @@ mod tests {
         assert_eq!(names[2], WheelState::TYPE_NAME);
         assert_eq!(names[3], EscTelemetry::TYPE_NAME);
         assert_eq!(names[4], Health::TYPE_NAME);
+        assert_eq!(names[5], ModeState::TYPE_NAME);
+        assert_eq!(names[6], ModeRequest::TYPE_NAME);
+        assert_eq!(names[7], ManualCommand::TYPE_NAME);
     }
 
     #[test]
@@ -179,6 +261,12 @@ mod tests {
         assert!(bytes_all_zero(&WheelState::zeroed()));
         assert!(bytes_all_zero(&EscTelemetry::zeroed()));
         assert!(bytes_all_zero(&Health::zeroed()));
+        assert!(bytes_all_zero(&ModeState::zeroed()));
+        assert!(bytes_all_zero(&ModeRequest::zeroed()));
+        assert!(bytes_all_zero(&ManualCommand::zeroed()));
+        assert_eq!(ModeState::default(), ModeState::zeroed());
+        assert_eq!(ModeRequest::default(), ModeRequest::zeroed());
+        assert_eq!(ManualCommand::default(), ManualCommand::zeroed());
         assert!(WheelCommand::zeroed().is_zero_speed());
     }
 

@@ -1,0 +1,91 @@
+//! `ModeRequest`: ask the daemon to start, pause or resume seeking (docs/operating.md).
+
+use iceoryx2::prelude::ZeroCopySend;
+
+use crate::codes::bus_code;
+use crate::layout::{FieldLayout, PayloadLayout};
+
+bus_code! {
+    /// What a [`ModeRequest`] asks for (the `action` field).
+    ModeAction {
+        /// Seek with a fresh estimator, from any mode (while seeking: restart the seek).
+        Start = 1, "start";
+        /// Wheels zero and hold, from any mode.
+        Pause = 2, "pause";
+        /// Seek again after a pause or manual drive (a fresh estimator); unchanged while seeking or found.
+        Resume = 3, "resume";
+    }
+}
+
+bus_code! {
+    /// Who sent a request or a manual command (the `source` fields).
+    CommandSource {
+        /// `lightseek seek` and other local tools.
+        Cli = 1, "cli";
+        /// The ROS 2 process (`/cmd_vel`, the start/pause services).
+        Ros2 = 2, "ros2";
+        /// Tests and the deterministic harness.
+        Test = 3, "test";
+    }
+}
+
+/// A request to the daemon, on `<prefix>/mode_request`. Several local processes may publish
+/// (the topic allows [`crate::qos::MODE_REQUEST`]'s publishers); the daemon handles each in
+/// arrival order at its next tick and echoes `request_id` with its result in the next
+/// [`ModeState`](crate::payload::ModeState), which is how a requester learns the outcome.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("lightseek::ModeRequest")]
+pub struct ModeRequest {
+    /// Publisher sequence number, +1 per request, starting at 1 (per publisher).
+    pub seq: u64,
+    /// CLOCK_MONOTONIC when the request was sent.
+    pub t_ns: u64,
+    /// Chosen by the requester, not 0, distinct across requesters (e.g. pid << 32 | n): the
+    /// daemon echoes it in `ModeState::request_id`.
+    pub request_id: u64,
+    /// [`ModeAction`] code.
+    pub action: u32,
+    /// [`CommandSource`] code of the requester.
+    pub source: u32,
+}
+
+const _: () = assert!(core::mem::size_of::<ModeRequest>() == 32);
+const _: () = assert!(core::mem::align_of::<ModeRequest>() == 8);
+const _: () = assert!(ModeRequest::LAYOUT.is_dense());
+const _: () = assert!(ModeRequest::LAYOUT.size == core::mem::size_of::<ModeRequest>());
+
+impl ModeRequest {
+    /// The iceoryx2 type name (must equal the `#[type_name]` attribute).
+    pub const TYPE_NAME: &'static str = "lightseek::ModeRequest";
+
+    /// Byte layout contract, mirrored by docs/bus.md.
+    pub const LAYOUT: PayloadLayout = PayloadLayout {
+        type_name: Self::TYPE_NAME,
+        size: 32,
+        align: 8,
+        fields: &[
+            FieldLayout::new("seq", 0, 8, "uint64_t", "-"),
+            FieldLayout::new("t_ns", 8, 8, "uint64_t", "ns"),
+            FieldLayout::new("request_id", 16, 8, "uint64_t", "-"),
+            FieldLayout::new("action", 24, 4, "uint32_t", "code"),
+            FieldLayout::new("source", 28, 4, "uint32_t", "code"),
+        ],
+    };
+
+    /// All fields zero (no action).
+    pub const fn zeroed() -> Self {
+        Self { seq: 0, t_ns: 0, request_id: 0, action: 0, source: 0 }
+    }
+
+    /// A request for `action` from `source` with id `request_id`, stamped `t_ns`.
+    pub const fn new(action: ModeAction, source: CommandSource, request_id: u64, t_ns: u64) -> Self {
+        Self { seq: 0, t_ns, request_id, action: action.code(), source: source.code() }
+    }
+}
+
+impl Default for ModeRequest {
+    fn default() -> Self {
+        Self::zeroed()
+    }
+}
