@@ -6,6 +6,7 @@
 
 pub mod drift;
 pub mod field;
+pub mod fleet;
 pub mod plant;
 pub mod sensor;
 pub mod validate;
