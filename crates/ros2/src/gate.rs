@@ -1,0 +1,254 @@
+//! The `/cmd_vel` gate: what a network message must pass before it becomes a manual command
+//! on the bus. Anyone on the DDS domain can publish `/cmd_vel`, so the gate refuses what no
+//! teleop sends (non-finite numbers; a second publisher while the first is active; more
+//! messages than a teleop sends, the flood) and clamps what a teleop may overshoot (each
+//! axis to the drive limits, then both together to the wheel limit, direction kept). The
+//! daemon applies its own limits and deadman again: the gate is the first check, not the
+//! only one. Every refusal and clamp is counted for the process's health.
+
+use lightseek_tb3::{DiffDriveGeometry, DriveLimits, Twist, twist_to_wheels};
+
+/// A message's sender: the DDS writer's GUID (16 bytes).
+pub type PublisherId = [u8; 16];
+
+/// Why a message was refused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Refusal {
+    /// A used field (`linear.x`, `angular.z`) or an ignored one is NaN or infinite.
+    NonFinite,
+    /// Another publisher holds `/cmd_vel`: it sent within `owner_hold_ns`.
+    SecondPublisher,
+    /// More than the rate allows (token bucket of `burst` at `max_rate_hz`).
+    Flood,
+}
+
+/// What the gate made of one message.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Verdict {
+    /// Forward this twist; `clamped` when it was cut to the limits.
+    Accept {
+        /// The twist to command.
+        twist: Twist,
+        /// Some axis was over its limit.
+        clamped: bool,
+    },
+    /// Dropped, with the reason.
+    Refuse(Refusal),
+}
+
+/// The gate's counters since start (the process's health).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct GateCounters {
+    /// Accepted, clamped or not.
+    pub accepted: u64,
+    /// Accepted but clamped.
+    pub clamped: u64,
+    /// Refused: non-finite.
+    pub non_finite: u64,
+    /// Refused: a second publisher.
+    pub second_publisher: u64,
+    /// Refused: flood.
+    pub flood: u64,
+}
+
+impl GateCounters {
+    /// Every refusal.
+    pub fn refused(&self) -> u64 {
+        self.non_finite + self.second_publisher + self.flood
+    }
+}
+
+/// The gate's rules (from `[cmd_vel]`, validated by the config).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GateRules {
+    /// Limits each axis and the wheels are clamped to (within the robot's).
+    pub limits: DriveLimits,
+    /// The drive, for the wheel limit.
+    pub geometry: DiffDriveGeometry,
+    /// Sustained message rate allowed.
+    pub max_rate_hz: f64,
+    /// Messages allowed at once above the rate.
+    pub burst: u32,
+    /// A publisher keeps `/cmd_vel` while it sent within this; another is refused meanwhile.
+    pub owner_hold_ns: u64,
+}
+
+/// The gate's state.
+#[derive(Debug, Clone)]
+pub struct CmdVelGate {
+    rules: GateRules,
+    tokens: f64,
+    refill_t_ns: Option<u64>,
+    owner: Option<(PublisherId, u64)>,
+    counters: GateCounters,
+}
+
+impl CmdVelGate {
+    /// A gate with a full bucket and no owner.
+    pub fn new(rules: GateRules) -> CmdVelGate {
+        CmdVelGate {
+            rules,
+            tokens: f64::from(rules.burst),
+            refill_t_ns: None,
+            owner: None,
+            counters: GateCounters::default(),
+        }
+    }
+
+    /// The counters.
+    pub fn counters(&self) -> GateCounters {
+        self.counters
+    }
+
+    /// The publisher holding `/cmd_vel` at `now_ns`, if any.
+    pub fn owner(&self, now_ns: u64) -> Option<PublisherId> {
+        self.owner.filter(|(_, t)| now_ns.saturating_sub(*t) < self.rules.owner_hold_ns).map(|(id, _)| id)
+    }
+
+    /// Judges one message: `linear_x`, `angular_z` are used; `others` are the four axes a
+    /// TB3 ignores (checked for finiteness only).
+    pub fn offer(
+        &mut self,
+        now_ns: u64,
+        from: PublisherId,
+        linear_x: f64,
+        angular_z: f64,
+        others: [f64; 4],
+    ) -> Verdict {
+        if !(linear_x.is_finite() && angular_z.is_finite() && others.iter().all(|v| v.is_finite())) {
+            self.counters.non_finite += 1;
+            return Verdict::Refuse(Refusal::NonFinite);
+        }
+        if let Some(owner) = self.owner(now_ns)
+            && owner != from
+        {
+            self.counters.second_publisher += 1;
+            return Verdict::Refuse(Refusal::SecondPublisher);
+        }
+        self.refill(now_ns);
+        if self.tokens < 1.0 {
+            self.counters.flood += 1;
+            return Verdict::Refuse(Refusal::Flood);
+        }
+        self.tokens -= 1.0;
+        self.owner = Some((from, now_ns));
+        let (twist, clamped) = self.clamp(linear_x, angular_z);
+        self.counters.accepted += 1;
+        if clamped {
+            self.counters.clamped += 1;
+        }
+        Verdict::Accept { twist, clamped }
+    }
+
+    fn refill(&mut self, now_ns: u64) {
+        if let Some(t0) = self.refill_t_ns {
+            let dt_s = now_ns.saturating_sub(t0) as f64 * 1e-9;
+            self.tokens = (self.tokens + dt_s * self.rules.max_rate_hz).min(f64::from(self.rules.burst));
+        }
+        self.refill_t_ns = Some(now_ns);
+    }
+
+    fn clamp(&self, linear_x: f64, angular_z: f64) -> (Twist, bool) {
+        let l = &self.rules.limits;
+        let v = linear_x.clamp(-l.max_linear_mps, l.max_linear_mps);
+        let w = angular_z.clamp(-l.max_angular_radps, l.max_angular_radps);
+        let mut clamped = v != linear_x || w != angular_z;
+        let wheels = twist_to_wheels(Twist { linear_mps: v, angular_radps: w }, &self.rules.geometry);
+        let peak = wheels.left_radps.abs().max(wheels.right_radps.abs());
+        let scale = if peak > l.max_wheel_radps { l.max_wheel_radps / peak } else { 1.0 };
+        clamped |= scale < 1.0;
+        (Twist { linear_mps: v * scale, angular_radps: w * scale }, clamped)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const A: PublisherId = [1; 16];
+    const B: PublisherId = [2; 16];
+    const MS: u64 = 1_000_000;
+
+    fn gate() -> CmdVelGate {
+        CmdVelGate::new(GateRules {
+            limits: DriveLimits::TB3_BURGER,
+            geometry: DiffDriveGeometry::TB3_BURGER,
+            max_rate_hz: 50.0,
+            burst: 5,
+            owner_hold_ns: 500 * MS,
+        })
+    }
+
+    #[test]
+    fn in_limits_passes_unchanged() {
+        let mut g = gate();
+        let v = g.offer(0, A, 0.1, -0.5, [0.0; 4]);
+        assert_eq!(v, Verdict::Accept { twist: Twist { linear_mps: 0.1, angular_radps: -0.5 }, clamped: false });
+        assert_eq!(g.counters().accepted, 1);
+    }
+
+    #[test]
+    fn non_finite_is_refused_anywhere() {
+        let mut g = gate();
+        assert_eq!(g.offer(0, A, f64::NAN, 0.0, [0.0; 4]), Verdict::Refuse(Refusal::NonFinite));
+        assert_eq!(g.offer(0, A, 0.0, f64::INFINITY, [0.0; 4]), Verdict::Refuse(Refusal::NonFinite));
+        assert_eq!(g.offer(0, A, 0.0, 0.0, [0.0, f64::NAN, 0.0, 0.0]), Verdict::Refuse(Refusal::NonFinite));
+        assert_eq!(g.counters().non_finite, 3);
+        // A refused message takes no ownership.
+        assert_eq!(g.owner(0), None);
+    }
+
+    #[test]
+    fn out_of_range_is_clamped_per_axis_then_to_the_wheels() {
+        let mut g = gate();
+        // 5 m/s forward: 0.22 m/s, then the wheels' 6.355 rad/s x 0.033 m = 0.2097 m/s.
+        match g.offer(0, A, 5.0, 0.0, [0.0; 4]) {
+            Verdict::Accept { twist, clamped } => {
+                assert!(clamped);
+                let wheel_mps = DriveLimits::TB3_BURGER.max_wheel_radps * 0.033;
+                assert!((twist.linear_mps - wheel_mps).abs() < 1e-12 && (0.2097..0.2098).contains(&wheel_mps));
+                assert_eq!(twist.angular_radps, 0.0);
+            }
+            v => panic!("{v:?}"),
+        }
+        // 0.22 m/s and 2.84 rad/s together: wheels at (0.22 + 0.2272) / 0.033 = 13.55 rad/s,
+        // over 6.36: both scaled by the same factor.
+        match g.offer(MS * 100, A, 0.22, 2.84, [0.0; 4]) {
+            Verdict::Accept { twist, clamped } => {
+                assert!(clamped);
+                let wheels = twist_to_wheels(twist, &DiffDriveGeometry::TB3_BURGER);
+                let max = DriveLimits::TB3_BURGER.max_wheel_radps;
+                assert!((wheels.right_radps - max).abs() < 1e-9, "{wheels:?}");
+                assert!((twist.angular_radps / twist.linear_mps - 2.84 / 0.22).abs() < 1e-9);
+            }
+            v => panic!("{v:?}"),
+        }
+        assert_eq!(g.counters().clamped, 2);
+    }
+
+    #[test]
+    fn a_second_publisher_waits_for_the_first_to_fall_silent() {
+        let mut g = gate();
+        assert!(matches!(g.offer(0, A, 0.1, 0.0, [0.0; 4]), Verdict::Accept { .. }));
+        assert_eq!(g.offer(100 * MS, B, -0.1, 0.0, [0.0; 4]), Verdict::Refuse(Refusal::SecondPublisher));
+        assert!(matches!(g.offer(200 * MS, A, 0.1, 0.0, [0.0; 4]), Verdict::Accept { .. }));
+        // A silent for 500 ms: B takes over.
+        assert!(matches!(g.offer(700 * MS, B, -0.1, 0.0, [0.0; 4]), Verdict::Accept { .. }));
+        assert_eq!(g.owner(700 * MS), Some(B));
+        assert_eq!(g.counters().second_publisher, 1);
+    }
+
+    #[test]
+    fn a_flood_is_cut_to_the_rate() {
+        let mut g = gate();
+        // 1000 messages in 1 s (1 kHz) against 50 Hz with a burst of 5.
+        let accepted =
+            (0..1000).filter(|i| matches!(g.offer(i * MS, A, 0.1, 0.0, [0.0; 4]), Verdict::Accept { .. })).count();
+        // 5 at once plus 50 per second (the last refill lands at 999 ms).
+        assert!((54..=55).contains(&accepted), "{accepted}");
+        assert_eq!(g.counters().flood, 1000 - accepted as u64);
+        // A teleop's 10 Hz passes whole.
+        let mut g = gate();
+        assert!((0..100).all(|i| matches!(g.offer(i * 100 * MS, A, 0.1, 0.0, [0.0; 4]), Verdict::Accept { .. })));
+    }
+}
