@@ -3,7 +3,7 @@
 //! deadlines, write times), so a virtual transport brings virtual time with it.
 
 use std::io::{self, Read};
-use std::os::fd::AsRawFd;
+use std::os::fd::{AsRawFd, BorrowedFd};
 use std::path::Path;
 use std::time::Duration;
 
@@ -65,11 +65,19 @@ impl SerialTransport {
             .flow_control(serialport::FlowControl::None)
             .timeout(WRITE_TIMEOUT)
             .open_native()?;
-        let input = InputWait::new(port.as_raw_fd()).map_err(serialport::Error::from)?;
+        let input = InputWait::new(port_fd(&port)).map_err(serialport::Error::from)?;
         // Non-blocking writes: `write_all` waits for room itself, without poll().
-        tty::set_nonblocking(port.as_raw_fd()).map_err(serialport::Error::from)?;
+        tty::set_nonblocking(port_fd(&port)).map_err(serialport::Error::from)?;
         Ok(Self { port, input })
     }
+}
+
+/// `port`'s descriptor, borrowed for as long as `port` is: serialport 4 offers `AsRawFd` but
+/// not `AsFd`, so this is the one place the borrow is asserted by hand.
+fn port_fd(port: &serialport::TTYPort) -> BorrowedFd<'_> {
+    // SAFETY: a `TTYPort` owns its open descriptor and closes it only on drop, which the
+    // returned borrow (tied to `port`'s lifetime) cannot outlive.
+    unsafe { BorrowedFd::borrow_raw(port.as_raw_fd()) }
 }
 
 impl Transport for SerialTransport {
@@ -80,7 +88,7 @@ impl Transport for SerialTransport {
     /// Written straight to the descriptor ([`tty::write_all`]): serialport's write polls
     /// for room first, and a tty's poll waits for the input worker when a reply is on its way.
     fn write_all(&mut self, bytes: &[u8]) -> io::Result<()> {
-        tty::write_all(self.port.as_raw_fd(), bytes, WRITE_TIMEOUT)
+        tty::write_all(port_fd(&self.port), bytes, WRITE_TIMEOUT)
     }
 
     fn read_timeout(&mut self, buf: &mut [u8], timeout: Duration) -> io::Result<usize> {

@@ -2,7 +2,7 @@
 //! into data, nothing-yet, and link-lost.
 
 use std::io;
-use std::os::fd::AsRawFd;
+use std::os::fd::{AsRawFd, BorrowedFd};
 use std::time::Duration;
 
 use lightseek_runtime::tty::{Input, InputWait};
@@ -134,7 +134,7 @@ impl Opener for SerialOpener {
             .exclusive(true)
             .open_native()
             .map_err(|e| OpenPortError::classify(&self.path, &e))?;
-        let input = InputWait::new(port.as_raw_fd())
+        let input = InputWait::new(port_fd(&port))
             .map_err(|e| OpenPortError::Failed { port: self.path.clone(), detail: format!("epoll: {e}") })?;
         Ok(SerialPort { port, input, wait_error: None })
     }
@@ -142,6 +142,14 @@ impl Opener for SerialOpener {
     fn port_name(&self) -> &str {
         &self.path
     }
+}
+
+/// `port`'s descriptor, borrowed for as long as `port` is: serialport 4 offers `AsRawFd` but
+/// not `AsFd`, so this is the one place the borrow is asserted by hand.
+fn port_fd(port: &TTYPort) -> BorrowedFd<'_> {
+    // SAFETY: a `TTYPort` owns its open descriptor and closes it only on drop, which the
+    // returned borrow (tied to `port`'s lifetime) cannot outlive.
+    unsafe { BorrowedFd::borrow_raw(port.as_raw_fd()) }
 }
 
 /// An open serial port whose waits for input avoid the tty layer's unbounded wait for its

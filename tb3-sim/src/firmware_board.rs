@@ -7,7 +7,7 @@ use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
 
-use nix::fcntl::{FcntlArg, OFlag, fcntl};
+use rustix::fs::{OFlags, fcntl_getfl, fcntl_setfl};
 
 /// Which sketch runs on the emulated board.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -140,9 +140,8 @@ impl FirmwareBoard {
             kill(&mut child);
             return Err(spawn_err(std::io::Error::other("no pipes to the harness")));
         };
-        let flags = fcntl(&stdout, FcntlArg::F_GETFL).map_err(std::io::Error::from)?;
-        fcntl(&stdout, FcntlArg::F_SETFL(OFlag::from_bits_truncate(flags) | OFlag::O_NONBLOCK))
-            .map_err(std::io::Error::from)?;
+        let flags = fcntl_getfl(&stdout).map_err(std::io::Error::from)?;
+        fcntl_setfl(&stdout, flags | OFlags::NONBLOCK).map_err(std::io::Error::from)?;
         Ok(Self { child, stdin, stdout, last_lux: lux, command: String::with_capacity(64) })
     }
 

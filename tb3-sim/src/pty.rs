@@ -8,16 +8,17 @@
 
 use std::cell::Cell;
 use std::io;
-use std::os::fd::{AsFd, AsRawFd, OwnedFd};
+use std::os::fd::{AsFd, OwnedFd};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use lightseek_runtime::monotonic_ns;
-use lightseek_runtime::tty::{Input, InputWait};
-use nix::errno::Errno;
-use nix::fcntl::{FcntlArg, OFlag, fcntl};
-use nix::poll::{PollFd, PollFlags, PollTimeout, poll};
-use nix::sys::termios::{FlushArg, SetArg, cfmakeraw, tcflush, tcgetattr, tcsetattr};
+use lightseek_runtime::pty::open_pty;
+use lightseek_runtime::tty::{Input, InputWait, set_nonblocking};
+use rustix::event::{PollFd, PollFlags, poll};
+use rustix::io::Errno;
+use rustix::termios::{OptionalActions, QueueSelector, tcflush, tcgetattr, tcsetattr};
+use rustix::time::Timespec;
 
 pub use crate::link::ReaderChange;
 
@@ -36,7 +37,7 @@ pub enum PtyError {
         /// The port path.
         path: PathBuf,
         /// What the system said.
-        source: Errno,
+        source: io::Error,
     },
     /// The symlink could not be created or replaced.
     #[error("cannot point {path} at {target}: {source}")]
@@ -70,20 +71,18 @@ pub struct Pty {
 impl Pty {
     /// A new raw, non-blocking pty; `for_path` only names it in errors.
     pub fn open(for_path: &Path) -> Result<Self, PtyError> {
-        let err = |source| PtyError::Create { path: for_path.to_owned(), source };
-        let pair = nix::pty::openpty(None, None).map_err(err)?;
-        let mut termios = tcgetattr(&pair.master).map_err(err)?;
-        cfmakeraw(&mut termios);
-        tcsetattr(&pair.master, SetArg::TCSANOW, &termios).map_err(err)?;
-        let flags = fcntl(&pair.master, FcntlArg::F_GETFL).map_err(err)?;
-        fcntl(&pair.master, FcntlArg::F_SETFL(OFlag::from_bits_truncate(flags) | OFlag::O_NONBLOCK)).map_err(err)?;
-        let slave_path = std::fs::read_link(format!("/proc/self/fd/{}", pair.slave.as_raw_fd()))
-            .map_err(|e| err(Errno::from_raw(e.raw_os_error().unwrap_or(libc::EIO))))?;
-        let input = InputWait::new(pair.master.as_raw_fd())
-            .map_err(|e| err(Errno::from_raw(e.raw_os_error().unwrap_or(libc::EIO))))?;
-        // The slave closes here; see the module comment.
-        drop(pair.slave);
-        Ok(Self { master: pair.master, slave_path, input, last_input_ns: Cell::new(0) })
+        let create = || -> io::Result<Self> {
+            let pair = open_pty()?;
+            let mut termios = tcgetattr(&pair.master)?;
+            termios.make_raw();
+            tcsetattr(&pair.master, OptionalActions::Now, &termios)?;
+            set_nonblocking(&pair.master)?;
+            let input = InputWait::new(pair.master.as_fd())?;
+            // The slave closes here; see the module comment.
+            drop(pair.slave);
+            Ok(Self { master: pair.master, slave_path: pair.slave_path, input, last_input_ns: Cell::new(0) })
+        };
+        create().map_err(|source| PtyError::Create { path: for_path.to_owned(), source })
     }
 
     /// `/dev/pts/N`.
@@ -98,19 +97,19 @@ impl Pty {
         if talked && self.input.pending().is_ok_and(|n| n == 0) {
             return true;
         }
-        let mut fds = [PollFd::new(self.master.as_fd(), PollFlags::POLLOUT)];
-        match poll(&mut fds, PollTimeout::ZERO) {
-            Ok(_) => fds[0].revents().is_some_and(|r| !r.contains(PollFlags::POLLHUP)),
+        let mut fds = [PollFd::new(&self.master, PollFlags::OUT)];
+        match poll(&mut fds, Some(&Timespec { tv_sec: 0, tv_nsec: 0 })) {
+            Ok(_) => !fds[0].revents().contains(PollFlags::HUP),
             Err(_) => false,
         }
     }
 
     /// Writes what the pty accepts now; 0 when it is full.
     pub fn write_now(&self, bytes: &[u8]) -> io::Result<usize> {
-        match nix::unistd::write(&self.master, bytes) {
+        match rustix::io::write(&self.master, bytes) {
             Ok(n) => Ok(n),
-            Err(Errno::EAGAIN) => Ok(0),
-            Err(e) => Err(io::Error::from(e)),
+            Err(Errno::AGAIN) => Ok(0),
+            Err(e) => Err(e.into()),
         }
     }
 
@@ -135,15 +134,15 @@ impl Pty {
             Ok(n) => n.min(buf.len()),
         };
         let Some(buf) = buf.get_mut(..pending) else { return Ok(0) };
-        match nix::unistd::read(&self.master, buf) {
+        match rustix::io::read(&self.master, buf) {
             Ok(n) => {
                 if n > 0 {
                     self.last_input_ns.set(monotonic_ns());
                 }
                 Ok(n)
             }
-            Err(Errno::EAGAIN | Errno::EIO) => Ok(0),
-            Err(e) => Err(io::Error::from(e)),
+            Err(Errno::AGAIN | Errno::IO) => Ok(0),
+            Err(e) => Err(e.into()),
         }
     }
 
@@ -151,7 +150,7 @@ impl Pty {
     /// the next one does not get stale data).
     pub fn discard_buffered(&self) {
         // A failed flush leaves stale bytes for the next reader, which copes with them.
-        if let Err(e) = tcflush(&self.master, FlushArg::TCIOFLUSH) {
+        if let Err(e) = tcflush(&self.master, QueueSelector::IOFlush) {
             tracing::debug!("cannot flush a pty: {e}");
         }
     }

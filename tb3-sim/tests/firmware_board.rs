@@ -8,7 +8,6 @@
 //! them the tests say so and pass, except under CI (`CI` set), which installs them.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::os::fd::AsRawFd;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
@@ -46,8 +45,8 @@ fn build(args: &[&str]) {
     let out = out_dir();
     std::fs::create_dir_all(&out).unwrap();
     let lock = std::fs::File::create(out.join(".build.lock")).unwrap();
-    // SAFETY: flock on an fd we own; it is released when `lock` closes.
-    assert_eq!(unsafe { libc::flock(lock.as_raw_fd(), libc::LOCK_EX) }, 0);
+    // flock(2): released when `lock` closes.
+    lock.lock().unwrap();
     let status = Command::new(root().join("scripts/build-firmware.sh"))
         .arg("--out")
         .arg(&out)

@@ -9,6 +9,7 @@ pub mod exit;
 pub mod liveness;
 pub mod logging;
 pub mod process;
+pub mod pty;
 pub mod rt;
 pub mod shutdown;
 pub mod systemd;

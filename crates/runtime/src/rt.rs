@@ -1,6 +1,10 @@
 //! Optional real-time settings: SCHED_FIFO, mlockall, CPU affinity. Each one the OS refuses
 //! is reported as a warning and the process runs on normally.
 
+use std::num::NonZeroU64;
+
+use rustix::mm::{MlockAllFlags, mlockall};
+use rustix::thread::{CpuSet, sched_setaffinity, set_current_timer_slack};
 use serde::{Deserialize, Serialize};
 
 /// What to ask of the OS.
@@ -28,47 +32,51 @@ pub struct RtReport {
     pub warnings: Vec<String>,
 }
 
-fn os_error(what: &str) -> String {
-    format!("{what} refused: {}; running without it", std::io::Error::last_os_error())
+fn os_error(what: &str, e: &std::io::Error) -> String {
+    format!("{what} refused: {e}; running without it")
 }
 
 /// Applies the settings to the calling thread/process.
 pub fn apply(s: &RtSettings) -> RtReport {
     let mut r = RtReport::default();
     if let Some(cpu) = s.cpu {
-        // SAFETY: cpu_set_t is plain data; CPU_SET stays within the set for cpu < CPU_SETSIZE.
-        unsafe {
-            let mut set: libc::cpu_set_t = std::mem::zeroed();
-            if cpu < libc::CPU_SETSIZE as usize {
-                libc::CPU_SET(cpu, &mut set);
-                if libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) == 0 {
-                    r.pinned = true;
-                } else {
-                    r.warnings.push(os_error(&format!("pinning to CPU {cpu}")));
-                }
-            } else {
-                r.warnings.push(format!("CPU {cpu} does not exist; not pinned"));
+        if cpu < CpuSet::MAX_CPU {
+            let mut set = CpuSet::new();
+            set.set(cpu);
+            match sched_setaffinity(None, &set) {
+                Ok(()) => r.pinned = true,
+                Err(e) => r.warnings.push(os_error(&format!("pinning to CPU {cpu}"), &e.into())),
             }
+        } else {
+            r.warnings.push(format!("CPU {cpu} does not exist; not pinned"));
         }
     }
     if s.mlockall {
-        // SAFETY: plain syscall with flag arguments.
-        if unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) } == 0 {
-            r.mlocked = true;
-        } else {
-            r.warnings.push(os_error("mlockall"));
+        match mlockall(MlockAllFlags::CURRENT | MlockAllFlags::FUTURE) {
+            Ok(()) => r.mlocked = true,
+            Err(e) => r.warnings.push(os_error("mlockall", &e.into())),
         }
     }
     if let Some(prio) = s.fifo_priority {
-        let param = libc::sched_param { sched_priority: i32::from(prio.clamp(1, 99)) };
-        // SAFETY: `param` is a valid sched_param for this call.
-        if unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) } == 0 {
-            r.fifo = true;
-        } else {
-            r.warnings.push(os_error(&format!("SCHED_FIFO priority {prio}")));
+        match set_fifo(prio.clamp(1, 99)) {
+            Ok(()) => r.fifo = true,
+            Err(e) => r.warnings.push(os_error(&format!("SCHED_FIFO priority {prio}"), &e)),
         }
     }
     r
+}
+
+/// SCHED_FIFO at `priority` for the calling thread. Neither rustix nor nix wraps
+/// sched_setscheduler, so this is the one raw libc call.
+fn set_fifo(priority: u8) -> std::io::Result<()> {
+    let param = libc::sched_param { sched_priority: i32::from(priority) };
+    // SAFETY: `param` is a valid, initialised sched_param that outlives the call, which only
+    // reads it; pid 0 is the calling thread.
+    if unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) } == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error())
+    }
 }
 
 /// Asks the kernel to wake the calling thread's timed sleeps on time instead of up to its
@@ -76,6 +84,5 @@ pub fn apply(s: &RtSettings) -> RtReport {
 /// deadline is a latency: the daemon's tick, the bridge's wake-up before a command. Returns
 /// false if the kernel refused (the loop then runs with the default slack).
 pub fn tight_timer_slack() -> bool {
-    // SAFETY: plain prctl with integer arguments.
-    unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1_u64, 0_u64, 0_u64, 0_u64) == 0 }
+    set_current_timer_slack(Some(NonZeroU64::MIN)).is_ok()
 }

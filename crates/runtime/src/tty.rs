@@ -12,8 +12,14 @@
 //! once `TIOCINQ` counts them, and that read does not wait either.
 
 use std::io;
-use std::os::fd::{AsRawFd, FromRawFd, OwnedFd, RawFd};
+use std::os::fd::{AsFd, BorrowedFd, OwnedFd};
 use std::time::Duration;
+
+use rustix::event::epoll::{self, CreateFlags, Event, EventData, EventFlags};
+use rustix::event::{PollFd, PollFlags, poll};
+use rustix::fs::{OFlags, fcntl_getfl, fcntl_setfl};
+use rustix::io::{Errno, ioctl_fionread};
+use rustix::time::Timespec;
 
 use crate::clock::monotonic_ns;
 
@@ -31,47 +37,35 @@ pub enum Input {
     TimedOut,
 }
 
-/// An epoll set watching one tty file descriptor for input.
+/// An epoll set watching one tty for input.
 #[derive(Debug)]
 pub struct InputWait {
     epoll: OwnedFd,
-    fd: RawFd,
+    /// A duplicate of the watched descriptor (the same open tty), so the set needs no
+    /// lifetime tied to whoever owns the port.
+    tty: OwnedFd,
 }
 
 impl InputWait {
-    /// Watches `fd` (which must stay open as long as this lives).
+    /// Watches `fd`'s tty, through a duplicate descriptor of its own.
     ///
     /// # Errors
-    /// The epoll set could not be created or `fd` not added to it.
-    pub fn new(fd: RawFd) -> io::Result<Self> {
-        // SAFETY: plain syscall; the result is checked and owned below.
-        let raw = unsafe { libc::epoll_create1(libc::EPOLL_CLOEXEC) };
-        if raw < 0 {
-            return Err(io::Error::last_os_error());
-        }
-        // SAFETY: `raw` is a new descriptor nobody else owns.
-        let epoll = unsafe { OwnedFd::from_raw_fd(raw) };
+    /// `fd` could not be duplicated, the epoll set not created or the tty not added to it.
+    pub fn new(fd: BorrowedFd<'_>) -> io::Result<Self> {
+        let tty = fd.try_clone_to_owned()?;
+        let epoll = epoll::create(CreateFlags::CLOEXEC)?;
         // Input edges only: an output wake-up (the far end draining what was written) must not
         // make epoll_wait re-poll the tty with no input, which would wait for the worker.
-        let mut event = libc::epoll_event { events: (libc::EPOLLIN | libc::EPOLLRDHUP | libc::EPOLLET) as u32, u64: 0 };
-        // SAFETY: both descriptors are open; `event` is a valid epoll_event.
-        if unsafe { libc::epoll_ctl(epoll.as_raw_fd(), libc::EPOLL_CTL_ADD, fd, &mut event) } != 0 {
-            return Err(io::Error::last_os_error());
-        }
-        Ok(Self { epoll, fd })
+        epoll::add(&epoll, &tty, EventData::new_u64(0), EventFlags::IN | EventFlags::RDHUP | EventFlags::ET)?;
+        Ok(Self { epoll, tty })
     }
 
-    /// Bytes received and not read yet (`TIOCINQ`).
+    /// Bytes received and not read yet (`TIOCINQ`, which Linux also names `FIONREAD`).
     ///
     /// # Errors
     /// The ioctl failed (the descriptor is not a tty, or the device is gone).
     pub fn pending(&self) -> io::Result<usize> {
-        let mut n: libc::c_int = 0;
-        // SAFETY: TIOCINQ writes one c_int through the pointer.
-        if unsafe { libc::ioctl(self.fd, libc::TIOCINQ, &mut n) } != 0 {
-            return Err(io::Error::last_os_error());
-        }
-        Ok(usize::try_from(n).unwrap_or(0))
+        Ok(usize::try_from(ioctl_fionread(&self.tty)?).unwrap_or(usize::MAX))
     }
 
     /// Waits at most `timeout` for input, returning early when bytes are there or the port
@@ -96,34 +90,27 @@ impl InputWait {
             // milliseconds, too coarse for a 1 kHz loop); it reports only what the set saw,
             // then epoll_wait(0) takes the event, which re-arms the edge.
             let sleep_ns = left_ns.min(u64::try_from(MAX_SLEEP.as_nanos()).unwrap_or(u64::MAX));
-            let ts = libc::timespec {
-                tv_sec: libc::time_t::try_from(sleep_ns / 1_000_000_000).unwrap_or(0),
-                tv_nsec: libc::c_long::try_from(sleep_ns % 1_000_000_000).unwrap_or(0),
+            let ts = Timespec {
+                tv_sec: i64::try_from(sleep_ns / 1_000_000_000).unwrap_or(0),
+                tv_nsec: i64::try_from(sleep_ns % 1_000_000_000).unwrap_or(0),
             };
-            let mut pfd = libc::pollfd { fd: self.epoll.as_raw_fd(), events: libc::POLLIN, revents: 0 };
-            // SAFETY: one valid pollfd and timespec; no signal mask.
-            let ready = unsafe { libc::ppoll(&mut pfd, 1, &ts, std::ptr::null()) };
-            if ready < 0 {
-                let e = io::Error::last_os_error();
-                if e.kind() != io::ErrorKind::Interrupted {
-                    return Err(e);
-                }
-                continue;
+            let mut fds = [PollFd::new(&self.epoll, PollFlags::IN)];
+            match poll(&mut fds, Some(&ts)) {
+                Ok(0) | Err(Errno::INTR) => continue,
+                Ok(_) => {}
+                Err(e) => return Err(e.into()),
             }
-            if ready == 0 {
-                continue;
-            }
-            let mut event = libc::epoll_event { events: 0, u64: 0 };
-            // SAFETY: one valid epoll_event to fill; the epoll descriptor is open.
-            let n = unsafe { libc::epoll_wait(self.epoll.as_raw_fd(), &mut event, 1, 0) };
-            if n < 0 {
-                let e = io::Error::last_os_error();
-                if e.kind() != io::ErrorKind::Interrupted {
-                    return Err(e);
+            let mut events = [Event { flags: EventFlags::empty(), data: EventData::new_u64(0) }];
+            let now = Timespec { tv_sec: 0, tv_nsec: 0 };
+            let hangup = EventFlags::HUP | EventFlags::ERR | EventFlags::RDHUP;
+            match epoll::wait(&self.epoll, &mut events, Some(&now)) {
+                // `Event` is packed on x86_64: its flags are copied out, not borrowed.
+                Ok(n) if n > 0 && { events[0].flags }.intersects(hangup) => {
+                    // Bytes may still be queued before the hang-up: those first.
+                    return Ok(if self.pending().is_ok_and(|n| n > 0) { Input::Ready } else { Input::Closed });
                 }
-            } else if n > 0 && event.events & (libc::EPOLLHUP | libc::EPOLLERR | libc::EPOLLRDHUP) as u32 != 0 {
-                // Bytes may still be queued before the hang-up: those first.
-                return Ok(if self.pending().is_ok_and(|n| n > 0) { Input::Ready } else { Input::Closed });
+                Ok(_) | Err(Errno::INTR) => {}
+                Err(e) => return Err(e.into()),
             }
         }
     }
@@ -133,13 +120,9 @@ impl InputWait {
 ///
 /// # Errors
 /// fcntl failed.
-pub fn set_nonblocking(fd: RawFd) -> io::Result<()> {
-    // SAFETY: fcntl on an open descriptor with integer flags.
-    let ok = unsafe {
-        let flags = libc::fcntl(fd, libc::F_GETFL);
-        flags >= 0 && libc::fcntl(fd, libc::F_SETFL, flags | libc::O_NONBLOCK) == 0
-    };
-    if ok { Ok(()) } else { Err(io::Error::last_os_error()) }
+pub fn set_nonblocking(fd: impl AsFd) -> io::Result<()> {
+    let flags = fcntl_getfl(&fd)?;
+    Ok(fcntl_setfl(&fd, flags | OFlags::NONBLOCK)?)
 }
 
 /// Writes every byte to a non-blocking tty `fd` ([`set_nonblocking`]) without poll(), which
@@ -148,24 +131,16 @@ pub fn set_nonblocking(fd: RawFd) -> io::Result<()> {
 ///
 /// # Errors
 /// The write failed, or the buffer stayed full for `timeout`.
-pub fn write_all(fd: RawFd, bytes: &[u8], timeout: Duration) -> io::Result<()> {
+pub fn write_all(fd: impl AsFd, bytes: &[u8], timeout: Duration) -> io::Result<()> {
     let deadline_ns = monotonic_ns().saturating_add(u64::try_from(timeout.as_nanos()).unwrap_or(u64::MAX));
     let mut rest = bytes;
     while !rest.is_empty() {
-        // SAFETY: writes from a live slice to an open descriptor.
-        let n = unsafe { libc::write(fd, rest.as_ptr().cast(), rest.len()) };
-        if n >= 0 {
-            rest = rest.get(n.unsigned_abs()..).unwrap_or_default();
-            continue;
-        }
-        let e = io::Error::last_os_error();
-        match e.kind() {
-            io::ErrorKind::Interrupted => {}
-            io::ErrorKind::WouldBlock if monotonic_ns() < deadline_ns => {
-                std::thread::sleep(Duration::from_micros(200));
-            }
-            io::ErrorKind::WouldBlock => return Err(io::ErrorKind::TimedOut.into()),
-            _ => return Err(e),
+        match rustix::io::write(&fd, rest) {
+            Ok(n) => rest = rest.get(n..).unwrap_or_default(),
+            Err(Errno::INTR) => {}
+            Err(Errno::AGAIN) if monotonic_ns() < deadline_ns => std::thread::sleep(Duration::from_micros(200)),
+            Err(Errno::AGAIN) => return Err(io::ErrorKind::TimedOut.into()),
+            Err(e) => return Err(e.into()),
         }
     }
     Ok(())

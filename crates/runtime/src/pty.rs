@@ -1,0 +1,64 @@
+//! Pseudo-terminal pairs, for processes that stand in for serial devices (tb3-sim's fake
+//! boards) and for tests of the tty code.
+
+use std::ffi::OsString;
+use std::io;
+use std::os::fd::OwnedFd;
+use std::os::unix::ffi::OsStringExt;
+use std::path::PathBuf;
+
+use rustix::pty::{OpenptFlags, grantpt, ioctl_tiocgptpeer, openpt, ptsname, unlockpt};
+
+/// Both ends of a new pseudo-terminal, close-on-exec and neither the controlling terminal:
+/// a child process never inherits the device's end.
+#[derive(Debug)]
+pub struct PtyPair {
+    /// The device's end.
+    pub master: OwnedFd,
+    /// The end a serial client opens, already open once here.
+    pub slave: OwnedFd,
+    /// The slave's device path, e.g. `/dev/pts/7`.
+    pub slave_path: PathBuf,
+}
+
+/// Opens a pair with the kernel's default line settings (canonical, echo): callers set raw
+/// mode on the master if the pair carries bytes rather than lines.
+///
+/// # Errors
+/// The kernel refused a step (no free pty, `/dev/ptmx` missing).
+pub fn open_pty() -> io::Result<PtyPair> {
+    let flags = OpenptFlags::RDWR | OpenptFlags::NOCTTY | OpenptFlags::CLOEXEC;
+    let master = openpt(flags)?;
+    grantpt(&master)?;
+    unlockpt(&master)?;
+    let slave_path = PathBuf::from(OsString::from_vec(ptsname(&master, Vec::new())?.into_bytes()));
+    // The peer by its master (TIOCGPTPEER), not by path: no other process can slip in between.
+    let slave = ioctl_tiocgptpeer(&master, flags)?;
+    Ok(PtyPair { master, slave, slave_path })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::os::fd::AsRawFd;
+
+    #[test]
+    fn the_pair_is_connected_and_named_by_its_slave() {
+        let pair = open_pty().unwrap();
+        let linked = std::fs::read_link(format!("/proc/self/fd/{}", pair.slave.as_raw_fd())).unwrap();
+        assert_eq!(linked, pair.slave_path);
+        assert!(pair.slave_path.starts_with("/dev/pts"));
+        assert_eq!(rustix::io::write(&pair.master, b"hi\n").unwrap(), 3);
+        let mut buf = [0u8; 8];
+        assert_eq!(rustix::io::read(&pair.slave, &mut buf).unwrap(), 3);
+        assert_eq!(&buf[..3], b"hi\n");
+    }
+
+    #[test]
+    fn both_ends_are_close_on_exec() {
+        let pair = open_pty().unwrap();
+        for fd in [&pair.master, &pair.slave] {
+            assert!(rustix::io::fcntl_getfd(fd).unwrap().contains(rustix::io::FdFlags::CLOEXEC));
+        }
+    }
+}
