@@ -3,7 +3,10 @@
 //! Every timestamp on the bus comes from this clock so that the sensor driver, the daemon and
 //! the motor bridge (and C/C++/Python peers using `clock_gettime(CLOCK_MONOTONIC)` or
 //! `time.monotonic_ns()`) can subtract each other's values. `std::time::Instant` would use the
-//! same clock on Linux but does not expose the raw value, so we call `clock_gettime` directly.
+//! same clock on Linux but does not expose the raw value, so we call `clock_gettime` directly
+//! (rustix, through the vDSO as libc would).
+
+use rustix::time::{ClockId, DynamicClockId, clock_gettime_dynamic};
 
 /// Nanoseconds per second.
 pub const NS_PER_SEC: u64 = 1_000_000_000;
@@ -22,13 +25,11 @@ pub const LATE_TICK_DIVISOR: u64 = 8;
 /// Returns 0 (the bus' "no timestamp" value) only if the kernel rejects the call, which
 /// `clock_gettime` documents only for an invalid clock id or pointer, neither possible here.
 pub fn monotonic_ns() -> u64 {
-    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
-    // SAFETY: `ts` is a valid, writable timespec for the duration of the call.
-    let rc = unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
-    if rc != 0 {
-        return 0;
+    // The fallible form: rustix's `clock_gettime` panics where the kernel refuses.
+    match clock_gettime_dynamic(DynamicClockId::Known(ClockId::Monotonic)) {
+        Ok(ts) => timespec_to_ns(ts.tv_sec, ts.tv_nsec),
+        Err(_) => 0,
     }
-    timespec_to_ns(ts.tv_sec, ts.tv_nsec)
 }
 
 /// Converts a `timespec` (seconds, nanoseconds) to nanoseconds, clamping negatives to 0.

@@ -3,6 +3,7 @@
 
 use core::cell::Cell;
 use core::time::Duration;
+use std::os::fd::BorrowedFd;
 use std::sync::Arc;
 
 use iceoryx2::port::ReceiveError as IoxReceiveError;
@@ -12,6 +13,9 @@ use iceoryx2::port::notifier::{Notifier, NotifierNotifyError};
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::{FileDescriptor, FileDescriptorBased, Node, SynchronousMultiplexing};
+use rustix::event::{PollFd, PollFlags, poll};
+use rustix::io::Errno;
+use rustix::time::Timespec;
 
 use crate::events::EventSummary;
 use crate::names::Endpoint;
@@ -238,17 +242,16 @@ impl<T: Topic> TopicSubscriber<T> {
         if !summary.is_empty() {
             return Ok(summary);
         }
-        // SAFETY: the descriptor is the listener's, open for as long as `self` lives.
-        let fd = unsafe { self.listener.file_descriptor().native_handle() };
-        let mut pfd = libc::pollfd { fd, events: libc::POLLIN, revents: 0 };
-        let secs = libc::time_t::try_from(timeout.as_secs()).unwrap_or(libc::time_t::MAX);
-        let ts = libc::timespec { tv_sec: secs, tv_nsec: timeout.subsec_nanos() as libc::c_long };
-        // SAFETY: one valid pollfd, a valid timespec and no signal mask, for the call only.
-        let rc = unsafe { libc::ppoll(&mut pfd, 1, &ts, core::ptr::null()) };
-        if rc < 0 {
-            let errno = std::io::Error::last_os_error().raw_os_error().unwrap_or(0);
-            if errno != libc::EINTR {
-                return Err(ReceiveError::Poll { service: Arc::clone(&self.event_service), errno });
+        // SAFETY: `native_handle` only reads the listener's descriptor number; the listener
+        // owns that descriptor and keeps it open as long as `self`, which outlives this borrow
+        // (it ends with this call).
+        let fd = unsafe { BorrowedFd::borrow_raw(self.listener.file_descriptor().native_handle()) };
+        let timeout = Timespec::try_from(timeout).unwrap_or(Timespec { tv_sec: i64::MAX, tv_nsec: 0 });
+        let mut fds = [PollFd::new(&fd, PollFlags::IN)];
+        match poll(&mut fds, Some(&timeout)) {
+            Ok(_) | Err(Errno::INTR) => {}
+            Err(e) => {
+                return Err(ReceiveError::Poll { service: Arc::clone(&self.event_service), errno: e.raw_os_error() });
             }
         }
         self.take_events()
