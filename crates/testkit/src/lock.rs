@@ -2,7 +2,6 @@
 //! even when the harness runs several test binaries, or threads of one, at once.
 
 use std::fs::File;
-use std::os::fd::AsRawFd;
 
 use crate::or_panic::OrPanic;
 
@@ -22,9 +21,8 @@ pub fn exclusive(name: &str) -> ExclusiveLock {
         .write(true)
         .open(&path)
         .or_panic(&format!("open {}", path.display()));
-    // SAFETY: flock(2) on a descriptor we own; the lock goes with the descriptor.
-    let rc = unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX) };
-    assert_eq!(rc, 0, "flock {}: {}", path.display(), std::io::Error::last_os_error());
+    // flock(2) on Linux; the lock goes with the descriptor.
+    file.lock().or_panic(&format!("flock {}", path.display()));
     ExclusiveLock { _file: file }
 }
 

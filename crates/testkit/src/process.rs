@@ -26,6 +26,8 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::Duration;
 
+use rustix::process::{Pid, Signal, kill_process};
+
 use crate::or_panic::OrPanic;
 use crate::wait::{Deadline, try_wait_until};
 
@@ -312,25 +314,31 @@ impl TestProcess {
         self.status().is_none()
     }
 
-    /// Sends `signal` (e.g. `libc::SIGINT`) if it is still running (never to a reaped
-    /// pid, which the OS may have reused).
-    pub fn signal(&mut self, signal: libc::c_int) {
-        if self.is_running()
-            && let Ok(pid) = libc::pid_t::try_from(self.child.id())
-        {
-            // SAFETY: kill(2) on our own, not yet reaped, child.
-            unsafe { libc::kill(pid, signal) };
+    /// Sends `signal` (a signal number, e.g. `libc::SIGINT`) if it is still running (never
+    /// to a reaped pid, which the OS may have reused).
+    ///
+    /// # Panics
+    /// `signal` is not a named signal.
+    #[track_caller]
+    pub fn signal(&mut self, signal: i32) {
+        self.send(Signal::from_named_raw(signal).or_panic(&format!("{signal} is not a signal")));
+    }
+
+    fn send(&mut self, signal: Signal) {
+        if self.is_running() {
+            // Fails only for a child that exited since the check: nothing to signal then.
+            kill_process(Pid::from_child(&self.child), signal).unwrap_or(());
         }
     }
 
     /// SIGTERM: the clean shutdown every lightseek process handles.
     pub fn terminate(&mut self) {
-        self.signal(libc::SIGTERM);
+        self.send(Signal::TERM);
     }
 
     /// SIGKILL, then reaps it.
     pub fn kill(&mut self) {
-        self.signal(libc::SIGKILL);
+        self.send(Signal::KILL);
         drop(self.child.wait());
     }
 
@@ -412,6 +420,7 @@ impl Finished {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rustix::process::test_kill_process;
 
     fn sh(script: &str) -> Spawn {
         Spawn::path("/bin/sh").args(["-c", script])
@@ -451,17 +460,16 @@ mod tests {
         assert_eq!(p.wait_timeout(Duration::from_millis(20)), None);
         p.terminate();
         let status = p.wait_timeout(Duration::from_secs(10));
-        assert_eq!(status.and_then(|s| s.signal()), Some(libc::SIGTERM));
+        assert_eq!(status.and_then(|s| s.signal()), Some(Signal::TERM.as_raw()));
         assert_eq!(p.status(), status, "the status stays known after the exit");
     }
 
     #[test]
     fn drop_stops_a_running_child() {
         let p = sh("exec sleep 30").spawn();
-        let pid = libc::pid_t::try_from(p.pid()).unwrap_or(0);
+        let pid = Pid::from_raw(i32::try_from(p.pid()).unwrap()).unwrap();
         drop(p);
-        // SAFETY: signal 0 only checks whether the pid exists; the child was reaped.
-        let alive = unsafe { libc::kill(pid, 0) } == 0;
+        let alive = test_kill_process(pid).is_ok();
         assert!(!alive, "pid {pid} survived the drop");
     }
 

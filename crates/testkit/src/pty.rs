@@ -15,12 +15,20 @@
 //! assert_eq!(host.read_until(Duration::from_secs(5), |b| b.ends_with(b"\n")), b"$LUX,1\r\n");
 //! ```
 
+use std::ffi::OsString;
 use std::fs::File;
 use std::io::{Read, Write};
-use std::os::fd::{AsRawFd, FromRawFd, OwnedFd, RawFd};
-use std::os::unix::fs::OpenOptionsExt;
+use std::os::fd::{AsFd, BorrowedFd, OwnedFd};
+use std::os::unix::ffi::OsStringExt;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
+
+use rustix::event::{PollFd, PollFlags, poll};
+use rustix::fs::{Mode, OFlags};
+use rustix::io::Errno;
+use rustix::pty::{OpenptFlags, grantpt, ioctl_tiocgptpeer, openpt, ptsname, unlockpt};
+use rustix::termios::{OptionalActions, tcgetattr, tcsetattr};
+use rustix::time::{ClockId, Timespec, clock_gettime};
 
 use crate::or_panic::OrPanic;
 use crate::wait::Deadline;
@@ -28,24 +36,16 @@ use crate::wait::Deadline;
 /// CLOCK_MONOTONIC in nanoseconds: the clock of the bus timestamps
 /// (`lightseek_bus::monotonic_ns`), so bytes read here compare with samples' stamps.
 pub fn monotonic_ns() -> u64 {
-    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
-    // SAFETY: a valid out-pointer; CLOCK_MONOTONIC always exists on Linux.
-    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    let ts = clock_gettime(ClockId::Monotonic);
     u64::try_from(ts.tv_sec).unwrap_or(0) * 1_000_000_000 + u64::try_from(ts.tv_nsec).unwrap_or(0)
 }
 
-fn set_raw(fd: RawFd) {
-    // SAFETY: a zeroed termios is a valid buffer for tcgetattr to fill.
-    let mut t: libc::termios = unsafe { std::mem::zeroed() };
-    // SAFETY: a valid descriptor and termios pointer.
-    let got = unsafe { libc::tcgetattr(fd, &mut t) };
-    assert_eq!(got, 0, "tcgetattr: {}", std::io::Error::last_os_error());
-    // SAFETY: as above; raw mode passes every byte through untouched (no echo, no CR/LF mapping).
-    let set = unsafe {
-        libc::cfmakeraw(&mut t);
-        libc::tcsetattr(fd, libc::TCSANOW, &t)
-    };
-    assert_eq!(set, 0, "tcsetattr: {}", std::io::Error::last_os_error());
+/// Raw mode: every byte passes through untouched (no echo, no CR/LF mapping).
+#[track_caller]
+fn set_raw(fd: impl AsFd) {
+    let mut t = tcgetattr(&fd).or_panic("tcgetattr");
+    t.make_raw();
+    tcsetattr(&fd, OptionalActions::Now, &t).or_panic("tcsetattr");
 }
 
 /// One end of a terminal, with reads bounded in time.
@@ -59,14 +59,10 @@ impl Terminal {
     /// simulator's light port), in raw mode, not as the controlling terminal.
     #[track_caller]
     pub fn open(path: &Path) -> Self {
-        let file = File::options()
-            .read(true)
-            .write(true)
-            .custom_flags(libc::O_NOCTTY | libc::O_CLOEXEC)
-            .open(path)
+        let fd = rustix::fs::open(path, OFlags::RDWR | OFlags::NOCTTY | OFlags::CLOEXEC, Mode::empty())
             .or_panic(&format!("open {}", path.display()));
-        set_raw(file.as_raw_fd());
-        Self { file }
+        set_raw(&fd);
+        Self { file: File::from(fd) }
     }
 
     /// The open file (for `flock`, `fstat`, or a direct read).
@@ -83,18 +79,13 @@ impl Terminal {
     /// Waits at most `timeout` for bytes and reads what is there: `Ok(0)` on a timeout.
     /// An error is the other end's state: EIO while nobody holds a pty's slave open.
     pub fn read_timeout(&mut self, buf: &mut [u8], timeout: Duration) -> std::io::Result<usize> {
-        let mut pfd = libc::pollfd { fd: self.file.as_raw_fd(), events: libc::POLLIN, revents: 0 };
-        let ms = libc::c_int::try_from(timeout.as_millis()).unwrap_or(libc::c_int::MAX);
-        // SAFETY: one valid pollfd.
-        let ready = unsafe { libc::poll(&mut pfd, 1, ms) };
-        if ready < 0 {
-            let e = std::io::Error::last_os_error();
-            return if e.kind() == std::io::ErrorKind::Interrupted { Ok(0) } else { Err(e) };
+        let timeout = Timespec::try_from(timeout).unwrap_or(Timespec { tv_sec: i64::MAX, tv_nsec: 0 });
+        let mut fds = [PollFd::new(&self.file, PollFlags::IN)];
+        match poll(&mut fds, Some(&timeout)) {
+            Ok(0) | Err(Errno::INTR) => Ok(0),
+            Ok(_) => self.file.read(buf),
+            Err(e) => Err(e.into()),
         }
-        if ready == 0 {
-            return Ok(0);
-        }
-        self.file.read(buf)
     }
 
     /// Everything that arrives within `duration`, in chunks stamped with [`monotonic_ns`]
@@ -149,24 +140,16 @@ impl Pty {
     /// A fresh pair; the test keeps the slave open too until [`Pty::close_slave`].
     #[track_caller]
     pub fn open() -> Self {
-        let mut master_fd: libc::c_int = -1;
-        let mut slave_fd: libc::c_int = -1;
-        // SAFETY: valid out-pointers; null name, termios and winsize are allowed.
-        let rc = unsafe {
-            libc::openpty(&mut master_fd, &mut slave_fd, std::ptr::null_mut(), std::ptr::null(), std::ptr::null())
-        };
-        assert_eq!(rc, 0, "openpty: {}", std::io::Error::last_os_error());
-        // SAFETY: openpty returned two fresh descriptors that nothing else owns.
-        let (master, slave) = unsafe { (File::from_raw_fd(master_fd), OwnedFd::from_raw_fd(slave_fd)) };
-        for fd in [master.as_raw_fd(), slave.as_raw_fd()] {
-            // SAFETY: setting a flag on a descriptor we own.
-            let rc = unsafe { libc::fcntl(fd, libc::F_SETFD, libc::FD_CLOEXEC) };
-            assert_eq!(rc, 0, "FD_CLOEXEC: {}", std::io::Error::last_os_error());
-        }
+        let flags = OpenptFlags::RDWR | OpenptFlags::NOCTTY | OpenptFlags::CLOEXEC;
+        let master = openpt(flags).or_panic("open /dev/ptmx");
+        grantpt(&master).or_panic("grantpt");
+        unlockpt(&master).or_panic("unlockpt");
+        let name = ptsname(&master, Vec::new()).or_panic("pty slave name");
+        let slave_path = PathBuf::from(OsString::from_vec(name.into_bytes()));
+        let slave = ioctl_tiocgptpeer(&master, flags).or_panic("open the pty slave");
         // On Linux, termios calls on the master act on the pair's line settings.
-        set_raw(master.as_raw_fd());
-        let slave_path = std::fs::read_link(format!("/proc/self/fd/{}", slave.as_raw_fd())).or_panic("pty slave name");
-        Self { master: Terminal { file: master }, slave: Some(slave), slave_path }
+        set_raw(&master);
+        Self { master: Terminal { file: File::from(master) }, slave: Some(slave), slave_path }
     }
 
     /// The slave device, e.g. `/dev/pts/7`.
@@ -176,8 +159,8 @@ impl Pty {
 
     /// The slave descriptor the test holds (e.g. to `flock` it: a busy port), `None` after
     /// [`Pty::close_slave`].
-    pub fn slave_fd(&self) -> Option<RawFd> {
-        self.slave.as_ref().map(AsRawFd::as_raw_fd)
+    pub fn slave_fd(&self) -> Option<BorrowedFd<'_>> {
+        self.slave.as_ref().map(AsFd::as_fd)
     }
 
     /// Closes the test's slave descriptor, so the process under test is the slave's only
@@ -301,7 +284,7 @@ mod tests {
     fn closing_the_slave_leaves_the_master_reading_eio_until_reopened() {
         let mut pty = Pty::open();
         pty.close_slave();
-        assert_eq!(pty.slave_fd(), None);
+        assert!(pty.slave_fd().is_none());
         let mut buf = [0u8; 4];
         assert!(pty.master().read_timeout(&mut buf, Duration::from_millis(20)).is_err());
         let mut slave = Terminal::open(pty.slave_path());

@@ -231,8 +231,7 @@ fn busy_port_at_startup_exits_3_naming_the_port() {
     let link = port_link();
     link.point_to(&pty);
     let slave = pty.slave_fd().or_panic("the test holds the slave");
-    // SAFETY: flock on a descriptor the Pty owns.
-    assert_eq!(unsafe { libc::flock(slave, libc::LOCK_EX | libc::LOCK_NB) }, 0);
+    rustix::fs::flock(slave, rustix::fs::FlockOperation::NonBlockingLockExclusive).or_panic("flock the slave");
     let port = link.path().to_string_lossy().into_owned();
     let bus = Bus::new();
     let (code, _, stderr) = run_to_exit(&["--port", &port, "--prefix", bus.prefix()], Duration::from_secs(10));
