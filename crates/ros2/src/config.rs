@@ -272,6 +272,12 @@ fn check_namespace(ns: &str) -> Result<(), ConfigError> {
     }
 }
 
+/// RustDDS warns at length about routine discovery events (a peer without locators, a
+/// multicast group it cannot leave): below error it is quiet unless the filter names it.
+fn quiet_dds(filter: String) -> String {
+    if filter.contains("rustdds") { filter } else { format!("{filter},rustdds=error") }
+}
+
 impl Config {
     /// Validates; `env_domain_id` is `ROS_DOMAIN_ID` from the environment, used when
     /// `ros.domain_id` is unset.
@@ -359,7 +365,7 @@ impl Config {
             light,
             cmd_vel: c.enabled.then_some((rules, c.stamped)),
             services_timeout_ns: s.enabled.then_some(s.reply_timeout_ms * 1_000_000),
-            log_level: self.log_level,
+            log_level: quiet_dds(self.log_level),
         })
     }
 }
@@ -385,6 +391,8 @@ mod tests {
         assert_eq!(v.status_period_ns, 1_000_000_000);
         assert!(v.publish_tf && v.interfaces.is_none());
         assert_eq!(v.names.topic("odom"), "/odom");
+        assert_eq!(v.log_level, "info,rustdds=error");
+        assert_eq!(parse("log_level = \"debug,rustdds=warn\"").validate(None).unwrap().log_level, "debug,rustdds=warn");
     }
 
     #[test]

@@ -1,0 +1,295 @@
+//! The bridge's loop. One thread: each pass drains the bus (wheel states into the odometry,
+//! every light sample out as `/illuminance`, the newest telemetry and mode), takes what DDS
+//! delivered (`/cmd_vel` through the gate to `manual_cmd`, service calls to `mode_request`),
+//! answers the calls the daemon has answered or that timed out, and publishes odometry and
+//! status when due. Between passes it sleeps [`POLL_NS`]: a `/cmd_vel` waits at most that
+//! long, and the loop costs a wake-up per pass, never a busy spin.
+
+use std::time::{SystemTime, UNIX_EPOCH};
+
+use lightseek_bus::payload::{ModeAction, ModeCause, ModeState, OperatingMode};
+use lightseek_bus::{EscTelemetry, monotonic_ns};
+use lightseek_ros2::config::Valid;
+use lightseek_ros2::gate::{CmdVelGate, GateCounters, Verdict};
+use lightseek_ros2::odom::OdomTracker;
+use lightseek_ros2::stamp::ClockOffset;
+use lightseek_ros2::state::{StateInputs, diagnostics};
+use lightseek_runtime::{Exit, Shutdown, Systemd, sleep_until_ns};
+use lightseek_tb3::DiffDriveGeometry;
+use ros2_client::RmwRequestId;
+use tracing::{info, warn};
+
+use crate::bus::BusPorts;
+use crate::dds::{DdsPorts, SERVICES};
+use crate::requests::{Requests, Submitted};
+
+/// Longest sleep between passes.
+pub const POLL_NS: u64 = 10_000_000;
+/// Odometry is not published from a wheel state older than this (the motor bridge is gone).
+pub const WHEEL_STALE_NS: u64 = 1_000_000_000;
+
+/// What the bridge counted since it started (logged at exit, published on `/diagnostics`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Counters {
+    /// `/odom` records published.
+    pub odom_published: u64,
+    /// `/illuminance` records published.
+    pub illuminance_published: u64,
+    /// DDS writes that failed.
+    pub dds_write_errors: u64,
+    /// Bus receives or sends that failed.
+    pub bus_errors: u64,
+    /// `/cmd_vel` messages or calls that did not decode.
+    pub bad_messages: u64,
+    /// Manual commands sent to the daemon.
+    pub manual_sent: u64,
+}
+
+fn clock_offset() -> ClockOffset {
+    let mono = monotonic_ns();
+    let wall = SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_nanos() as i64);
+    ClockOffset::new(mono, wall)
+}
+
+/// Runs until shutdown; returns the exit code (errors are logged here).
+pub fn run(v: &Valid, shutdown: &Shutdown, systemd: &mut Systemd) -> Exit {
+    let bus = match BusPorts::open(&v.bus, v.cmd_vel.is_some(), v.services_timeout_ns.is_some()) {
+        Ok(b) => b,
+        Err(e) => {
+            tracing::error!("bus: {e}");
+            return Exit::Bus;
+        }
+    };
+    let dds = match DdsPorts::open(v) {
+        Ok(d) => d,
+        Err(e) => {
+            tracing::error!("{e}");
+            return Exit::Fault;
+        }
+    };
+    info!(
+        domain_id = v.domain_id,
+        namespace = %v.names.ros_namespace(),
+        cmd_vel = v.cmd_vel.is_some(),
+        services = dds.service_count() > 0,
+        "ROS 2 bridge up: {} on DDS, bus prefix {}",
+        v.names.dds_topic("odom"),
+        v.bus.prefix()
+    );
+    systemd.ready();
+    let mut lp = Loop::new(v);
+    while !shutdown.requested() {
+        let now = monotonic_ns();
+        lp.pass(v, &bus, &dds, now);
+        systemd.keep_alive();
+        sleep_until_ns(lp.next_wake(now));
+    }
+    lp.stop(&bus);
+    info!(?lp.counters, gate = ?lp.gate.as_ref().map(CmdVelGate::counters), requests = ?lp.requests.as_ref().map(Requests::counters), "stopped");
+    Exit::Ok
+}
+
+/// The loop's state between passes.
+struct Loop {
+    odom: OdomTracker,
+    telemetry: Option<EscTelemetry>,
+    mode: Option<ModeState>,
+    gate: Option<CmdVelGate>,
+    requests: Option<Requests<(usize, RmwRequestId)>>,
+    offset: ClockOffset,
+    next_odom_ns: u64,
+    next_status_ns: u64,
+    last_manual_ns: Option<u64>,
+    counters: Counters,
+}
+
+impl Loop {
+    fn new(v: &Valid) -> Loop {
+        let now = monotonic_ns();
+        Loop {
+            odom: OdomTracker::new(DiffDriveGeometry::TB3_BURGER),
+            telemetry: None,
+            mode: None,
+            gate: v.cmd_vel.map(|(rules, _)| CmdVelGate::new(rules)),
+            requests: v.services_timeout_ns.map(|t| Requests::new(u64::from(std::process::id()) << 32, t)),
+            offset: clock_offset(),
+            next_odom_ns: now,
+            next_status_ns: now,
+            last_manual_ns: None,
+            counters: Counters::default(),
+        }
+    }
+
+    fn next_wake(&self, now: u64) -> u64 {
+        (now + POLL_NS).min(self.next_odom_ns).min(self.next_status_ns).max(now)
+    }
+
+    fn pass(&mut self, v: &Valid, bus: &BusPorts, dds: &DdsPorts, now: u64) {
+        self.drain_bus(v, bus, dds);
+        self.take_cmd_vel(bus, dds, now);
+        self.take_calls(bus, dds, now);
+        if now >= self.next_odom_ns {
+            self.next_odom_ns = now.max(self.next_odom_ns) + v.odom_period_ns;
+            if self.odom.t_ns() != 0 && now.saturating_sub(self.odom.t_ns()) < WHEEL_STALE_NS {
+                let stamp = self.offset.stamp(self.odom.t_ns());
+                let failed = dds.odometry(
+                    self.odom.odometry(&v.names, stamp),
+                    self.odom.transform(&v.names, stamp),
+                    self.odom.joint_state(&v.names, stamp),
+                );
+                self.counters.dds_write_errors += failed;
+                self.counters.odom_published += 1;
+            }
+        }
+        if now >= self.next_status_ns {
+            self.next_status_ns = now.max(self.next_status_ns) + v.status_period_ns;
+            self.offset = clock_offset();
+            self.publish_status(v, dds, now);
+        }
+    }
+
+    fn drain_bus(&mut self, v: &Valid, bus: &BusPorts, dds: &DdsPorts) {
+        loop {
+            match bus.wheel_state() {
+                Ok(Some(ws)) => self.odom.update(&ws),
+                Ok(None) => break,
+                Err(_) => {
+                    self.counters.bus_errors += 1;
+                    break;
+                }
+            }
+        }
+        loop {
+            match bus.light() {
+                Ok(Some(s)) => {
+                    let m = v.light.illuminance(&v.names, &s, self.offset.stamp(s.t_read_ns));
+                    if dds.illuminance(m) {
+                        self.counters.illuminance_published += 1;
+                    } else {
+                        self.counters.dds_write_errors += 1;
+                    }
+                }
+                Ok(None) => break,
+                Err(_) => {
+                    self.counters.bus_errors += 1;
+                    break;
+                }
+            }
+        }
+        loop {
+            match bus.telemetry() {
+                Ok(Some(t)) => self.telemetry = Some(t),
+                Ok(None) => break,
+                Err(_) => {
+                    self.counters.bus_errors += 1;
+                    break;
+                }
+            }
+        }
+        loop {
+            match bus.mode() {
+                Ok(Some(m)) => {
+                    if let Some(r) = &mut self.requests
+                        && let Some(((i, id), resp)) = r.on_mode(&m)
+                        && !dds.answer(i, id, resp)
+                    {
+                        self.counters.dds_write_errors += 1;
+                    }
+                    self.mode = Some(m);
+                }
+                Ok(None) => break,
+                Err(_) => {
+                    self.counters.bus_errors += 1;
+                    break;
+                }
+            }
+        }
+    }
+
+    fn take_cmd_vel(&mut self, bus: &BusPorts, dds: &DdsPorts, now: u64) {
+        let Some(gate) = &mut self.gate else { return };
+        while let Some(msg) = dds.cmd_vel() {
+            let Ok((t, from)) = msg else {
+                self.counters.bad_messages += 1;
+                continue;
+            };
+            let others = [t.linear.y, t.linear.z, t.angular.x, t.angular.y];
+            match gate.offer(now, from, t.linear.x, t.angular.z, others) {
+                Verdict::Accept { twist, .. } => {
+                    if bus.manual(twist.linear_mps, twist.angular_radps, now).is_ok() {
+                        self.counters.manual_sent += 1;
+                        self.last_manual_ns = Some(now);
+                    } else {
+                        self.counters.bus_errors += 1;
+                    }
+                }
+                Verdict::Refuse(why) => {
+                    tracing::debug!(?why, "cmd_vel refused");
+                }
+            }
+        }
+    }
+
+    fn take_calls(&mut self, bus: &BusPorts, dds: &DdsPorts, now: u64) {
+        let Some(requests) = &mut self.requests else { return };
+        for (i, action) in [ModeAction::Start, ModeAction::Pause, ModeAction::Resume].into_iter().enumerate() {
+            debug_assert_eq!(SERVICES[i], action.name());
+            while let Some(call) = dds.call(i) {
+                let Ok(id) = call else {
+                    self.counters.bad_messages += 1;
+                    continue;
+                };
+                match requests.submit((i, id), action, now) {
+                    Submitted::Send(request_id) => {
+                        if bus.request(action, request_id, now).is_err() {
+                            self.counters.bus_errors += 1;
+                        }
+                    }
+                    Submitted::Refuse(resp) => {
+                        if !dds.answer(i, id, resp) {
+                            self.counters.dds_write_errors += 1;
+                        }
+                    }
+                }
+            }
+        }
+        for ((i, id), resp) in requests.expire(now) {
+            warn!("{}", resp.message);
+            if !dds.answer(i, id, resp) {
+                self.counters.dds_write_errors += 1;
+            }
+        }
+    }
+
+    fn publish_status(&mut self, v: &Valid, dds: &DdsPorts, now: u64) {
+        let stamp = self.offset.stamp(now);
+        let (mode, cause) = match &self.mode {
+            Some(m) => (OperatingMode::name_of(m.mode), ModeCause::name_of(m.cause)),
+            None => ("unknown", "unset"),
+        };
+        let gate = self.gate.as_ref().map_or(GateCounters::default(), CmdVelGate::counters);
+        let inputs = StateInputs {
+            mode,
+            cause,
+            telemetry: self.telemetry.as_ref(),
+            now_ns: now,
+            gate,
+            hardware_id: v.bus.prefix(),
+        };
+        if !dds.diagnostics(diagnostics(&inputs, stamp)) {
+            self.counters.dds_write_errors += 1;
+        }
+    }
+
+    /// At exit: a manual command sent within the deadman is followed by a zero, so the robot
+    /// stops now rather than at the daemon's deadman.
+    fn stop(&mut self, bus: &BusPorts) {
+        let now = monotonic_ns();
+        if let Some(t) = self.last_manual_ns
+            && now.saturating_sub(t) < lightseek_bus::payload::MANUAL_DEADMAN_NS
+            && bus.manual(0.0, 0.0, now).is_err()
+        {
+            self.counters.bus_errors += 1;
+        }
+    }
+}
