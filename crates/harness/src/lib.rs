@@ -6,6 +6,7 @@
 //!
 //! - [`clock`]: the virtual clock every part of a run shares;
 //! - [`explore`]: seeded fault schedules, the invariants checked after every step, shrinking;
+//! - [`fleet`]: N robots' whole stacks in one field and one virtual-time order;
 //! - [`host`]: each process's loop on the harness;
 //! - [`latency`]: the seeded latency model (bus delivery, event and timer wake-ups, serial lines);
 //! - [`mission`]: a preset's run through the whole stack, judged as the bare tick's is;
@@ -20,6 +21,7 @@
 pub mod agenda;
 pub mod clock;
 pub mod explore;
+pub mod fleet;
 pub mod host;
 pub mod latency;
 pub mod mem_bus;

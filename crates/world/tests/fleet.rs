@@ -8,7 +8,6 @@ use lightseek_world::fleet::{
     BODY_RADIUS_M, DriftBound, FleetConfig, FleetConfigError, OdometryError, Separation, SharedFrame, body_centre,
 };
 use lightseek_world::{Pose, PoseReference, Tb3PlantParams};
-use nalgebra::Vector2;
 
 const LINE: &str = r#"
 name = "line"
@@ -154,9 +153,9 @@ fn the_drift_bound_is_exact_on_a_straight_run_and_holds_on_a_turn() {
     assert!((b.path_m() - FRAC_PI_2).abs() < 1e-5);
 }
 
-fn robot(x_m: f64, y_m: f64, theta_rad: f64) -> (Pose, Vector2<f64>) {
+fn robot(x_m: f64, y_m: f64, theta_rad: f64) -> (Pose, [f64; 2]) {
     let p = Pose::new(x_m, y_m, theta_rad);
-    (p, Vector2::new(x_m + 0.1 * theta_rad.cos(), y_m + 0.1 * theta_rad.sin()))
+    (p, [x_m + 0.1 * theta_rad.cos(), y_m + 0.1 * theta_rad.sin()])
 }
 
 #[test]

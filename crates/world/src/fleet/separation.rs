@@ -61,9 +61,9 @@ impl Separation {
         Self::default()
     }
 
-    /// One instant: every robot's axle pose and sensor point, in one frame and at one time.
-    /// Non-finite positions are skipped (they cannot be judged).
-    pub fn record(&mut self, t_s: f64, robots: &[(Pose, Vector2<f64>)]) {
+    /// One instant: every robot's axle pose and sensor point (x, y), in one frame and at one
+    /// time. Non-finite positions are skipped (they cannot be judged).
+    pub fn record(&mut self, t_s: f64, robots: &[(Pose, [f64; 2])]) {
         let pairs = robots.len() * robots.len().saturating_sub(1) / 2;
         if self.in_contact.len() != pairs {
             self.in_contact = vec![false; pairs];
@@ -74,7 +74,7 @@ impl Separation {
             for b in a + 1..robots.len() {
                 let (pa, sa) = &robots[a];
                 let (pb, sb) = &robots[b];
-                let sensor_m = (sa - sb).norm();
+                let sensor_m = (sa[0] - sb[0]).hypot(sa[1] - sb[1]);
                 let clearance_m = (body_centre(pa) - body_centre(pb)).norm() - 2.0 * BODY_RADIUS_M;
                 let finite = sensor_m.is_finite() && clearance_m.is_finite();
                 if finite {

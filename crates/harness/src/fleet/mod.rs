@@ -1,0 +1,168 @@
+//! A fleet in one field: N robots, each its own whole [`Stack`] (its own in-memory bus,
+//! serial lines, emulated sensor and motor device, and world holding the fleet's one light
+//! field), stepped in one virtual-time order. Nothing passes between two robots' stacks: what
+//! robots learn of each other will come only through the link (issue 26), so one robot alone
+//! is today's harness exactly. The fleet judges from outside: each robot's shared-frame pose
+//! against its truth, and the separation between robots (docs/fleet.md).
+//!
+//! - [`build`]: each robot's stack from the scenario and the fleet file;
+//! - [`file`]: fleet files by name (`presets/fleet/`) or path;
+//! - [`truth`]: the separation judged at common physics steps.
+
+pub mod build;
+pub mod file;
+pub mod truth;
+
+use lightseek_world::Pose;
+use lightseek_world::fleet::{OdometryError, Separation, SharedFrame};
+
+pub use build::{RobotSetup, fleet_setups, robot_setup, sensor_seed, stack_seed};
+pub use file::{FleetFileError, load_fleet};
+pub use truth::FleetTruth;
+
+use crate::agenda::Agenda;
+use crate::stack::{Proc, Stack, StackError};
+
+/// One robot of a running fleet.
+#[derive(Debug)]
+pub struct FleetRobot {
+    id: u16,
+    stack: Stack,
+    frame: SharedFrame,
+    error: OdometryError,
+}
+
+impl FleetRobot {
+    /// The robot's id.
+    pub fn id(&self) -> u16 {
+        self.id
+    }
+
+    /// Its whole stack (its bus, its processes, its world).
+    pub fn stack(&self) -> &Stack {
+        &self.stack
+    }
+
+    /// Its whole stack, to kill or stop a process or inject a fault.
+    pub fn stack_mut(&mut self) -> &mut Stack {
+        &mut self.stack
+    }
+
+    /// Where its odometry's origin is in the shared frame.
+    pub fn frame(&self) -> &SharedFrame {
+        &self.frame
+    }
+
+    /// What its world gets wrong about it.
+    pub fn error(&self) -> &OdometryError {
+        &self.error
+    }
+
+    /// The axle pose its odometry believes, in its own frame (`None` while lightseekd is
+    /// down or has had no wheel state).
+    pub fn odometry_pose(&self) -> Option<Pose> {
+        self.stack.daemon()?.node().daemon_loop().control().odometry_pose()
+    }
+
+    /// The axle pose its odometry believes, in the shared frame: what a fleet message
+    /// would carry.
+    pub fn shared_pose(&self) -> Option<Pose> {
+        self.odometry_pose().map(|p| self.frame.to_shared(&p))
+    }
+
+    /// Where its axle really is.
+    pub fn true_pose(&self) -> Pose {
+        self.stack.world().node().world().plant().pose()
+    }
+}
+
+/// N robots' stacks in one virtual-time order.
+#[derive(Debug)]
+pub struct Fleet {
+    robots: Vec<FleetRobot>,
+    agenda: Agenda,
+    truth: FleetTruth,
+}
+
+impl Fleet {
+    /// Every robot's stack started at the harness's start time.
+    ///
+    /// # Errors
+    /// An emulated motor device cannot boot.
+    pub fn new(setups: Vec<RobotSetup>) -> Result<Self, StackError> {
+        let dt_s = setups.first().map_or(lightseek_world::DEFAULT_DT_S, |s| s.stack.world.world.dt_s());
+        let mut robots = Vec::with_capacity(setups.len());
+        for s in setups {
+            robots.push(FleetRobot { id: s.id, stack: Stack::new(s.stack)?, frame: s.frame, error: s.error });
+        }
+        let mut fleet = Fleet { agenda: Agenda::new(robots.len()), truth: FleetTruth::new(robots.len(), dt_s), robots };
+        for i in 0..fleet.robots.len() {
+            fleet.book(i);
+            fleet.observe(i);
+        }
+        Ok(fleet)
+    }
+
+    /// The robots, in the order they were given.
+    pub fn robots(&self) -> &[FleetRobot] {
+        &self.robots
+    }
+
+    /// Robot `i`, to reach into its stack.
+    pub fn robot_mut(&mut self, i: usize) -> Option<&mut FleetRobot> {
+        self.robots.get_mut(i)
+    }
+
+    /// Minimum distances and contacts so far.
+    pub fn separation(&self) -> &Separation {
+        self.truth.separation()
+    }
+
+    /// The earliest poll due of any robot (none once every run is over).
+    pub fn next_ns(&mut self) -> Option<u64> {
+        self.agenda.peek_ns()
+    }
+
+    /// Runs the next poll due of any robot (ties: the earlier robot); which robot and process
+    /// ran, or `None` once every robot's run is over.
+    ///
+    /// # Errors
+    /// An emulator bug.
+    pub fn step(&mut self) -> Result<Option<(usize, Proc)>, StackError> {
+        while let Some((_, i)) = self.agenda.pop() {
+            let Some(robot) = self.robots.get_mut(i) else { continue };
+            let ran = robot.stack.step()?;
+            self.book(i);
+            self.observe(i);
+            if let Some(p) = ran {
+                return Ok(Some((i, p)));
+            }
+        }
+        Ok(None)
+    }
+
+    /// Runs every poll due up to `t_ns` (virtual), or until every run is over.
+    ///
+    /// # Errors
+    /// An emulator bug.
+    pub fn run_until(&mut self, t_ns: u64) -> Result<(), StackError> {
+        while self.next_ns().is_some_and(|n| n <= t_ns) {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// Books robot `i`'s next poll (or takes it off once its run is over).
+    fn book(&mut self, i: usize) {
+        match self.robots.get_mut(i).and_then(|r| r.stack.next_ns()) {
+            Some(t) => self.agenda.set(i, t),
+            None => self.agenda.cancel(i),
+        }
+    }
+
+    fn observe(&mut self, i: usize) {
+        if let Some(r) = self.robots.get(i) {
+            self.truth.observe(i, r.stack.world().node().world());
+        }
+    }
+}
