@@ -97,7 +97,7 @@ fn flag_tables_match_the_flag_constants() {
 fn service_table_matches_types_and_sizes() {
     let doc = doc();
     let rows = table_with_header(&doc, "| service | payload type name |");
-    let expected: [(&str, &PayloadLayout); 8] = [
+    let expected: [(&str, &PayloadLayout); 9] = [
         ("lightseek/light", ALL_LAYOUTS[0]),
         ("lightseek/wheel_cmd", ALL_LAYOUTS[1]),
         ("lightseek/wheel_state", ALL_LAYOUTS[2]),
@@ -106,6 +106,7 @@ fn service_table_matches_types_and_sizes() {
         ("lightseek/mode", ALL_LAYOUTS[5]),
         ("lightseek/mode_request", ALL_LAYOUTS[6]),
         ("lightseek/manual_cmd", ALL_LAYOUTS[7]),
+        ("lightseek/battery", ALL_LAYOUTS[8]),
     ];
     assert_eq!(rows.len(), expected.len());
     for (row, (name, layout)) in rows.iter().zip(expected) {
@@ -122,7 +123,7 @@ fn service_table_matches_types_and_sizes() {
 fn qos_table_matches_qos_rs() {
     let doc = doc();
     let rows = table_with_header(&doc, "| service | history |");
-    let expected: [(&str, TopicQos); 8] = [
+    let expected: [(&str, TopicQos); 9] = [
         ("light", qos::LIGHT),
         ("wheel_cmd", qos::WHEEL_CMD),
         ("wheel_state", qos::WHEEL_STATE),
@@ -131,6 +132,7 @@ fn qos_table_matches_qos_rs() {
         ("mode", qos::MODE),
         ("mode_request", qos::MODE_REQUEST),
         ("manual_cmd", qos::MANUAL_CMD),
+        ("battery", qos::BATTERY),
     ];
     assert_eq!(rows.len(), expected.len());
     for (row, (name, q)) in rows.iter().zip(expected) {

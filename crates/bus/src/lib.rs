@@ -40,7 +40,7 @@ pub use names::{DEFAULT_PREFIX, Endpoint, PrefixError, ServiceNames};
 pub use node::{Ipc, NodeError, create_node, create_waitset};
 pub use open::OpenError;
 pub use payload::{
-    CommandFlags, CommandSource, EscTelemetry, GroundTruth, Health, HealthState, LightFlags, LightSample,
+    Battery, CommandFlags, CommandSource, EscTelemetry, GroundTruth, Health, HealthState, LightFlags, LightSample,
     ManualCommand, ModeAction, ModeCause, ModeRequest, ModeState, OperatingMode, ProcessKind, RequestResult,
     TelemetryFlags, WheelCommand, WheelState, WheelStateFlags,
 };

@@ -2,7 +2,7 @@
 //!
 //! Default prefix `lightseek` gives `lightseek/light`, `lightseek/wheel_cmd`,
 //! `lightseek/wheel_state`, `lightseek/telemetry`, `lightseek/health/<process>`,
-//! `lightseek/mode`, `lightseek/mode_request`, `lightseek/manual_cmd`, each with an
+//! `lightseek/mode`, `lightseek/mode_request`, `lightseek/manual_cmd`, `lightseek/battery`, each with an
 //! event service `<name>/event`. Tests use a unique prefix per test (see
 //! [`ServiceNames::unique`]) so they can run in parallel against the same /dev/shm.
 
@@ -14,8 +14,8 @@ use iceoryx2::prelude::ServiceName;
 use iceoryx2::service::service_name::ServiceNameError;
 
 use crate::payload::{
-    EscTelemetry, GroundTruth, Health, LightSample, ManualCommand, ModeRequest, ModeState, ProcessKind, WheelCommand,
-    WheelState,
+    Battery, EscTelemetry, GroundTruth, Health, LightSample, ManualCommand, ModeRequest, ModeState, ProcessKind,
+    WheelCommand, WheelState,
 };
 use crate::topic::Topic;
 
@@ -161,6 +161,7 @@ pub struct ServiceNames {
     mode: Endpoint<ModeState>,
     mode_request: Endpoint<ModeRequest>,
     manual_cmd: Endpoint<ManualCommand>,
+    battery: Endpoint<Battery>,
 }
 
 /// Counter that makes [`ServiceNames::unique`] prefixes distinct within one process.
@@ -183,6 +184,7 @@ impl ServiceNames {
             mode: Endpoint::new(&format!("{prefix}/mode"))?,
             mode_request: Endpoint::new(&format!("{prefix}/mode_request"))?,
             manual_cmd: Endpoint::new(&format!("{prefix}/manual_cmd"))?,
+            battery: Endpoint::new(&format!("{prefix}/battery"))?,
         })
     }
 
@@ -255,6 +257,11 @@ impl ServiceNames {
         &self.manual_cmd
     }
 
+    /// `<prefix>/battery`: the OpenCR's [`Battery`] from the motor bridge.
+    pub fn battery(&self) -> &Endpoint<Battery> {
+        &self.battery
+    }
+
     /// Every (data, event) service name pair, for listing and cleanup checks.
     pub fn all(&self) -> Vec<(ServiceName, ServiceName)> {
         let mut v = vec![
@@ -265,6 +272,7 @@ impl ServiceNames {
             (self.mode.data, self.mode.event),
             (self.mode_request.data, self.mode_request.event),
             (self.manual_cmd.data, self.manual_cmd.event),
+            (self.battery.data, self.battery.event),
         ];
         v.extend(self.health.iter().map(|h| (h.data, h.event)));
         v
@@ -292,7 +300,8 @@ mod tests {
         assert_eq!(n.health(ProcessKind::Daemon).data_name().as_str(), "lightseek/health/daemon");
         assert_eq!(n.health(ProcessKind::MotorBridge).event_name().as_str(), "lightseek/health/motor_bridge/event");
         assert_eq!(n.health(ProcessKind::Sim).data_name().as_str(), "lightseek/health/sim");
-        assert_eq!(n.all().len(), 11);
+        assert_eq!(n.all().len(), 12);
+        assert_eq!(n.battery().data_name().as_str(), "lightseek/battery");
         assert_eq!(n.mode().data_name().as_str(), "lightseek/mode");
         assert_eq!(n.mode_request().event_name().as_str(), "lightseek/mode_request/event");
         assert_eq!(n.manual_cmd().data_name().as_str(), "lightseek/manual_cmd");

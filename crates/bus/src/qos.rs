@@ -173,11 +173,15 @@ pub const MANUAL_CMD_PUBLISHERS: usize = 4;
 pub const MANUAL_CMD: TopicQos =
     TopicQos { data: data_shared(MANUAL_CMD_PUBLISHERS, 16), event: event_shared(MANUAL_CMD_PUBLISHERS) };
 
+/// `battery` (the motor bridge's reading of the OpenCR's, about 1 Hz): history 1 like health,
+/// so the ROS 2 process or a status tool that connects late has the last reading at once.
+pub const BATTERY: TopicQos = TopicQos { data: data(4, 1), event: EVENT };
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    const ALL: [(&str, TopicQos); 8] = [
+    const ALL: [(&str, TopicQos); 9] = [
         ("light", LIGHT),
         ("wheel_cmd", WHEEL_CMD),
         ("wheel_state", WHEEL_STATE),
@@ -186,6 +190,7 @@ mod tests {
         ("mode", MODE),
         ("mode_request", MODE_REQUEST),
         ("manual_cmd", MANUAL_CMD),
+        ("battery", BATTERY),
     ];
 
     #[test]

@@ -5,7 +5,8 @@ use core::fmt::Debug;
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::payload::{
-    EscTelemetry, GroundTruth, Health, LightSample, ManualCommand, ModeRequest, ModeState, WheelCommand, WheelState,
+    Battery, EscTelemetry, GroundTruth, Health, LightSample, ManualCommand, ModeRequest, ModeState, WheelCommand,
+    WheelState,
 };
 use crate::qos::{self, TopicQos};
 
@@ -48,6 +49,7 @@ impl_topic!(GroundTruth, qos::GROUND_TRUTH);
 impl_topic!(ModeState, qos::MODE);
 impl_topic!(ModeRequest, qos::MODE_REQUEST);
 impl_topic!(ManualCommand, qos::MANUAL_CMD);
+impl_topic!(Battery, qos::BATTERY);
 
 #[cfg(test)]
 mod tests {

@@ -5,6 +5,7 @@
 //! explicit, language-neutral iceoryx2 type name so C/C++/Python peers can open the same
 //! service (iceoryx2 compares type name, size and alignment).
 
+mod battery;
 mod ground_truth;
 mod health;
 mod light;
@@ -15,6 +16,7 @@ mod telemetry;
 mod wheel_command;
 mod wheel_state;
 
+pub use battery::{BATTERY_PERIOD_NS, Battery};
 pub use ground_truth::GroundTruth;
 pub use health::{HEALTH_COUNTERS, Health, HealthState, ProcessKind, counters, fault};
 pub use light::{LightFlags, LightSample};
@@ -28,7 +30,7 @@ pub use wheel_state::{WheelState, WheelStateFlags};
 use crate::layout::PayloadLayout;
 
 /// Every payload layout on the bus, in the order docs/bus.md lists them.
-pub const ALL_LAYOUTS: [&PayloadLayout; 8] = [
+pub const ALL_LAYOUTS: [&PayloadLayout; 9] = [
     &LightSample::LAYOUT,
     &WheelCommand::LAYOUT,
     &WheelState::LAYOUT,
@@ -37,6 +39,7 @@ pub const ALL_LAYOUTS: [&PayloadLayout; 8] = [
     &ModeState::LAYOUT,
     &ModeRequest::LAYOUT,
     &ManualCommand::LAYOUT,
+    &Battery::LAYOUT,
 ];
 
 #[cfg(test)]
@@ -185,6 +188,12 @@ mod tests {
     }
 
     #[test]
+    fn battery_matches_its_table() {
+        assert_layout!(Battery, Battery::zeroed(), [seq, t_ns, voltage_v, charge_percent]);
+        assert_eq!(BATTERY_PERIOD_NS, 1_000_000_000);
+    }
+
+    #[test]
     fn mode_codes_round_trip_and_zero_is_unset() {
         for (i, m) in OperatingMode::ALL.iter().enumerate() {
             assert_eq!(m.code() as usize, i + 1);
@@ -219,6 +228,7 @@ mod tests {
                 ModeState::type_name(),
                 ModeRequest::type_name(),
                 ManualCommand::type_name(),
+                Battery::type_name(),
             ]
         };
         assert_eq!(
@@ -232,6 +242,7 @@ mod tests {
                 "lightseek::ModeState",
                 "lightseek::ModeRequest",
                 "lightseek::ManualCommand",
+                "lightseek::Battery",
             ]
         );
         assert_eq!(names[0], LightSample::TYPE_NAME);
@@ -242,6 +253,7 @@ mod tests {
         assert_eq!(names[5], ModeState::TYPE_NAME);
         assert_eq!(names[6], ModeRequest::TYPE_NAME);
         assert_eq!(names[7], ManualCommand::TYPE_NAME);
+        assert_eq!(names[8], Battery::TYPE_NAME);
     }
 
     #[test]
@@ -264,6 +276,8 @@ mod tests {
         assert!(bytes_all_zero(&ModeState::zeroed()));
         assert!(bytes_all_zero(&ModeRequest::zeroed()));
         assert!(bytes_all_zero(&ManualCommand::zeroed()));
+        assert!(bytes_all_zero(&Battery::zeroed()));
+        assert_eq!(Battery::default(), Battery::zeroed());
         assert_eq!(ModeState::default(), ModeState::zeroed());
         assert_eq!(ModeRequest::default(), ModeRequest::zeroed());
         assert_eq!(ManualCommand::default(), ManualCommand::zeroed());
