@@ -317,3 +317,75 @@ fn shared_frames_drift_apart_with_2_percent_wheels_within_the_bound() {
         assert!(err(0) > 0.01 && err(2) > 0.01, "{name}: 2 % wheels drift measurably ({:.4}, {:.4} m)", err(0), err(2));
     }
 }
+
+#[test]
+fn a_process_killed_in_one_robot_leaves_the_others_as_alone() {
+    let preset = tb3(8.0);
+    let setups = far_apart(&preset);
+    let alone: Vec<_> = setups.iter().map(|s| solo(s.stack.clone())).collect();
+    let mut fleet = Fleet::new(setups).unwrap();
+    let mut ts: Vec<_> = fleet.robots().iter().map(|r| Transcript::on(r.stack().bus())).collect();
+    let start_ns = lightseek_harness::stack::START_NS;
+    let (kill_ns, restart_ns) = (start_ns + 3_000_000_000, start_ns + 4_000_000_000);
+    let mut killed = false;
+    let mut restarted = false;
+    while let Some((i, _)) = fleet.step().unwrap() {
+        let s = fleet.robots()[i].stack();
+        ts[i].drain(s.bus(), s.now_ns());
+        let now = fleet.robots()[1].stack().now_ns();
+        if !killed && now >= kill_ns {
+            fleet.with_robot(1, |r| r.stack_mut().kill(Proc::Daemon)).unwrap();
+            killed = true;
+        }
+        if killed && !restarted && now >= restart_ns {
+            fleet.with_robot(1, |r| r.stack_mut().start(Proc::Daemon)).unwrap();
+            restarted = true;
+        }
+    }
+    assert!(restarted);
+    assert!(ts[0].bytes == alone[0] && ts[2].bytes == alone[2], "robots 1 and 3 as alone");
+    assert!(ts[1].bytes != alone[1]);
+    // The restarted daemon ran its 4 s: about 400 ticks at 100 Hz.
+    let ticks = fleet.robots()[1].stack().daemon().unwrap().node().ticks();
+    assert!((395..=401).contains(&ticks), "{ticks} ticks after the restart");
+}
+
+#[test]
+fn line_3_seeking_alone_the_first_arrival_is_the_best_of_three() {
+    // No link yet: each robot seeks alone, so the fleet's first arrival within 0.10 m is the
+    // best of three independent runs (the baseline item 5 compares against).
+    eprintln!("| seed | robot 1 | robot 2 | robot 3 | first | final distances (m) |");
+    for seed in 1..=3 {
+        let mut file = load_fleet("line-3").unwrap();
+        file.seed = seed;
+        let mut fleet = Fleet::new(fleet_setups(&tb3(60.0), &file, &mission()).unwrap()).unwrap();
+        while fleet.step().unwrap().is_some() {}
+        let t = fleet.truth();
+        let arrived: Vec<_> = t.arrived_s().to_vec();
+        let cell = |a: Option<f64>| a.map_or("never".into(), |s| format!("{s:.2} s"));
+        eprintln!(
+            "| {seed} | {} | {} | {} | {} | {:.3}, {:.3}, {:.3} |",
+            cell(arrived[0]),
+            cell(arrived[1]),
+            cell(arrived[2]),
+            cell(t.first_arrival_s()),
+            t.distance_m()[0],
+            t.distance_m()[1],
+            t.distance_m()[2]
+        );
+        let best = arrived.iter().flatten().copied().reduce(f64::min);
+        assert_eq!(t.first_arrival_s(), best);
+        // Measured (2026-12-24): each robot arrives at 23.2-24.7 s, the first at 23.2-23.7 s,
+        // so the best of three gains under 2 s; all three end within 0.03 m of the lamp, on
+        // top of each other: nothing keeps them apart yet.
+        for (k, a) in arrived.iter().enumerate() {
+            assert!(a.is_some_and(|s| (20.0..30.0).contains(&s)), "seed {seed} robot {}: {a:?}", k + 1);
+        }
+        let latest = arrived.iter().flatten().copied().reduce(f64::max).unwrap();
+        assert!(latest - best.unwrap() < 2.0, "seed {seed}: {arrived:?}");
+        assert!(t.distance_m().iter().all(|d| *d < 0.05), "seed {seed}: {:?}", t.distance_m());
+        let sep = fleet.separation();
+        assert!(sep.contacts() >= 1 && sep.min_sensor().unwrap().distance_m < 0.05, "seed {seed}: they meet");
+        eprintln!("    min sensor separation {:?}, contacts {}", sep.min_sensor(), sep.contacts());
+    }
+}

@@ -18,7 +18,7 @@ use lightseek_world::fleet::{OdometryError, Separation, SharedFrame};
 
 pub use build::{RobotSetup, fleet_setups, robot_setup, sensor_seed, stack_seed};
 pub use file::{FleetFileError, load_fleet};
-pub use truth::FleetTruth;
+pub use truth::{ARRIVAL_RADIUS_M, FleetTruth};
 
 use crate::agenda::Agenda;
 use crate::stack::{Proc, Stack, StackError};
@@ -43,7 +43,8 @@ impl FleetRobot {
         &self.stack
     }
 
-    /// Its whole stack, to kill or stop a process or inject a fault.
+    /// Its whole stack, to kill or stop a process or inject a fault (through
+    /// [`Fleet::with_robot`], which books its next poll again).
     pub fn stack_mut(&mut self) -> &mut Stack {
         &mut self.stack
     }
@@ -108,14 +109,22 @@ impl Fleet {
         &self.robots
     }
 
-    /// Robot `i`, to reach into its stack.
-    pub fn robot_mut(&mut self, i: usize) -> Option<&mut FleetRobot> {
-        self.robots.get_mut(i)
+    /// Runs `f` on robot `i` (to kill, stop or start a process, hold a topic, pull a
+    /// cable), then books the robot's next poll again, which `f` may have moved.
+    pub fn with_robot<R>(&mut self, i: usize, f: impl FnOnce(&mut FleetRobot) -> R) -> Option<R> {
+        let out = f(self.robots.get_mut(i)?);
+        self.book(i);
+        Some(out)
     }
 
     /// Minimum distances and contacts so far.
     pub fn separation(&self) -> &Separation {
         self.truth.separation()
+    }
+
+    /// Arrival at the lamp so far: per robot and the first.
+    pub fn truth(&self) -> &FleetTruth {
+        &self.truth
     }
 
     /// The earliest poll due of any robot (none once every run is over).

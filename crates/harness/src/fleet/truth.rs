@@ -1,12 +1,17 @@
-//! The fleet's separation judged at common instants: each robot's world steps on its own
-//! clock, so its poses are kept by physics step and the separation is recorded at a step
-//! once every robot has reached it (a robot whose world caught up several steps in one poll
-//! has only its last one; such a step is skipped).
+//! The fleet judged from its worlds' truth. Separation at common instants: each robot's
+//! world steps on its own clock, so its poses are kept by physics step and the separation is
+//! recorded at a step once every robot has reached it (a robot whose world caught up several
+//! steps in one poll has only its last one; such a step is skipped). Arrival per robot, at
+//! its own steps: when its sensor first came within [`ARRIVAL_RADIUS_M`] of the lamp, and
+//! how far it is now.
 
 use std::collections::VecDeque;
 
 use lightseek_world::fleet::Separation;
 use lightseek_world::{Pose, World};
+
+/// Issue 26's "within 0.10 m" of the lamp.
+pub const ARRIVAL_RADIUS_M: f64 = 0.10;
 
 /// One robot's poses not yet judged: (physics step, axle pose, sensor point).
 type Pending = VecDeque<(u64, Pose, [f64; 2])>;
@@ -19,6 +24,10 @@ pub struct FleetTruth {
     dt_s: f64,
     scratch: Vec<(Pose, [f64; 2])>,
     separation: Separation,
+    /// Per robot: world time its sensor first came within [`ARRIVAL_RADIUS_M`] of the lamp.
+    arrived_s: Vec<Option<f64>>,
+    /// Per robot: its sensor's distance to the lamp at its newest step.
+    distance_m: Vec<f64>,
 }
 
 impl FleetTruth {
@@ -30,6 +39,8 @@ impl FleetTruth {
             dt_s,
             scratch: Vec::with_capacity(robots),
             separation: Separation::new(),
+            arrived_s: vec![None; robots],
+            distance_m: vec![f64::NAN; robots],
         }
     }
 
@@ -41,6 +52,13 @@ impl FleetTruth {
             let plant = world.plant();
             let sensor = plant.sensor_point();
             q.push_back((step, plant.pose(), [sensor.x, sensor.y]));
+            let distance_m = (sensor - world.field().source(world.time_s())).norm();
+            if let (Some(d), Some(arrived)) = (self.distance_m.get_mut(i), self.arrived_s.get_mut(i)) {
+                *d = distance_m;
+                if distance_m <= ARRIVAL_RADIUS_M && arrived.is_none() {
+                    *arrived = Some(world.time_s());
+                }
+            }
         }
         self.judge();
     }
@@ -69,5 +87,20 @@ impl FleetTruth {
     /// Minimum distances and contacts so far.
     pub fn separation(&self) -> &Separation {
         &self.separation
+    }
+
+    /// Per robot: when its sensor first came within [`ARRIVAL_RADIUS_M`] of the lamp.
+    pub fn arrived_s(&self) -> &[Option<f64>] {
+        &self.arrived_s
+    }
+
+    /// Per robot: its sensor's distance to the lamp now.
+    pub fn distance_m(&self) -> &[f64] {
+        &self.distance_m
+    }
+
+    /// When the first robot came within [`ARRIVAL_RADIUS_M`] of the lamp.
+    pub fn first_arrival_s(&self) -> Option<f64> {
+        self.arrived_s.iter().flatten().copied().reduce(f64::min)
     }
 }
