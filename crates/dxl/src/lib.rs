@@ -36,6 +36,7 @@
 //! assert_eq!(reads, 1);
 //! # Ok::<(), lightseek_dxl::EncodeError>(())
 //! ```
+#![warn(unreachable_pub)]
 #![no_std]
 
 pub mod command;
