@@ -28,6 +28,7 @@
 //! assert_eq!(parser.stats().samples, 1);
 //! # Ok::<(), lightseek_lux::FormatError>(())
 //! ```
+#![warn(unreachable_pub)]
 
 #![no_std]
 
