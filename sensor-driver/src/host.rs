@@ -13,21 +13,21 @@ use crate::ports::DriverPorts;
 use crate::sink::Sink;
 
 /// [`DriverPorts`] on the bus and a serial port.
-pub struct HostPorts {
+pub(crate) struct HostPorts {
     bus: BusPorts,
     link: Link<SerialOpener>,
 }
 
 impl HostPorts {
     /// The opened bus and a port not opened yet.
-    pub fn new(bus: BusPorts, opener: SerialOpener) -> Self {
+    pub(crate) fn new(bus: BusPorts, opener: SerialOpener) -> Self {
         Self { bus, link: Link::new(opener) }
     }
 
     /// Waits as `wake` says: on the port's input (with its timeout) when the node asked for
     /// input and a port is open, else asleep until `wake.at_ns`. The driver never spins; a
     /// spin is waited like input.
-    pub fn wait(&mut self, wake: Wake) {
+    pub(crate) fn wait(&mut self, wake: Wake) {
         match self.link.port_mut() {
             Some(port) if wake.on_input => {
                 port.wait_input(Duration::from_nanos(wake.at_ns.saturating_sub(monotonic_ns())));

@@ -3,7 +3,8 @@
 //! runtime's process skeleton; everything else lives here so the reconnect logic and the
 //! sample mapping can be tested without a serial port. The loop is [`node::DriverNode`], a
 //! sans-IO state machine over [`ports::DriverPorts`]: `app.rs` hosts it on the real clock,
-//! a tty and iceoryx2 ([`host::HostPorts`]), the deterministic harness on virtual time.
+//! a tty and iceoryx2 (`host::HostPorts`, private: only `app` uses it), the deterministic harness on virtual time.
+#![warn(unreachable_pub)]
 
 pub mod app;
 pub mod backoff;
@@ -13,7 +14,7 @@ pub mod config;
 pub mod driver;
 pub mod error;
 pub mod health;
-pub mod host;
+mod host;
 pub mod link;
 pub mod node;
 pub mod ports;

@@ -1,6 +1,6 @@
 //! Every I/O the driver's loop does, as one trait: the serial device (open, a read that
 //! never waits, close), the two bus topics, and the host's clock for time stamps. The real
-//! host implements it on iceoryx2 and a tty ([`crate::host::HostPorts`]); the deterministic
+//! host implements it on iceoryx2 and a tty (`host::HostPorts`); the deterministic
 //! harness on an in-memory port and bus under virtual time.
 
 use std::io;
