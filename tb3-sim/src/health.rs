@@ -24,7 +24,7 @@ pub struct SimCounters {
 /// A record for `state` at `t_ns`. While an injected `disconnect` has the light port
 /// unplugged the simulator reports itself Degraded with `device_disconnected`, so a status
 /// tool shows the fault the run is exercising.
-pub fn record(state: HealthState, light_plugged: bool, t_ns: u64, c: &SimCounters) -> Health {
+pub(crate) fn record(state: HealthState, light_plugged: bool, t_ns: u64, c: &SimCounters) -> Health {
     let degraded = state == HealthState::Running && !light_plugged;
     let mut h = Health::new(ProcessKind::Sim, if degraded { HealthState::Degraded } else { state });
     if degraded {

@@ -45,7 +45,7 @@ struct BoardState {
 
 /// The port and the device behind it.
 #[derive(Debug)]
-pub struct LightPort {
+pub(crate) struct LightPort {
     link: LinkState,
     outbox: Outbox,
     device: Device,
@@ -76,7 +76,7 @@ impl LightPort {
     }
 
     /// The fake sensor on a plugged link; it boots now and its banner is queued.
-    pub fn new(sensor: FakeSensor) -> Self {
+    pub(crate) fn new(sensor: FakeSensor) -> Self {
         let mut port = Self::with_device(Device::Fake(Box::new(sensor)));
         port.queue_banner();
         port
@@ -84,26 +84,18 @@ impl LightPort {
 
     /// The emulated board (already running) on a plugged link; `garbage_seed` (odd) seeds
     /// the `garbage` fault's bytes.
-    pub fn board(garbage_seed: u64) -> Self {
+    pub(crate) fn board(garbage_seed: u64) -> Self {
         Self::with_device(Device::Board(BoardState { silent: false, frozen: false, rng: garbage_seed | 1 }))
     }
 
     /// Counters so far.
-    pub fn stats(&self) -> LightStats {
+    pub(crate) fn stats(&self) -> LightStats {
         self.stats
-    }
-
-    /// The fake sensor, unless the emulated board replaces it.
-    pub fn sensor(&self) -> Option<&FakeSensor> {
-        match &self.device {
-            Device::Fake(s) => Some(s),
-            Device::Board(_) => None,
-        }
     }
 
     /// The light at the sensor point after each world step (only the emulated board uses
     /// it; the fake formats the world's readings).
-    pub fn on_world_light<P: WorldPorts>(
+    pub(crate) fn on_world_light<P: WorldPorts>(
         &mut self,
         ports: &mut P,
         light: impl FnOnce() -> f64,
@@ -132,7 +124,7 @@ impl LightPort {
 
     /// Board reset: banner, then seq and clock from 0. While unplugged the board is off:
     /// nothing happens (the replug boots it).
-    pub fn reboot<P: WorldPorts>(&mut self, t_s: f64, ports: &mut P) -> Result<(), P::Error> {
+    pub(crate) fn reboot<P: WorldPorts>(&mut self, t_s: f64, ports: &mut P) -> Result<(), P::Error> {
         if !self.link.plugged() {
             return Ok(());
         }
@@ -149,7 +141,7 @@ impl LightPort {
     }
 
     /// One reading of the world's sensor (the emulated board: the faults in force now).
-    pub fn on_reading<P: WorldPorts>(
+    pub(crate) fn on_reading<P: WorldPorts>(
         &mut self,
         t_s: f64,
         value: f64,
@@ -237,7 +229,7 @@ impl LightPort {
     }
 
     /// Writes what is queued; tracks the reader coming and going.
-    pub fn service<P: WorldPorts>(&mut self, ports: &mut P) -> Result<(), P::Error> {
+    pub(crate) fn service<P: WorldPorts>(&mut self, ports: &mut P) -> Result<(), P::Error> {
         if self.link.poll_reader(ports.light()) == ReaderChange::Disconnected {
             self.clear_queue();
         }
@@ -262,7 +254,7 @@ impl LightPort {
 
     /// `(device_seq, t_ns)` of each line fully written since the last call, oldest first;
     /// `t_ns` is when the write that completed the line began.
-    pub fn take_written(&mut self) -> std::vec::Drain<'_, (u32, u64)> {
+    pub(crate) fn take_written(&mut self) -> std::vec::Drain<'_, (u32, u64)> {
         self.written.drain(..)
     }
 
@@ -282,17 +274,12 @@ impl LightPort {
     }
 
     /// True unless a `disconnect` fault has the port unplugged.
-    pub fn plugged(&self) -> bool {
+    pub(crate) fn plugged(&self) -> bool {
         self.link.plugged()
     }
 
-    /// True if a reader had the port open at the last [`Self::service`].
-    pub fn reader(&self) -> bool {
-        self.link.reader()
-    }
-
     /// Pulls the link (the emulated board loses its USB power).
-    pub fn unplug<P: WorldPorts>(&mut self, ports: &mut P) -> Result<(), P::Error> {
+    pub(crate) fn unplug<P: WorldPorts>(&mut self, ports: &mut P) -> Result<(), P::Error> {
         self.link.unplug(ports.light());
         self.clear_queue();
         if let Device::Board(_) = &self.device
@@ -304,7 +291,7 @@ impl LightPort {
     }
 
     /// A new link behind the same path; the board powers up again (banner, seq 0).
-    pub fn replug<P: WorldPorts>(&mut self, t_s: f64, ports: &mut P) -> Result<(), P::Error> {
+    pub(crate) fn replug<P: WorldPorts>(&mut self, t_s: f64, ports: &mut P) -> Result<(), P::Error> {
         self.link.replug(ports.light())?;
         if let Device::Board(_) = &self.device {
             if let Some(board) = ports.board() {

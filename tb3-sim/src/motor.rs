@@ -11,7 +11,7 @@ use crate::outbox::Outbox;
 use crate::ports::WorldPorts;
 
 /// The emulated device, chosen at startup by the configured motor kind.
-pub type Device = Box<dyn MotorDevice + Send>;
+pub(crate) type Device = Box<dyn MotorDevice + Send>;
 
 /// Bytes read from the link per call.
 const READ_CHUNK_LEN: usize = 512;
@@ -30,7 +30,7 @@ pub struct MotorStats {
 }
 
 /// The motor port and the device behind it.
-pub struct MotorPort {
+pub(crate) struct MotorPort {
     link: LinkState,
     bus: MotorBus<Device>,
     outbox: Outbox,
@@ -50,7 +50,7 @@ impl std::fmt::Debug for MotorPort {
 
 impl MotorPort {
     /// `device` behind a plugged link.
-    pub fn new(device: Device) -> Self {
+    pub(crate) fn new(device: Device) -> Self {
         Self {
             link: LinkState::new(),
             bus: MotorBus::new(device),
@@ -61,23 +61,23 @@ impl MotorPort {
     }
 
     /// The device.
-    pub fn device(&self) -> &Device {
+    pub(crate) fn device(&self) -> &Device {
         self.bus.device()
     }
 
     /// The device, to tick it or update its present values.
-    pub fn device_mut(&mut self) -> &mut Device {
+    pub(crate) fn device_mut(&mut self) -> &mut Device {
         self.bus.device_mut()
     }
 
     /// Counters so far.
-    pub fn stats(&self) -> MotorStats {
+    pub(crate) fn stats(&self) -> MotorStats {
         let BusStats { packets, device_errors } = self.bus.stats();
         MotorStats { packets, device_errors, replies_dropped: self.replies_dropped }
     }
 
     /// Packets received with a bad CRC.
-    pub fn crc_errors(&self) -> u64 {
+    pub(crate) fn crc_errors(&self) -> u64 {
         self.bus.crc_errors()
     }
 
@@ -89,7 +89,7 @@ impl MotorPort {
     ///
     /// # Errors
     /// Reading or writing the link failed.
-    pub fn service<P: WorldPorts>(
+    pub(crate) fn service<P: WorldPorts>(
         &mut self,
         now_ns: u64,
         faults: MotorFaults,
@@ -132,7 +132,7 @@ impl MotorPort {
 
     /// When each wheel-command write was read since the last call (the ports' clock), oldest
     /// first.
-    pub fn take_command_arrivals(&mut self) -> std::vec::Drain<'_, u64> {
+    pub(crate) fn take_command_arrivals(&mut self) -> std::vec::Drain<'_, u64> {
         self.command_arrivals.drain(..)
     }
 }

@@ -17,13 +17,11 @@ use lightseek_emu::EmuError;
 use crate::config::{Config, SensorSource};
 use crate::firmware_board::{BoardFiles, FirmwareBoard, SensorNoise};
 use crate::link::{SensorBoard, SerialLink};
-use crate::node::{LightSource, WorldError, WorldNode, WorldPoll, WorldPorts, WorldSettings};
+use crate::node::{LightSource, RunSummary, WorldError, WorldNode, WorldPoll, WorldPorts, WorldSettings};
 use crate::pty::{PortLink, Pty, PtyError, check_replaceable};
 use crate::scenario::ScenarioError;
 use crate::timing::{TimingLog, TimingLogError};
 use crate::truth::{CsvError, TruthCsv};
-
-pub use crate::node::{PERIOD_NS, RunSummary, TRUTH_EVERY_STEPS};
 
 /// Why the simulator could not start or had to stop.
 #[derive(Debug, thiserror::Error)]
@@ -316,7 +314,7 @@ fn pty_link(path: &Path, port: &'static str) -> Result<PtyLink, RunError> {
 }
 
 /// Runs until `shutdown` is requested or the configured duration has passed.
-pub fn run(config: &Config, shutdown: &Shutdown) -> Result<RunSummary, RunError> {
+pub(crate) fn run(config: &Config, shutdown: &Shutdown) -> Result<RunSummary, RunError> {
     let settings = WorldSettings::from_config(config)?;
     check_replaceable(&config.light_port)?;
     check_replaceable(&config.motor_port)?;
