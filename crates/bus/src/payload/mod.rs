@@ -217,7 +217,7 @@ mod tests {
 
     #[test]
     fn iceoryx2_type_names_equal_the_constants() {
-        // SAFETY (for the unsafe calls): `type_name` only returns a static string.
+        // SAFETY: each `type_name` call only returns a static string.
         let names = unsafe {
             [
                 LightSample::type_name(),
