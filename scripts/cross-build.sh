@@ -37,5 +37,5 @@ fi
 # --no-default-features applies to every package named: it leaves out lightseek's developer
 # commands and changes nothing for the others (they have no default features).
 cargo build --profile deploy --target "$target" --no-default-features --bins \
-  -p lightseekd -p sensor-driver -p motor-bridge -p lightseek -p tb3-sim "$@"
-echo "aarch64 binaries: target/$target/deploy/{lightseekd,sensor-driver,motor-bridge,lightseek,tb3-sim}"
+  -p lightseekd -p sensor-driver -p motor-bridge -p lightseek -p ros2-bridge -p tb3-sim "$@"
+echo "aarch64 binaries: target/$target/deploy/{lightseekd,sensor-driver,motor-bridge,lightseek,ros2-bridge,tb3-sim}"
