@@ -66,10 +66,10 @@ fi
 for b in $bins; do
   [ -x "$bin_dir/$b" ] || { echo "missing $bin_dir/$b: build first (scripts/cross-build.sh) or pass --bin-dir"; exit 1; }
 done
-# The robot gets the ops tool only (status, check-config, record, replay, recover). The lab's
-# binary (lightseek-lab, linking the simulator and tb3-sim) copied in as lightseek: refused.
-if grep -qa 'lightseek-lab bench --quick' "$bin_dir/lightseek"; then
-  echo "$bin_dir/lightseek is the lab's binary (lightseek-lab): build the robot's with scripts/cross-build.sh"
+# The robot gets the ops tool only (status, check-config). A lightseek built with the default
+# features has the laptop's developer commands, linking the simulator and tb3-sim: refused.
+if grep -qa 'lightseek bench --quick' "$bin_dir/lightseek"; then
+  echo "$bin_dir/lightseek is a laptop build (developer commands): build the robot's with scripts/cross-build.sh"
   exit 1
 fi
 

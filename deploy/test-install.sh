@@ -35,8 +35,8 @@ after="$(cd "$t/root" && find . -type f | sort | xargs md5sum)"
 left="$(find "$t/root" -type f)"
 [ -z "$left" ] || fail "left behind: $left"
 if "$here/install.sh" --root "$t/root" --bin-dir "$t/bin" --motor foo >/dev/null 2>&1; then fail "accepted --motor foo"; fi
-# The lab's binary copied in as lightseek is not installed on the robot.
-printf '#!/bin/sh\n# lightseek-lab bench --quick\n' > "$t/bin/lightseek"
-if "$here/install.sh" --root "$t/root" --bin-dir "$t/bin" >/dev/null 2>&1; then fail "installed the lab as lightseek"; fi
+# A laptop build of lightseek (with the developer commands) is not installed on the robot.
+printf '#!/bin/sh\n# lightseek bench --quick\n' > "$t/bin/lightseek"
+if "$here/install.sh" --root "$t/root" --bin-dir "$t/bin" >/dev/null 2>&1; then fail "installed a laptop lightseek"; fi
 [ ! -e "$t/root/usr/local/bin/lightseek" ] || fail "a refused install left files"
 echo "install script: install, idempotent re-run, xl430 drop-in, uninstall, ops-only lightseek: ok"
