@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Compares two `lightseek matrix` runs scenario by scenario (e.g. --stack bare against the
+"""Compares two `lightseek-lab matrix` runs scenario by scenario (e.g. --stack bare against the
 default full stack): settled in one and not the other, and the settle-time differences.
 Usage: compare-matrix.py A/matrix.json B/matrix.json [--csv OUT.csv]"""
 import json

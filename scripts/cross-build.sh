@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Cross-builds lightseek for the robot's Raspberry Pi (64-bit OS, aarch64-unknown-linux-gnu)
 # with the `deploy` profile (release without debug info), into
-# target/aarch64-unknown-linux-gnu/deploy: the three daemons, the ops-only `lightseek`
-# (status, check-config: built without the `dev` feature) and tb3-sim (for
+# target/aarch64-unknown-linux-gnu/deploy: the three daemons, the ops tool `lightseek`
+# (status, check-config, record, replay, recover) and tb3-sim (for
 # scripts/qemu-loopback.sh; not installed on the robot).
 #   scripts/cross-build.sh            the binaries
 #   scripts/cross-build.sh --test     also run the core crates' tests under qemu-user
@@ -34,8 +34,7 @@ if [ "${1:-}" = "--test" ]; then
     -p lightseek-tb3 -p lightseek-core -p lightseek-control -p lightseek-dxl -p lightseek-lux -p lightseek-world -p lightseek-emu --quiet
   shift
 fi
-# --no-default-features applies to every package named: it leaves out lightseek's developer
-# commands and changes nothing for the others (they have no default features).
-cargo build --profile deploy --target "$target" --no-default-features --bins \
-  -p lightseekd -p sensor-driver -p motor-bridge -p lightseek -p ros2-bridge -p tb3-sim "$@"
-echo "aarch64 binaries: target/$target/deploy/{lightseekd,sensor-driver,motor-bridge,lightseek,ros2-bridge,tb3-sim}"
+# The lab (lightseek-lab: simulate, demo, bench, ...) is a laptop's and is not built here.
+cargo build --profile deploy --target "$target" --bins \
+  -p lightseekd -p sensor-driver -p motor-bridge -p lightseek -p tb3-sim "$@"
+echo "aarch64 binaries: target/$target/deploy/{lightseekd,sensor-driver,motor-bridge,lightseek,tb3-sim}"

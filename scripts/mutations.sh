@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Shows that `lightseek explore` catches bugs: each scripts/mutations/*.patch breaks one
+# Shows that `lightseek-lab explore` catches bugs: each scripts/mutations/*.patch breaks one
 # invariant's guard on purpose. In ONE scratch worktree (never the shared tree) the script
 # builds and explores the unmutated code first (it must pass), then for each patch: apply,
 # build, explore, `git apply -R`. A mutant is caught when explore exits non-zero with the
@@ -43,8 +43,8 @@ invariant_of() {
 }
 
 explore() { # $1: log name
-    (cd "$wt" && cargo build -q --release -p lightseek --bin lightseek) >"$logs/$1.build.txt" 2>&1 || return 3
-    "$CARGO_TARGET_DIR/release/lightseek" explore --seeds "$seeds" --duration "$duration" --show 1 --shrink-runs 30 \
+    (cd "$wt" && cargo build -q --release -p lightseek-lab --bin lightseek-lab) >"$logs/$1.build.txt" 2>&1 || return 3
+    "$CARGO_TARGET_DIR/release/lightseek-lab" explore --seeds "$seeds" --duration "$duration" --show 1 --shrink-runs 30 \
         >"$logs/$1.txt" 2>&1
 }
 

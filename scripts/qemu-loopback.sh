@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # One short loopback run with aarch64 binaries under qemu-user: lightseekd and tb3-sim
 # cross-built for the Pi, talking over iceoryx2 to the host's sensor-driver and motor-bridge,
-# orchestrated by the host's `lightseek demo`. The two serial drivers run natively because
+# orchestrated by the host's `lightseek-lab demo`. The two serial drivers run natively because
 # qemu-user does not implement the termios2 ioctl that serialport uses to set the baud rate
 # ("Function not implemented"); on the Pi they run natively anyway. Passes when every process
 # runs and stops cleanly and the robot moved towards the lamp. Run scripts/cross-build.sh
@@ -15,7 +15,7 @@ secs="${1:-20}"
 for b in lightseekd sensor-driver motor-bridge tb3-sim; do
   [ -x "$arm/$b" ] || { echo "missing $arm/$b: run scripts/cross-build.sh"; exit 1; }
 done
-[ -x "$host/lightseek" ] || cargo build --release -p lightseek
+[ -x "$host/lightseek-lab" ] || cargo build --release -p lightseek-lab
 wrap="$(mktemp -d)"
 out="$(mktemp -d)"
 trap 'rm -rf "$wrap" "$out"' EXIT
@@ -23,11 +23,11 @@ for b in lightseekd tb3-sim; do
   printf '#!/bin/sh\nexec qemu-aarch64-static -L /usr/aarch64-linux-gnu %s "$@"\n' "$(realpath "$arm/$b")" > "$wrap/$b"
   chmod +x "$wrap/$b"
 done
-for b in lightseek sensor-driver motor-bridge; do
+for b in lightseek-lab sensor-driver motor-bridge; do
   [ -x "$host/$b" ] || cargo build --release --bins
   cp "$host/$b" "$wrap/$b"
 done
-"$wrap/lightseek" demo --duration "$secs" --out "$out" > "$out/demo.txt" 2>&1 || { cat "$out/demo.txt"; tail -n 20 "$out"/logs/*.log; exit 1; }
+"$wrap/lightseek-lab" demo --duration "$secs" --out "$out" > "$out/demo.txt" 2>&1 || { cat "$out/demo.txt"; tail -n 20 "$out"/logs/*.log; exit 1; }
 python3 - "$out/summary.json" <<'PY'
 import json, sys
 s = json.load(open(sys.argv[1]))

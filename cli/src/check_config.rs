@@ -16,7 +16,7 @@ pub enum Kind {
     SensorDriver,
     /// motor-bridge's config.
     MotorBridge,
-    /// A controller/simulation preset (`lightseek simulate --preset FILE`, lightseekd `preset`).
+    /// A controller/simulation preset (`lightseek-lab simulate --preset FILE`, lightseekd `preset`).
     Preset,
 }
 
@@ -63,12 +63,6 @@ pub fn check(kind: Kind, origin: &str, text: &str) -> Result<String> {
             let s = cfg.validate()?;
             Ok(format!("motor-bridge config, {} mode on {}", s.mode.name(), s.port.display()))
         }
-        #[cfg(feature = "dev")]
-        Kind::Preset => {
-            let p = lightseek_sim::Preset::parse(origin, text)?;
-            Ok(format!("preset `{}`", p.name))
-        }
-        #[cfg(not(feature = "dev"))]
         Kind::Preset => crate::check_controller::check(origin, text),
     }
 }

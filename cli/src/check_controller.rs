@@ -1,6 +1,6 @@
-//! The robot's check of a preset: its `[controller]` only, the part lightseekd reads (other
-//! tables are ignored, unknown keys inside `[controller]` refused). The laptop's build checks
-//! the whole preset, simulated world included (`lightseek_sim`).
+//! The check of a preset: its `[controller]` only, the part lightseekd reads (other tables are
+//! ignored, unknown keys inside `[controller]` refused). The simulated world's tables are the
+//! lab's to read: `lightseek-lab simulate --preset FILE` validates the whole preset.
 
 use anyhow::{Result, anyhow};
 
@@ -11,7 +11,7 @@ pub fn check(origin: &str, text: &str) -> Result<String> {
     let valid = cfg.validate().map_err(|e| anyhow!("{origin}: {e}"))?;
     let drive = if valid.drive().is_holonomic() { "holonomic" } else { "diff-drive" };
     Ok(format!(
-        "preset's [controller] ({drive}, dt {} s, sensor period {} s; its world is checked on a laptop)",
+        "preset's [controller] ({drive}, dt {} s, sensor period {} s; its world is checked by lightseek-lab simulate)",
         valid.dt_s(),
         valid.sample_period_s()
     ))

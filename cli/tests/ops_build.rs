@@ -1,10 +1,13 @@
-//! The robot's build (`--no-default-features`) has the operations commands only and names a
-//! developer command as such; the laptop's build (default features) has them all. Run both:
-//! `cargo test -p lightseek --test ops_build` and the same with `--no-default-features`.
+//! `lightseek` is the ops tool on every machine: its help lists the operations commands and
+//! nothing else, and a laptop command named to it points at `lightseek-lab`, by construction
+//! (cli/ does not link the lab) rather than by a feature or a list of names.
 
 #![allow(clippy::expect_used)] // A test crate: a failure to run the binary fails the test.
 
 use std::process::{Command, Output};
+
+/// The operations commands, as `lightseek --help` lists them.
+const OPS: [&str; 5] = ["check-config", "record", "recover", "replay", "status"];
 
 fn lightseek(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_lightseek")).args(args).output().expect("lightseek runs")
@@ -14,41 +17,38 @@ fn text(out: &Output) -> String {
     format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr))
 }
 
+/// The command names of a clap help's "Commands:" section.
+fn listed_commands(help: &str) -> Vec<String> {
+    help.lines()
+        .skip_while(|l| !l.starts_with("Commands:"))
+        .skip(1)
+        .take_while(|l| l.starts_with("  "))
+        .filter_map(|l| l.split_whitespace().next().map(str::to_owned))
+        .collect()
+}
+
 #[test]
-fn the_ops_commands_are_in_every_build() {
-    for command in ["status", "check-config"] {
+fn help_lists_the_ops_commands_only() {
+    let out = lightseek(&["--help"]);
+    assert!(out.status.success(), "{}", text(&out));
+    let help = text(&out);
+    let mut expected: Vec<String> = OPS.iter().map(|c| (*c).to_owned()).collect();
+    expected.push("help".to_owned());
+    assert_eq!(listed_commands(&help), expected, "{help}");
+    assert!(help.contains("lightseek-lab"), "the help names where the laptop's tools are: {help}");
+    for command in OPS {
         let out = lightseek(&[command, "--help"]);
         assert!(out.status.success(), "{command}: {}", text(&out));
     }
 }
 
-#[cfg(not(feature = "dev"))]
 #[test]
-fn the_robot_build_refuses_demo_as_a_laptop_command() {
-    let out = lightseek(&["demo", "--duration", "5"]);
-    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        stderr.contains(
-            "lightseek demo is a developer command, not in this build: install lightseek on a laptop with the \
-             default features"
-        ),
-        "{stderr}"
-    );
-    assert!(!stderr.contains("unrecognized subcommand"), "{stderr}");
-    for command in ["simulate", "sweep", "bench", "soak"] {
-        let out = lightseek(&[command]);
-        assert!(text(&out).contains(&format!("lightseek {command} is a developer command")), "{}", text(&out));
-    }
-    let help = text(&lightseek(&["--help"]));
-    assert!(help.contains("check-config") && !help.contains("  demo "), "{help}");
-}
-
-#[cfg(feature = "dev")]
-#[test]
-fn the_laptop_build_has_the_developer_commands() {
-    for command in ["simulate", "sweep", "demo", "bench", "soak"] {
-        let out = lightseek(&[command, "--help"]);
-        assert!(out.status.success(), "{command}: {}", text(&out));
+fn a_laptop_command_points_at_the_lab() {
+    for command in ["demo", "simulate", "matrix", "bench", "soak"] {
+        let out = lightseek(&[command, "--duration", "5"]);
+        assert_eq!(out.status.code(), Some(2), "{command}: {}", text(&out));
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.contains(&format!("unrecognized subcommand '{command}'")), "{stderr}");
+        assert!(stderr.contains("the laptop's `lightseek-lab`"), "{stderr}");
     }
 }

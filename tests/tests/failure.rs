@@ -8,8 +8,8 @@ use std::os::unix::net::UnixDatagram;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use lightseek::stack::{MotorKind, Proc, Stack, StackOptions};
 use lightseek_bus::ProcessKind;
+use lightseek_lab::stack::{MotorKind, Proc, Stack, StackOptions};
 use lightseek_testkit::bus::unique_names;
 use lightseek_testkit::process::{Output, Spawn, TestProcess, bin_path};
 use lightseek_testkit::{temp_dir, wait_until};
@@ -38,7 +38,7 @@ fn child_pid(parent: u32, comm: &str) -> Option<i32> {
 /// A demo under its own prefix, its output in memory; waits until the stack publishes health.
 fn demo(name: &str, out: &Path) -> (TestProcess, String) {
     let prefix = unique_names(name).prefix().to_owned();
-    let demo = Spawn::bin("lightseek")
+    let demo = Spawn::bin("lightseek-lab")
         .args(["demo", "--duration", "120", "--out"])
         .arg(out)
         .args(["--prefix", &prefix])

@@ -1,4 +1,4 @@
-//! `lightseek soak`: one long loopback run in which random processes are killed with SIGKILL
+//! `lightseek-lab soak`: one long loopback run in which random processes are killed with SIGKILL
 //! and restarted as systemd would, N times. Reports the worst stop latency per process, every
 //! restart, and any iceoryx2 state left behind in /dev/shm or /tmp/iceoryx2.
 //!
@@ -21,11 +21,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
-use lightseek::stack::{Proc, Scheduling, Stack, StackConfig, StackOptions};
-use lightseek::truth::{self, resume_latency_ms, stop_latency_ms};
 use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
 use lightseek_bus::payload::counters;
 use lightseek_bus::{Health, LightSample, ProcessKind, ServiceNames, TopicSubscriber, create_node, monotonic_ns};
+use lightseek_lab::stack::{Proc, Scheduling, Stack, StackConfig, StackOptions};
+use lightseek_lab::truth::{self, resume_latency_ms, stop_latency_ms};
 use lightseek_tb3::MotorKind;
 use rand::Rng;
 use rand::SeedableRng;
@@ -294,7 +294,7 @@ impl HealthWatch {
 }
 
 /// Runs of commanded-zero rows after `from_ns`: how many, and the longest in ms.
-fn zero_runs(rows: &[lightseek::truth::TruthRow], from_ns: u64) -> (usize, f64) {
+fn zero_runs(rows: &[lightseek_lab::truth::TruthRow], from_ns: u64) -> (usize, f64) {
     let (mut runs, mut longest_ms, mut start) = (0, 0.0_f64, None::<u64>);
     for r in rows.iter().filter(|r| r.mono_ns >= from_ns) {
         match (truth::is_stopped(r), start) {

@@ -1,4 +1,4 @@
-//! `lightseek bench --quick` end to end: both files are written, latency.json reads back as
+//! `lightseek-lab bench --quick` end to end: both files are written, latency.json reads back as
 //! the bench's own document type (so every key is present, or says why it was skipped) and
 //! every latency entry's figures are consistent. Targets are
 //! reported, not asserted: absolute timings depend on the machine.
@@ -9,7 +9,7 @@ use std::collections::HashMap;
 use std::path::Path;
 use std::time::Duration;
 
-use lightseek::latency_report::{Cost, Entry, LatencyReport, Summary};
+use lightseek_lab::latency_report::{Cost, Entry, LatencyReport, Summary};
 use lightseek_testkit::process::Spawn;
 
 /// The latency entries the quick run must have (measured or skipped with a reason).
@@ -78,7 +78,7 @@ fn check_cost(key: &str, v: &Entry<Vec<Cost>>) {
 /// bench's pid.
 fn run_quick(dir: &Path) -> (LatencyReport, u32) {
     // The dump's directory is not there: the bench makes it.
-    let bench = Spawn::bin("lightseek")
+    let bench = Spawn::bin("lightseek-lab")
         .args(["bench", "--quick", "--out"])
         .arg(dir)
         .env("LIGHTSEEK_BENCH_DUMP_DIR", dir.join("dump").join("stack"))

@@ -1,4 +1,4 @@
-//! `lightseek bench`: latency and cost figures measured on the machine it runs on, written to
+//! `lightseek-lab bench`: latency and cost figures measured on the machine it runs on, written to
 //! `DIR/latency.json` and `DIR/latency.md`. Every comparison runs both sides in the same
 //! run, alternating rounds, so ratios hold while absolute figures drift on a shared machine.
 
@@ -17,13 +17,13 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
-use lightseek::latency_report::{
+use lightseek_bus::ServiceNames;
+use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
+use lightseek_lab::latency_report::{
     Cost, CostRatio, E2e, Entry, Footprint, JitterLoop, JitterReference, Latency, LatencyReport, PayloadRatio,
     TickCost, Wake, WakeRatio,
 };
-use lightseek::stack::Scheduling;
-use lightseek_bus::ServiceNames;
-use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
+use lightseek_lab::stack::Scheduling;
 use lightseek_runtime::Shutdown;
 
 use stats::{Summary, ratio};

@@ -1,4 +1,4 @@
-//! `lightseek plot FILE.mcap`: the figures `lightseek simulate` draws (x, y, f, a, |J|, the
+//! `lightseek-lab plot FILE.mcap`: the figures `lightseek-lab simulate` draws (x, y, f, a, |J|, the
 //! path), from a recorded run. With the simulator's ground truth the path is the true one;
 //! without (the robot) it is the odometry path from the recorded wheel states, and the lamp
 //! marker is where the light was brightest.
@@ -6,8 +6,8 @@
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
-use lightseek::truth::{telemetry_at, with_estimator};
 use lightseek_bus::{EscTelemetry, WheelState};
+use lightseek_lab::truth::{telemetry_at, with_estimator};
 use lightseek_record::Recording;
 use lightseek_record::derive::OdomTrack;
 use lightseek_sim::plot::{self, Series};

@@ -1,4 +1,4 @@
-//! `lightseek demo` records by default: the recorder's loop in a thread of the demo, on the
+//! `lightseek-lab demo` records by default: the recorder's loop in a thread of the demo, on the
 //! demo's bus prefix, into `<out>/recording/`, started before the stack so the file begins
 //! with the daemon's first tick (what replay needs); `--live` also serves the Foxglove view.
 
@@ -123,7 +123,7 @@ impl DemoRecorder {
             let lost: Vec<String> = lost.iter().filter(|(_, n)| *n > 0).map(|(t, n)| format!("{t} {n}")).collect();
             println!(
                 "recording: {} ({} telemetry, {} commands, {} light samples; lost: {}); replay it: lightseek \
-                 replay FILE; plot it: lightseek plot FILE",
+                 replay FILE; plot it: lightseek-lab plot FILE",
                 f.display(),
                 counts.telemetry.recorded,
                 counts.wheel_cmd.recorded,

@@ -1,4 +1,4 @@
-//! `latency.json`, the document `lightseek bench` writes: one serde type that the bench
+//! `latency.json`, the document `lightseek-lab bench` writes: one serde type that the bench
 //! writes, `latency.md` is rendered from and the smoke test reads back, so a key can not be
 //! renamed on one side only. The JSON keys are the ones docs/benchmarks.md describes; every
 //! entry is either its figures or `{"skipped": reason}`.
@@ -602,7 +602,8 @@ mod tests {
     }
 
     fn measured() -> LatencyReport {
-        let mut r = LatencyReport::skipped(Meta { command: "lightseek bench".into(), cpus: 2, ..Meta::default() }, "x");
+        let mut r =
+            LatencyReport::skipped(Meta { command: "lightseek-lab bench".into(), cpus: 2, ..Meta::default() }, "x");
         r.wake_uds_100hz = Entry::Measured(latency(Wake { transport: "uds".into(), rate_hz: 100.0, sent: 3 }));
         r.wake_ratio_p99 = Entry::Measured(WakeRatio { value: None, target_max: 1.5, met: None });
         r.cost_uds =

@@ -1,8 +1,8 @@
-//! `lightseek demo`: the whole stack against the simulated TB3, one mission, one report.
+//! `lightseek-lab demo`: the whole stack against the simulated TB3, one mission, one report.
 //!
 //! The report (trace.csv, summary.json, figures) is written whatever ends the run: the
 //! mission's end, Ctrl-C, or a failed process. A process has failed when it exits, or when its
-//! health stops for [`HEALTH_SILENCE_NS`](crate::status::HEALTH_SILENCE_NS) (a hang); the demo
+//! health stops for [`HEALTH_SILENCE_NS`] (a hang); the demo
 //! then stops the stack, names the process and how it failed (exit code, signal, hang) in the
 //! summary and on stderr, and exits non-zero.
 
@@ -12,18 +12,21 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
-use lightseek::stack::{Proc, Scheduling, Stack, StackConfig, StackOptions};
-use lightseek::truth::{self, TruthRow};
 use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
 use lightseek_bus::{EscTelemetry, Health, ProcessKind, ServiceNames, TopicSubscriber, create_node, monotonic_ns};
 use lightseek_core::Design;
+use lightseek_lab::stack::{Proc, Scheduling, Stack, StackConfig, StackOptions};
+use lightseek_lab::truth::{self, TruthRow};
 use lightseek_runtime::Shutdown;
 use lightseek_sim::TraceRow;
 use lightseek_sim::plot::{self, Series};
 use lightseek_tb3::MotorKind;
 use serde::Serialize;
 
-use crate::status::HEALTH_SILENCE_NS;
+/// Health silent this long means the process has failed (hung or gone): the bound
+/// `lightseek status` reports a process failed by (cli/src/status.rs), so the demo and status
+/// agree. Every process publishes health once a second.
+pub const HEALTH_SILENCE_NS: u64 = 2_000_000_000;
 
 /// A process that has sent no health this long after the stack started has failed (debug
 /// builds on a loaded machine take a few seconds to come up).
@@ -191,7 +194,7 @@ pub fn run(args: &Args) -> Result<()> {
             .collect::<Result<_, _>>()?;
 
     println!(
-        "lightseek demo: {} ({}), motor {}, {:.0} s; bus prefix {}; logs in {}",
+        "lightseek-lab demo: {} ({}), motor {}, {:.0} s; bus prefix {}; logs in {}",
         args.preset,
         args.design.map_or("preset design".to_owned(), |d| d.to_string()),
         args.motor.name(),
@@ -215,7 +218,7 @@ pub fn run(args: &Args) -> Result<()> {
     let scheduling = args.sched;
     let mut stack = Stack::start_with(cfg.clone(), StackOptions { scheduling, ..StackOptions::default() })?;
     if let Some(e) = stack.fifo_refused() {
-        eprintln!("lightseek demo: SCHED_FIFO refused ({e}); the stack runs under the normal scheduler");
+        eprintln!("lightseek-lab demo: SCHED_FIFO refused ({e}); the stack runs under the normal scheduler");
     }
     let scheduler =
         if scheduling == Scheduling::AsDeployed && stack.fifo_refused().is_none() { "fifo" } else { "normal" };
@@ -282,7 +285,7 @@ pub fn run(args: &Args) -> Result<()> {
         (None, false) => Ending::Completed,
     };
     if let Some(f) = &failure {
-        eprintln!("lightseek demo: {} failed at t = {:.1} s: {}; stopping the stack", f.process, f.t_s, f.how);
+        eprintln!("lightseek-lab demo: {} failed at t = {:.1} s: {}; stopping the stack", f.process, f.t_s, f.how);
         // A hung process may ignore SIGTERM (stopped, or stuck): SIGKILL it first.
         if f.kind == "hang"
             && let Some(p) = Proc::ALL.into_iter().find(|p| p.binary() == f.process)

@@ -12,11 +12,11 @@ use std::time::Duration;
 
 use anyhow::Result;
 use hdrhistogram::Histogram;
-pub use lightseek::latency_report::HOPS;
-use lightseek::latency_report::{E2e, E2eTotal, Entry, Hop, Latency, SampleAge, TickToWritten};
 use lightseek_bus::iceoryx2::node::Node;
 use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
 use lightseek_bus::{Ipc, LightSample, ServiceNames, TopicSubscriber, WheelCommand, WheelState, create_node};
+pub use lightseek_lab::latency_report::HOPS;
+use lightseek_lab::latency_report::{E2e, E2eTotal, Entry, Hop, Latency, SampleAge, TickToWritten};
 use tb3_sim::timing::Timing;
 
 use super::stats::{self, Summary};

@@ -1,6 +1,6 @@
 //! Starts and stops the whole process stack against the simulated world: tb3-sim (fake
 //! devices on pseudo-terminals), motor-bridge, sensor-driver and lightseekd, each a separate
-//! process with its own log. Used by `lightseek demo` and by the loopback tests.
+//! process with its own log. Used by `lightseek-lab demo` and by the loopback tests.
 
 use std::fs::File;
 use std::os::unix::process::CommandExt;

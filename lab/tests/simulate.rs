@@ -1,4 +1,4 @@
-//! `lightseek simulate` end to end: files, columns, summary, errors.
+//! `lightseek-lab simulate` end to end: files, columns, summary, errors.
 
 use std::time::Duration;
 
@@ -12,7 +12,7 @@ const RUN_TIMEOUT: Duration = Duration::from_secs(600);
 fn simulate_compare_writes_trace_summary_and_figures() {
     let tmp = temp_dir("lightseek-cli-compare");
     let dir = tmp.path().join("out");
-    let out = Spawn::bin("lightseek")
+    let out = Spawn::bin("lightseek-lab")
         .args(["simulate", "--preset", "seed-sim", "--compare", "--duration", "30", "--out"])
         .arg(&dir)
         .run(RUN_TIMEOUT);
@@ -45,7 +45,7 @@ fn bad_preset_is_refused_naming_the_key() {
         .replace("r = 0.5", "r = -0.5");
     let path = dir.join("bad.toml");
     std::fs::write(&path, text).unwrap();
-    let out = Spawn::bin("lightseek")
+    let out = Spawn::bin("lightseek-lab")
         .args(["simulate", "--no-plots", "--preset"])
         .arg(&path)
         .arg("--out")

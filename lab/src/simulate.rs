@@ -1,4 +1,4 @@
-//! `lightseek simulate`.
+//! `lightseek-lab simulate`.
 
 use std::path::PathBuf;
 use std::time::Instant;

@@ -1,4 +1,4 @@
-//! `lightseek explore`: seeded missions of the whole stack (on the deterministic harness) with
+//! `lightseek-lab explore`: seeded missions of the whole stack (on the deterministic harness) with
 //! random fault schedules, every invariant checked after every step; each failure shrunk to
 //! a small schedule and printed with the command that reruns it (docs/deterministic.md,
 //! "Fault exploration").
@@ -68,7 +68,7 @@ fn par_map<T: Sync, R: Send>(items: &[T], threads: usize, f: impl Fn(&T) -> R + 
 
 fn rerun_command(args: &Args, v: &Verdict) -> String {
     let mut cmd = format!(
-        "lightseek explore --seeds 1 --seed-start {} --duration {} --preset {}",
+        "lightseek-lab explore --seeds 1 --seed-start {} --duration {} --preset {}",
         v.seed, args.duration, args.preset
     );
     if let Some(m) = args.motor {

@@ -19,7 +19,7 @@ pub enum StackArg {
 /// The latencies a full-stack run draws.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
 pub enum LatencyArg {
-    /// Fitted to what `lightseek bench` measured on a two-core machine.
+    /// Fitted to what `lightseek-lab bench` measured on a two-core machine.
     #[default]
     Measured,
     /// None: every hop instantaneous.

@@ -1,4 +1,4 @@
-//! `lightseek matrix`: every design over the evaluation matrix (issue 12), in parallel; a
+//! `lightseek-lab matrix`: every design over the evaluation matrix (issue 12), in parallel; a
 //! table per design and per condition, `matrix.json` with every run, and the figure.
 
 use std::path::PathBuf;

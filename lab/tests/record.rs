@@ -3,7 +3,7 @@
 //!   that wrote it): every channel with its schema, counts consistent with the rates;
 //! - a live WebSocket client subscribing during that demo and decoding telemetry;
 //! - `lightseek replay` of the demo's recording: every command bit for bit; open loop with
-//!   another design; `lightseek plot` draws the figures;
+//!   another design; `lightseek-lab plot` draws the figures;
 //! - bad input: truncated, corrupt, foreign, not MCAP, another bus layout: a clear error
 //!   naming the file, never a panic;
 //! - a stalled (SIGSTOPped) recorder does not slow the daemon;
@@ -11,7 +11,8 @@
 //!   then opens with the official Python reader's default calls;
 //! - a busy live port is a warning, and the view comes up once the port frees.
 //!
-//! The demo needs the workspace's binaries (`cargo build --bins`).
+//! The demo and plot are the lab's (`lightseek-lab`), record, replay and recover the ops tool's
+//! (`lightseek`): both binaries must be built (`cargo build --bins`).
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -92,8 +93,13 @@ fn live_telemetry(port: u16, n: usize, timeout: Duration) -> Vec<EscTelemetry> {
     got
 }
 
+/// Runs `bin` (`lightseek`, the ops tool, or `lightseek-lab`) to its end, output buffered.
+fn run(bin: &str, args: &[&str]) -> lightseek_testkit::process::Finished {
+    Spawn::bin(bin).args(args).stdout(Output::Buffer).stderr(Output::Buffer).run(Duration::from_secs(300))
+}
+
 fn lightseek(args: &[&str]) -> lightseek_testkit::process::Finished {
-    Spawn::bin("lightseek").args(args).stdout(Output::Buffer).stderr(Output::Buffer).run(Duration::from_secs(300))
+    run("lightseek", args)
 }
 
 #[test]
@@ -101,7 +107,7 @@ fn a_demo_records_serves_live_and_replays_bit_for_bit() {
     let dir = lightseek_testkit::temp_dir("lightseek-record-demo");
     let out = dir.path().join("demo");
     let port = free_port();
-    let demo = Spawn::bin("lightseek")
+    let demo = Spawn::bin("lightseek-lab")
         .args(["demo", "--duration", "12", "--live", "--live-port", &port.to_string(), "--out"])
         .arg(&out)
         .stdout(Output::Buffer)
@@ -184,7 +190,7 @@ fn a_demo_records_serves_live_and_replays_bit_for_bit() {
     assert_eq!(rows, t.len() + 1, "a comparison row per tick");
 
     let plots = dir.path().join("plots");
-    let r = lightseek(&["plot", file_s, "--out", plots.to_str().unwrap()]);
+    let r = run("lightseek-lab", &["plot", file_s, "--out", plots.to_str().unwrap()]);
     assert!(r.status.success(), "{}\n{}", r.stdout, r.stderr);
     for f in ["path.png", "x.png", "a_x.png", "j_x.png"] {
         assert!(plots.join(f).metadata().unwrap().len() > 1000, "{f}");
@@ -285,8 +291,8 @@ fn bad_recordings_are_refused_naming_the_file_and_the_problem() {
         ("old.mcap", vec!["bus layout 0123456789abcdef", "EscTelemetry=152", &expected_layout, "EscTelemetry=192"]),
         ("missing.mcap", vec!["No such file"]),
     ] {
-        for cmd in ["replay", "plot"] {
-            let r = lightseek(&[cmd, p(file).to_str().unwrap()]);
+        for (bin, cmd) in [("lightseek", "replay"), ("lightseek-lab", "plot")] {
+            let r = run(bin, &[cmd, p(file).to_str().unwrap()]);
             assert_eq!(r.code(), Some(2), "{cmd} {file}: {}\n{}", r.stdout, r.stderr);
             assert!(r.stderr.contains(file), "{cmd} {file}: {}", r.stderr);
             for n in &needles {
@@ -299,9 +305,9 @@ fn bad_recordings_are_refused_naming_the_file_and_the_problem() {
 
 #[test]
 fn a_stalled_recorder_does_not_slow_the_daemon() {
-    use lightseek::stack::{Scheduling, Stack, StackOptions};
     use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
     use lightseek_bus::{ServiceNames, TopicSubscriber, create_node};
+    use lightseek_lab::stack::{Scheduling, Stack, StackOptions};
 
     let dir = lightseek_testkit::temp_dir("lightseek-record-stall");
     let names = ServiceNames::unique("lightseek-test-stall").unwrap();
@@ -383,9 +389,9 @@ fn read_until_error(path: &Path) -> (BTreeMap<String, (usize, u64, u64)>, bool) 
 
 #[test]
 fn a_killed_recorder_leaves_a_readable_file_and_replay_crosses_a_dead_sensor() {
-    use lightseek::stack::{Proc, Stack};
     use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
     use lightseek_bus::{ServiceNames, TelemetryFlags, TopicSubscriber, create_node, monotonic_ns};
+    use lightseek_lab::stack::{Proc, Stack};
 
     let dir = lightseek_testkit::temp_dir("lightseek-record-kill9");
     let rec_dir = dir.path().join("rec");
@@ -576,8 +582,8 @@ impl Seen {
 }
 
 /// The tb3 stack through the OpenCR under `prefix`, its logs in `dir/logs`.
-fn tb3_stack(dir: &Path, prefix: &str, seed: u64) -> lightseek::stack::StackConfig {
-    lightseek::stack::StackConfig {
+fn tb3_stack(dir: &Path, prefix: &str, seed: u64) -> lightseek_lab::stack::StackConfig {
+    lightseek_lab::stack::StackConfig {
         bin_dir: lightseek_testkit::process::bin_dir(),
         run_dir: dir.join("logs"),
         prefix: prefix.to_owned(),

@@ -1,4 +1,4 @@
-//! `lightseek record-bench`: what the recorder costs at the stack's rates, measured in one
+//! `lightseek-lab record-bench`: what the recorder costs at the stack's rates, measured in one
 //! loopback run so the with/without comparison shares the machine's state: `--rounds` rounds
 //! of two phases, without a recorder (A) and with `lightseek record` running as on the robot
 //! (B: its own process at nice +10 as the robot's unit runs it, live view on), in the order AB, BA, AB, ... so a drift of the
@@ -10,9 +10,9 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
-use lightseek::stack::{Stack, StackConfig};
 use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
 use lightseek_bus::{ServiceNames, TopicSubscriber, WheelCommand, WheelState, create_node};
+use lightseek_lab::stack::{Stack, StackConfig};
 use lightseek_tb3::MotorKind;
 
 #[derive(clap::Args)]
@@ -218,7 +218,7 @@ pub fn run(args: &Args) -> Result<()> {
     let mut stack = Stack::start(cfg)?;
     let phase = Duration::from_secs_f64(args.phase_s);
     println!(
-        "lightseek record-bench: tb3 loopback, {} rounds of {:.0} s without (A) and {:.0} s with (B) the recorder, \
+        "lightseek-lab record-bench: tb3 loopback, {} rounds of {:.0} s without (A) and {:.0} s with (B) the recorder, \
          in the order AB, BA, AB, ...",
         args.rounds, args.phase_s, args.phase_s
     );

@@ -1,4 +1,4 @@
-//! `lightseek sweep`.
+//! `lightseek-lab sweep`.
 
 use std::io::Write;
 use std::path::PathBuf;

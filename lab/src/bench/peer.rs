@@ -1,5 +1,5 @@
 //! The receiving end of the wake-up benchmark, run as a separate process
-//! (`lightseek bench peer ...`, re-executed from the bench binary): it blocks, wakes on each
+//! (`lightseek-lab bench peer ...`, re-executed from the bench binary): it blocks, wakes on each
 //! message, records `now - t_read_ns` and, on the stop mark, writes its histogram
 //! (HdrHistogram V2 encoding) to stdout.
 

@@ -2,7 +2,7 @@
 
 use std::fmt::Write as _;
 
-use lightseek::latency_report::{
+use lightseek_lab::latency_report::{
     E2E_P50_TARGET_US, E2E_P99_TARGET_US, Entry, Latency, LatencyReport, Meta, SAMPLE_AGE_P99_TARGET_US, Summary,
     TICK_TO_WRITTEN_FLOOR_RATIO_MAX,
 };
@@ -40,7 +40,7 @@ pub fn meta(quick: bool, prefix: &str) -> Meta {
     let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
     Meta {
         date: utc_string(now),
-        command: if quick { "lightseek bench --quick" } else { "lightseek bench" }.to_owned(),
+        command: if quick { "lightseek-lab bench --quick" } else { "lightseek-lab bench" }.to_owned(),
         quick,
         cpu: cpu_model(),
         cpus: super::os::cpu_count(),
@@ -105,7 +105,7 @@ fn summary<I>(e: &Entry<Latency<I>>) -> Result<&Summary, &str> {
 pub fn markdown(doc: &LatencyReport) -> Result<String, std::fmt::Error> {
     let mut out = String::new();
     let m = &doc.meta;
-    writeln!(out, "# lightseek bench\n")?;
+    writeln!(out, "# lightseek-lab bench\n")?;
     writeln!(
         out,
         "`{}` on {} ({} CPUs), kernel {}, {} build, {}.\n",
@@ -283,14 +283,14 @@ mod tests {
 
     #[test]
     fn markdown_shows_figures_and_skips() {
-        let meta = Meta { command: "lightseek bench".into(), cpus: 2, ..Meta::default() };
+        let meta = Meta { command: "lightseek-lab bench".into(), cpus: 2, ..Meta::default() };
         let mut doc = LatencyReport::skipped(meta, "later");
         let summary = Summary { n: 10, p50_us: 12.5, p90_us: 20.0, p99_us: 40.0, p999_us: 50.0, max_us: 60.0 };
-        let info = lightseek::latency_report::Wake { transport: "iceoryx2".into(), rate_hz: 1000.0, sent: 10 };
+        let info = lightseek_lab::latency_report::Wake { transport: "iceoryx2".into(), rate_hz: 1000.0, sent: 10 };
         doc.wake_iceoryx2 = Entry::Measured(Latency { summary, info });
         doc.wake_uds = Entry::skipped("no sockets");
         doc.wake_ratio_p99 = Entry::skipped("no sockets");
-        doc.footprint.tick = Entry::Measured(lightseek::latency_report::TickCost {
+        doc.footprint.tick = Entry::Measured(lightseek_lab::latency_report::TickCost {
             n: 5,
             ns_per_tick: 550.0,
             wall_ns_per_tick: 600.0,
