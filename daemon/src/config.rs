@@ -20,6 +20,17 @@ pub const DEFAULT_PRESET: &str = "tb3";
 /// The loop rate when `rate_hz` is not given.
 pub const DEFAULT_RATE_HZ: f64 = 100.0;
 
+/// The operating mode the daemon starts in (`start_mode`; docs/operating.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum StartMode {
+    /// Wheels zero until a start request: a robot that boots never drives off unattended.
+    #[default]
+    Paused,
+    /// Seek at once, as the user who chose it (the demo, the harness's missions, the tests).
+    Seeking,
+}
+
 /// The whole file. Every key is optional.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -32,6 +43,9 @@ pub struct DaemonConfig {
     pub design: Option<Design>,
     /// Tick rate, 1..=1000 Hz; the controller's `dt_s` becomes `1 / rate_hz`.
     pub rate_hz: f64,
+    /// The mode at start: `paused` (the default: wheels zero until `lightseek seek start`) or
+    /// `seeking`.
+    pub start_mode: StartMode,
     /// Overrides the controller's `sample_timeout_s`: stop the robot when no new light sample
     /// arrived for this long.
     pub sample_timeout_ms: Option<f64>,
@@ -69,6 +83,7 @@ impl Default for DaemonConfig {
             preset: None,
             design: None,
             rate_hz: DEFAULT_RATE_HZ,
+            start_mode: StartMode::Paused,
             sample_timeout_ms: None,
             frozen_timeout_ms: None,
             log_level: "info".to_owned(),
@@ -95,6 +110,9 @@ pub struct Cli {
     /// Tick rate in Hz, 1..=1000 (overrides `rate_hz`).
     #[arg(long)]
     pub rate_hz: Option<f64>,
+    /// The mode at start: paused or seeking (overrides `start_mode`).
+    #[arg(long, value_enum)]
+    pub start_mode: Option<StartMode>,
     /// Stale-input timeout in ms (overrides `sample_timeout_ms`).
     #[arg(long)]
     pub sample_timeout_ms: Option<f64>,
@@ -128,6 +146,9 @@ impl DaemonConfig {
         }
         if let Some(r) = cli.rate_hz {
             self.rate_hz = r;
+        }
+        if let Some(m) = cli.start_mode {
+            self.start_mode = m;
         }
         if cli.sample_timeout_ms.is_some() {
             self.sample_timeout_ms = cli.sample_timeout_ms;

@@ -8,7 +8,7 @@ use lightseek_bus::payload::{counters, fault};
 use lightseek_bus::{
     CommandFlags, EscTelemetry, Health, HealthState, LightSample, ProcessKind, TelemetryFlags, WheelCommand, WheelState,
 };
-use lightseek_control::{Control, TickOutput};
+use lightseek_control::{Control, ControlCounters, TickOutput, ValidControllerConfig};
 
 use crate::valid::ValidDaemonConfig;
 
@@ -33,6 +33,17 @@ use crate::valid::ValidDaemonConfig;
 #[derive(Debug)]
 pub struct DaemonLoop {
     control: Control,
+    /// The controller's config, for a restart (start or resume).
+    controller: ValidControllerConfig,
+    /// Counters and filter resets of the controllers before the current one (restarts), so
+    /// health's totals run from the daemon's start.
+    past: ControlCounters,
+    past_filter_resets: u64,
+    /// Newest read time of any light sample handed in, for staleness while not seeking.
+    newest_read_ns: Option<u64>,
+    sample_timeout_ns: u64,
+    /// Ticks that did not run the controller (paused, manual); health's `ticks` counts them too.
+    idle_ticks: u64,
     wheels: Option<WheelState>,
     stale: bool,
     /// When the light publisher was reported gone (stopped, or found dead by a dead-node
@@ -51,6 +62,12 @@ impl DaemonLoop {
     pub fn new(cfg: &ValidDaemonConfig, t0_ns: u64) -> Self {
         DaemonLoop {
             control: Control::new(cfg.controller(), t0_ns),
+            controller: cfg.controller().clone(),
+            past: ControlCounters::default(),
+            past_filter_resets: 0,
+            newest_read_ns: None,
+            sample_timeout_ns: cfg.controller().sample_timeout_ns(),
+            idle_ticks: 0,
             wheels: None,
             stale: true,
             light_gone_at_ns: None,
@@ -71,9 +88,7 @@ impl DaemonLoop {
         if wheels.is_some() {
             self.wheels = wheels;
         }
-        if self.light_gone_at_ns.is_some_and(|at| light.iter().any(|s| s.t_read_ns > at)) {
-            self.light_gone_at_ns = None;
-        }
+        self.see_light(light);
         let mut out = self.control.tick(now_ns, light, self.wheels.as_ref());
         // What the tick was handed, for recordings and replay (docs/bus.md, EscTelemetry).
         out.telemetry.set_tick_inputs(now_ns, self.control.t0_ns(), light, self.wheels.as_ref());
@@ -95,6 +110,43 @@ impl DaemonLoop {
         out.stale_changed = (stale != self.stale).then_some(stale);
         self.stale = stale;
         out
+    }
+
+    /// A tick at `now_ns` while the controller does not run (paused, manual): keeps the newest
+    /// wheel state and the light input's freshness (no sample for the controller's sample
+    /// timeout, or the publisher gone, is stale) for health. Returns the staleness change.
+    pub fn idle(&mut self, now_ns: u64, light: &[LightSample], wheels: Option<WheelState>) -> Option<bool> {
+        self.idle_ticks += 1;
+        if wheels.is_some() {
+            self.wheels = wheels;
+        }
+        self.see_light(light);
+        let stale = self.light_gone_at_ns.is_some()
+            || self.newest_read_ns.is_none_or(|t| now_ns.saturating_sub(t) > self.sample_timeout_ns);
+        let changed = (stale != self.stale).then_some(stale);
+        self.stale = stale;
+        changed
+    }
+
+    /// A fresh controller with `t0_ns` as t = 0 (start, resume): it begins like the daemon's
+    /// first, with the newest wheel state; health's counters go on from the old one's.
+    pub fn restart(&mut self, t0_ns: u64) {
+        let c = self.control.counters();
+        self.past.ticks += c.ticks;
+        self.past.stale_ticks += c.stale_ticks;
+        self.past.samples_received += c.samples_received;
+        self.past.gekf_updates += c.gekf_updates;
+        self.past_filter_resets += self.control.esc().counters().filter_resets;
+        self.control = Control::new(&self.controller, t0_ns);
+    }
+
+    fn see_light(&mut self, light: &[LightSample]) {
+        if let Some(newest) = light.iter().map(|s| s.t_read_ns).max() {
+            self.newest_read_ns = Some(self.newest_read_ns.map_or(newest, |t| t.max(newest)));
+        }
+        if self.light_gone_at_ns.is_some_and(|at| light.iter().any(|s| s.t_read_ns > at)) {
+            self.light_gone_at_ns = None;
+        }
     }
 
     /// The light publisher left or was found dead at `now_ns` (its event on the light topic):
@@ -144,13 +196,14 @@ impl DaemonLoop {
         h.t_ns = now_ns;
         h.fault = if self.stale { fault::INPUT_STALE } else { fault::NONE };
         use counters::daemon as d;
-        h.counters[d::TICKS] = c.ticks;
+        let p = self.past;
+        h.counters[d::TICKS] = p.ticks + c.ticks + self.idle_ticks;
         h.counters[d::OVERRUNS] = self.overruns;
-        h.counters[d::GEKF_UPDATES] = c.gekf_updates;
-        h.counters[d::STALE_TICKS] = c.stale_ticks + self.gone_ticks;
-        h.counters[d::FILTER_RESETS] = self.control.esc().counters().filter_resets;
+        h.counters[d::GEKF_UPDATES] = p.gekf_updates + c.gekf_updates;
+        h.counters[d::STALE_TICKS] = p.stale_ticks + c.stale_ticks + self.gone_ticks;
+        h.counters[d::FILTER_RESETS] = self.past_filter_resets + self.control.esc().counters().filter_resets;
         h.counters[d::COMMANDS_PUBLISHED] = commands;
-        h.counters[d::SAMPLES_RECEIVED] = c.samples_received;
+        h.counters[d::SAMPLES_RECEIVED] = p.samples_received + c.samples_received;
         h.counters[d::MAX_TICK_COST_NS] = self.max_cost_ns;
         h
     }

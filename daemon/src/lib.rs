@@ -5,6 +5,8 @@
 //!   `[controller]`, the daemon-level overrides, and which one wins);
 //! - [`daemon_loop`]: [`DaemonLoop::step`], the per-tick input handling without bus or clock,
 //!   the entry point for tests that drive the daemon's own code path;
+//! - [`mode`]: [`ModeMachine`], the operating modes (paused, seeking, manual, found), the
+//!   requests, the manual path and its deadman (docs/operating.md);
 //! - [`schedule`]: absolute deadlines and overrun accounting, without a clock;
 //! - [`phase_lock`]: the schedule's lock to the light samples' arrival (bounded phase steps);
 //! - [`node`]: [`DaemonNode`], the whole loop (schedule, late wait, phase lock, dead-node
@@ -15,6 +17,7 @@
 
 pub mod config;
 pub mod daemon_loop;
+pub mod mode;
 pub mod node;
 pub mod phase_lock;
 pub mod ports;
@@ -23,8 +26,9 @@ pub mod run;
 pub mod schedule;
 pub mod valid;
 
-pub use config::{Cli, DaemonConfig};
+pub use config::{Cli, DaemonConfig, StartMode};
 pub use daemon_loop::DaemonLoop;
+pub use mode::{Effect, ManualVerdict, ModeMachine};
 pub use node::DaemonNode;
 pub use phase_lock::PhaseLock;
 pub use ports::DaemonPorts;

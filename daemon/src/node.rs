@@ -9,16 +9,22 @@
 //! rhythm's sample due ([`Schedule::late_wait_until`]): ask to be polled again when light
 //! input arrives or the late wait ends ([`Wake::at_or_input`]), and finish the tick then;
 //! otherwise tick at once. The tick: samples into the phase lock and the producer watch, a
-//! dead-node scan if a sample is overdue, the newest wheel state, [`DaemonLoop::step`], send
-//! the command, account the cost, send the telemetry, take the light events, health when
-//! due. Then sleep to the next deadline ([`Wake::at`]).
+//! dead-node scan if a sample is overdue, the newest wheel state, the mode requests and
+//! manual commands into the [`ModeMachine`] (a start or resume restarts the controller), the
+//! deadman; then, seeking, [`DaemonLoop::step`], send the command, account the cost, send the
+//! telemetry; paused or manual, the mode's command instead (no telemetry: the controller did
+//! not run). Then take the light events, the mode record when it changed or is due, health
+//! when due, and sleep to the next deadline ([`Wake::at`]).
 
-use lightseek_bus::{EventSummary, HealthState, LightSample};
-use lightseek_control::{Control, TickOutput};
+use lightseek_bus::payload::MODE_PERIOD_NS;
+use lightseek_bus::{EventSummary, HealthState, LightSample, ModeAction, OperatingMode, TelemetryFlags};
+use lightseek_control::{Control, DriveConfig, TickOutput};
+use lightseek_core::{DiffDriveGeometry, DriveLimits};
 use lightseek_runtime::{ProducerWatch, Wake};
 use tracing::{info, warn};
 
 use crate::daemon_loop::DaemonLoop;
+use crate::mode::{Effect, ManualVerdict, ModeMachine, source_name};
 use crate::ports::DaemonPorts;
 use crate::schedule::Schedule;
 use crate::valid::ValidDaemonConfig;
@@ -31,6 +37,9 @@ pub const LIGHT_OVERDUE_SLACK_NS: u64 = 2_000_000;
 /// Health goes out at the first tick and then at the first tick at least this long after
 /// the last one.
 pub const HEALTH_PERIOD_NS: u64 = 1_000_000_000;
+/// Requests and manual commands one tick takes at most (each topic's subscriber buffer holds
+/// as many): a flood cannot stretch a tick.
+pub const MODE_INPUTS_PER_TICK: usize = 16;
 
 /// Where the loop is between polls.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -55,6 +64,10 @@ enum Phase {
 #[derive(Debug)]
 pub struct DaemonNode {
     state: DaemonLoop,
+    /// The operating mode: whether the controller, the manual path or nothing drives.
+    mode: ModeMachine,
+    next_mode_ns: u64,
+    period_ns: u64,
     schedule: Schedule,
     /// The sensor's rhythm: once a sample is overdue, ask the bus whether the driver died.
     sensor: ProducerWatch,
@@ -75,8 +88,16 @@ impl DaemonNode {
     /// The daemon of `cfg`, with `now_ns` as t = 0 of the controller's clock. The schedule
     /// starts at the first [`poll`](Self::poll).
     pub fn new(cfg: &ValidDaemonConfig, now_ns: u64) -> Self {
+        let (geometry, limits) = match cfg.controller().drive() {
+            DriveConfig::DiffDrive { geometry, limits, .. } => (*geometry, *limits),
+            // Validation refuses a holonomic drive; the Burger's limits would be the safe ones.
+            DriveConfig::Holonomic {} => (DiffDriveGeometry::default(), DriveLimits::default()),
+        };
         DaemonNode {
             state: DaemonLoop::new(cfg, now_ns),
+            mode: ModeMachine::new(cfg.start_mode(), geometry, limits, cfg.period_ns(), now_ns),
+            next_mode_ns: now_ns,
+            period_ns: cfg.period_ns(),
             schedule: Schedule::new(cfg.period_ns(), now_ns),
             sensor: ProducerWatch::new(LIGHT_OVERDUE_SLACK_NS),
             light_buf: [LightSample::zeroed(); LIGHT_BUFFER],
@@ -157,6 +178,11 @@ impl DaemonNode {
         &self.state
     }
 
+    /// The operating mode.
+    pub fn mode(&self) -> &ModeMachine {
+        &self.mode
+    }
+
     /// The schedule (current deadline, overruns, phase lock).
     pub fn schedule(&self) -> &Schedule {
         &self.schedule
@@ -172,8 +198,9 @@ impl DaemonNode {
         self.bus_errors
     }
 
-    /// The last completed tick: its output (command and telemetry as sent) and the light
-    /// samples it took, oldest first.
+    /// The last completed tick, if it ran the controller (seeking or found): its output
+    /// (command and telemetry as sent) and the light samples it took, oldest first. `None`
+    /// after a tick paused or manual.
     pub fn last_tick(&self) -> Option<(&TickOutput, &[LightSample])> {
         self.last.as_ref().map(|(out, kept)| (out, &self.light_buf[..*kept]))
     }
@@ -225,24 +252,55 @@ impl DaemonNode {
                 None
             }
         };
-        let mut out = self.state.step(now_ns, &self.light_buf[..kept], wheels);
-        out.command.t_ns = ports.now_ns();
-        if let Err(e) = ports.send_command(out.command) {
-            self.log_bus_error(&e);
+        self.take_mode_inputs(now_ns, ports);
+        if self.mode.deadman(now_ns) {
+            warn!("manual source silent for 0.5 s: commanding zero, paused");
         }
-        let cost_ns = ports.now_ns().saturating_sub(now_ns);
-        out.telemetry.t_ns = ports.now_ns();
-        self.state.account(&mut out.telemetry, self.schedule.overruns(), missed, cost_ns);
-        if let Err(e) = ports.send_telemetry(out.telemetry) {
-            self.log_bus_error(&e);
+        let light = &self.light_buf[..kept];
+        if self.mode.seeking() {
+            let mut out = self.state.step(now_ns, light, wheels);
+            out.command.t_ns = ports.now_ns();
+            if let Err(e) = ports.send_command(out.command) {
+                self.log_bus_error(&e);
+            }
+            let cost_ns = ports.now_ns().saturating_sub(now_ns);
+            out.telemetry.t_ns = ports.now_ns();
+            self.state.account(&mut out.telemetry, self.schedule.overruns(), missed, cost_ns);
+            if let Err(e) = ports.send_telemetry(out.telemetry) {
+                self.log_bus_error(&e);
+            }
+            self.mode.controller_found(out.telemetry.flags.contains(TelemetryFlags::SOURCE_FOUND), now_ns);
+            match out.stale_changed {
+                Some(true) => warn!("light input stale: commanding zero until samples return"),
+                Some(false) => info!("light input fresh: seeking"),
+                None => {}
+            }
+            self.last = Some((out, kept));
+        } else {
+            let stale_changed = self.state.idle(now_ns, light, wheels);
+            let mut command = self.mode.command(now_ns);
+            command.t_ns = ports.now_ns();
+            if let Err(e) = ports.send_command(command) {
+                self.log_bus_error(&e);
+            }
+            match stale_changed {
+                Some(true) => warn!(mode = self.mode.mode().name(), "light input stale"),
+                Some(false) => info!(mode = self.mode.mode().name(), "light input fresh"),
+                None => {}
+            }
+            self.last = None;
         }
         // Off the command's path: keep the light events drained, so a departure seen now is
         // a departure of the current driver, not of one long gone.
         self.take_light_events(now_ns, ports);
-        match out.stale_changed {
-            Some(true) => warn!("light input stale: commanding zero until samples return"),
-            Some(false) => info!("light input fresh: seeking"),
-            None => {}
+        if self.mode.take_changed() || now_ns >= self.next_mode_ns {
+            // Half a tick early, so the records stay on the grid at 10 Hz.
+            self.next_mode_ns = now_ns + MODE_PERIOD_NS - self.period_ns / 2;
+            let mut state = self.mode.state();
+            state.t_ns = ports.now_ns();
+            if let Err(e) = ports.send_mode(state) {
+                self.log_bus_error(&e);
+            }
         }
         if now_ns >= self.next_health_ns {
             self.next_health_ns = now_ns + HEALTH_PERIOD_NS;
@@ -251,8 +309,57 @@ impl DaemonNode {
             }
         }
         self.ticks += 1;
-        self.last = Some((out, kept));
         self.sleep()
+    }
+
+    /// Every mode request, then every manual command, that arrived (at most
+    /// [`MODE_INPUTS_PER_TICK`] each) into the mode machine; a start or resume restarts the
+    /// controller with this tick one period after its t = 0, as the daemon's first tick is.
+    fn take_mode_inputs(&mut self, now_ns: u64, ports: &mut impl DaemonPorts) {
+        for _ in 0..MODE_INPUTS_PER_TICK {
+            let req = match ports.receive_request() {
+                Ok(Some(req)) => req,
+                Ok(None) => break,
+                Err(e) => {
+                    self.log_bus_error(&e);
+                    break;
+                }
+            };
+            let before = self.mode.mode();
+            let effect = self.mode.request(now_ns, &req);
+            if effect == Effect::RestartController {
+                self.state.restart(now_ns.saturating_sub(self.period_ns));
+            }
+            info!(
+                action = ModeAction::name_of(req.action),
+                source = source_name(req.source),
+                id = req.request_id,
+                from = before.name(),
+                to = self.mode.mode().name(),
+                "mode request"
+            );
+        }
+        for _ in 0..MODE_INPUTS_PER_TICK {
+            let cmd = match ports.receive_manual() {
+                Ok(Some(cmd)) => cmd,
+                Ok(None) => break,
+                Err(e) => {
+                    self.log_bus_error(&e);
+                    break;
+                }
+            };
+            let before = self.mode.mode();
+            let verdict = self.mode.manual(now_ns, &cmd);
+            if before != OperatingMode::Manual && self.mode.mode() == OperatingMode::Manual {
+                info!(source = source_name(cmd.source), from = before.name(), "manual command: taking over");
+            }
+            let refused = self.mode.state().manual_refused;
+            if !matches!(verdict, ManualVerdict::Accepted | ManualVerdict::Clamped)
+                && (refused == 1 || refused.is_multiple_of(1000))
+            {
+                warn!(source = source_name(cmd.source), ?verdict, refused, "manual command refused");
+            }
+        }
     }
 
     /// Logs the phase lock's changes (locked to the samples, or free-running).

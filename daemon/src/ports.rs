@@ -3,7 +3,10 @@
 //! publishes. Every method returns at once; none waits. The binary implements it on iceoryx2
 //! ([`crate::run()`]), the deterministic harness on its in-memory bus and virtual clock.
 
-use lightseek_bus::{Drained, EscTelemetry, EventSummary, Health, LightSample, WheelCommand, WheelState};
+use lightseek_bus::{
+    Drained, EscTelemetry, EventSummary, Health, LightSample, ManualCommand, ModeRequest, ModeState, WheelCommand,
+    WheelState,
+};
 
 /// The daemon's non-blocking I/O.
 pub trait DaemonPorts {
@@ -40,6 +43,15 @@ pub trait DaemonPorts {
 
     /// Publishes a health sample.
     fn send_health(&mut self, health: Health) -> Result<(), Self::Error>;
+
+    /// The oldest mode request not yet taken (`mode_request`), `None` when there is none.
+    fn receive_request(&mut self) -> Result<Option<ModeRequest>, Self::Error>;
+
+    /// The oldest manual command not yet taken (`manual_cmd`), `None` when there is none.
+    fn receive_manual(&mut self) -> Result<Option<ManualCommand>, Self::Error>;
+
+    /// Publishes the operating mode (`mode`).
+    fn send_mode(&mut self, state: ModeState) -> Result<(), Self::Error>;
 
     /// Asks the bus to clean up every dead node, so that a dead light publisher's
     /// `PUBLISHER_DEAD` event reaches the light topic's listener; how many were cleaned up.

@@ -8,8 +8,9 @@ use std::time::Duration;
 use lightseek_bus::iceoryx2::node::Node;
 use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
 use lightseek_bus::{
-    Drained, EscTelemetry, EventSummary, Health, Ipc, LightSample, NodeError, OpenError, ProcessKind, ReceiveError,
-    SendError, ServiceNames, TopicPublisher, TopicSubscriber, WheelCommand, WheelState, create_node, monotonic_ns,
+    Drained, EscTelemetry, EventSummary, Health, Ipc, LightSample, ManualCommand, ModeRequest, ModeState, NodeError,
+    OpenError, ProcessKind, ReceiveError, SendError, ServiceNames, TopicPublisher, TopicSubscriber, WheelCommand,
+    WheelState, create_node, monotonic_ns,
 };
 use lightseek_runtime::{Exit, ExitReason, Shutdown, Systemd, Wake, rt, sleep_until_ns};
 use tracing::{info, warn};
@@ -63,6 +64,9 @@ struct Ports {
     command: TopicPublisher<WheelCommand>,
     telemetry: TopicPublisher<EscTelemetry>,
     health: TopicPublisher<Health>,
+    mode: TopicPublisher<ModeState>,
+    requests: TopicSubscriber<ModeRequest>,
+    manual: TopicSubscriber<ManualCommand>,
     /// What the late wait's `wait_events` took, for the node's next take of the light events.
     waited: Option<Result<EventSummary, ReceiveError>>,
     /// Last, so it drops after the ports (their departure events go out through it).
@@ -79,6 +83,9 @@ fn open_ports(names: &ServiceNames) -> Result<Ports, DaemonError> {
             .map_err(opened("wheel-command publisher (is another lightseekd running with this prefix?)"))?,
         telemetry: TopicPublisher::open(&node, names.telemetry()).map_err(opened("telemetry publisher"))?,
         health: TopicPublisher::open(&node, names.health(ProcessKind::Daemon)).map_err(opened("health publisher"))?,
+        mode: TopicPublisher::open(&node, names.mode()).map_err(opened("mode publisher"))?,
+        requests: TopicSubscriber::open(&node, names.mode_request()).map_err(opened("mode-request subscriber"))?,
+        manual: TopicSubscriber::open(&node, names.manual_cmd()).map_err(opened("manual-command subscriber"))?,
         waited: None,
         node,
     })
@@ -140,6 +147,28 @@ impl DaemonPorts for Ports {
         Ok(())
     }
 
+    fn receive_request(&mut self) -> Result<Option<ModeRequest>, BusError> {
+        let request = self.requests.receive()?;
+        if request.is_none() {
+            // Nothing waits on these events; drained so the listener's queue never fills.
+            self.requests.take_events()?;
+        }
+        Ok(request)
+    }
+
+    fn receive_manual(&mut self) -> Result<Option<ManualCommand>, BusError> {
+        let command = self.manual.receive()?;
+        if command.is_none() {
+            self.manual.take_events()?;
+        }
+        Ok(command)
+    }
+
+    fn send_mode(&mut self, state: ModeState) -> Result<(), BusError> {
+        self.mode.send(state)?;
+        Ok(())
+    }
+
     fn scan_dead_nodes(&mut self) -> u64 {
         self.node.try_cleanup_dead_nodes().cleanups
     }
@@ -161,6 +190,7 @@ pub fn run(cfg: &ValidDaemonConfig, shutdown: &Shutdown, systemd: &mut Systemd) 
     }
     info!(
         controller = %cfg.source(), rate_hz = cfg.rate_hz(), prefix = %cfg.names().prefix(),
+        start_mode = ?cfg.start_mode(),
         fifo = report.fifo, mlocked = report.mlocked, pinned = report.pinned,
         "lightseekd running"
     );

@@ -15,7 +15,7 @@ use lightseek_bus::ServiceNames;
 use lightseek_control::{ControllerConfig, ControllerConfigError, PresetError, ValidControllerConfig, presets};
 use lightseek_runtime::rt::RtSettings;
 
-use crate::config::{DEFAULT_PRESET, DaemonConfig};
+use crate::config::{DEFAULT_PRESET, DaemonConfig, StartMode};
 
 /// Why a daemon config is refused; every variant names the key to fix.
 #[derive(Debug, thiserror::Error)]
@@ -103,6 +103,7 @@ pub struct ValidDaemonConfig {
     source: ControllerSource,
     rate_hz: f64,
     period_ns: u64,
+    start_mode: StartMode,
     names: ServiceNames,
     rt: RtSettings,
     log_level: String,
@@ -128,6 +129,17 @@ impl ValidDaemonConfig {
     /// Tick period, `1 / rate_hz` rounded to the nanosecond.
     pub fn period_ns(&self) -> u64 {
         self.period_ns
+    }
+
+    /// The operating mode the daemon starts in.
+    pub fn start_mode(&self) -> StartMode {
+        self.start_mode
+    }
+
+    /// The same config starting in `mode` (the harness's missions and the tests seek at once).
+    pub fn with_start_mode(mut self, mode: StartMode) -> Self {
+        self.start_mode = mode;
+        self
     }
 
     /// The bus services under the configured prefix.
@@ -190,6 +202,7 @@ impl DaemonConfig {
             source,
             rate_hz: self.rate_hz,
             period_ns,
+            start_mode: self.start_mode,
             names,
             rt: self.rt,
             log_level: self.log_level.clone(),

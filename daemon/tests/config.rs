@@ -5,7 +5,7 @@
 use lightseek_control::{ControllerConfig, DriveConfig, presets};
 use lightseek_core::Design;
 use lightseek_tb3::{DiffDriveGeometry, DriveLimits};
-use lightseekd::{Cli, ControllerSource, DaemonConfig, DaemonConfigError, ValidDaemonConfig};
+use lightseekd::{Cli, ControllerSource, DaemonConfig, DaemonConfigError, StartMode, ValidDaemonConfig};
 
 fn parse(text: &str) -> DaemonConfig {
     toml::from_str(text).unwrap()
@@ -40,6 +40,7 @@ fn no_file_means_the_tb3_preset_at_100_hz() {
     assert_eq!(v.period_ns(), 10_000_000);
     assert_eq!(v.names().prefix(), "lightseek");
     assert_eq!(v.log_level(), "info");
+    assert_eq!(v.start_mode(), StartMode::Paused, "the shipped default never drives off at boot");
     let c = v.controller();
     assert_eq!(c.dt_s(), 0.01);
     assert_eq!(c.sample_timeout_ns(), 60_000_000, "3 periods of the 50 Hz sensor the tb3 preset expects");
@@ -176,6 +177,7 @@ fn the_deployed_example_is_valid_with_its_preset_and_with_its_inline_controller(
     let v = valid(&text);
     assert_eq!(v.source(), &ControllerSource::Preset("tb3".into()));
     assert_eq!(v.rate_hz(), 100.0);
+    assert_eq!(v.start_mode(), StartMode::Paused, "the shipped robot does not drive off at boot");
     // Uncomment the example [controller] and drop the preset line: the same controller.
     let start = text.find("# [controller]").unwrap();
     let inline: String = text[start..].lines().map(|l| format!("{}\n", l.strip_prefix("# ").unwrap_or(l))).collect();
@@ -186,4 +188,17 @@ fn the_deployed_example_is_valid_with_its_preset_and_with_its_inline_controller(
     assert_eq!(w.controller().config().esc, tb3.esc);
     assert_eq!(w.controller().config().gekf, tb3.gekf);
     assert_eq!(w.controller().sample_timeout_ns(), v.controller().sample_timeout_ns());
+}
+
+#[test]
+fn the_start_mode_comes_from_the_file_or_the_flag() {
+    assert_eq!(valid("start_mode = \"seeking\"\n").start_mode(), StartMode::Seeking);
+    assert_eq!(valid("start_mode = \"paused\"\n").start_mode(), StartMode::Paused);
+    let e = toml::from_str::<DaemonConfig>("start_mode = \"manual\"\n").expect_err("manual is no start mode");
+    assert!(e.to_string().contains("paused") && e.to_string().contains("seeking"), "{e}");
+    let mut cfg = parse("start_mode = \"paused\"\n");
+    cfg.apply_cli(&<Cli as clap::Parser>::parse_from(["lightseekd", "--start-mode", "seeking"]));
+    assert_eq!(cfg.validate().unwrap().start_mode(), StartMode::Seeking);
+    let v = valid("").with_start_mode(StartMode::Seeking);
+    assert_eq!(v.start_mode(), StartMode::Seeking);
 }

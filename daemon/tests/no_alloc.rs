@@ -3,9 +3,9 @@
 //! The bus sends are outside it.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a panic is the failure report
 
-use lightseek_bus::{LightSample, WheelState};
+use lightseek_bus::{CommandSource, LightSample, ManualCommand, ModeAction, ModeRequest, OperatingMode, WheelState};
 use lightseek_testkit::{CountingAlloc, allocations_during};
-use lightseekd::{DaemonConfig, DaemonLoop, Schedule};
+use lightseekd::{DaemonConfig, DaemonLoop, Schedule, StartMode};
 
 #[global_allocator]
 static GLOBAL: CountingAlloc = CountingAlloc;
@@ -42,11 +42,15 @@ fn a_daemon_tick_allocates_nothing() {
     assert_eq!(n, 0, "the daemon's tick allocated {n} times");
 }
 
-/// A bus that delivers one sample every other tick and counts what is sent, allocating nothing.
+/// A bus that delivers one sample every other tick (and a request or a manual command when
+/// told) and counts what is sent, allocating nothing.
 struct CountingPorts {
     now_ns: u64,
     pending: Option<LightSample>,
+    request: Option<ModeRequest>,
+    manual: Option<ManualCommand>,
     sent: u64,
+    modes: u64,
 }
 
 impl lightseekd::DaemonPorts for CountingPorts {
@@ -92,6 +96,19 @@ impl lightseekd::DaemonPorts for CountingPorts {
         Ok(())
     }
 
+    fn receive_request(&mut self) -> Result<Option<ModeRequest>, Self::Error> {
+        Ok(self.request.take())
+    }
+
+    fn receive_manual(&mut self) -> Result<Option<ManualCommand>, Self::Error> {
+        Ok(self.manual.take())
+    }
+
+    fn send_mode(&mut self, _: lightseek_bus::ModeState) -> Result<(), Self::Error> {
+        self.modes += 1;
+        Ok(())
+    }
+
     fn scan_dead_nodes(&mut self) -> u64 {
         0
     }
@@ -99,9 +116,10 @@ impl lightseekd::DaemonPorts for CountingPorts {
 
 #[test]
 fn polling_the_daemon_node_allocates_nothing() {
-    let cfg = DaemonConfig::default().validate().unwrap();
+    let cfg = DaemonConfig { start_mode: StartMode::Seeking, ..DaemonConfig::default() }.validate().unwrap();
     let mut node = lightseekd::DaemonNode::new(&cfg, 0);
-    let mut ports = CountingPorts { now_ns: 0, pending: None, sent: 0 };
+    let mut ports = CountingPorts { now_ns: 0, pending: None, request: None, manual: None, sent: 0, modes: 0 };
+    let mut modes_seen = [false; 5];
     let mut wake = node.poll(0, &mut ports);
     let mut light = LightSample::zeroed();
     let n = allocations_during(|| {
@@ -114,9 +132,25 @@ fn polling_the_daemon_node_allocates_nothing() {
                 (light.t_read_ns, light.value) = (wake.at_ns - 100_000, 100.0 + (k as f64 * 0.01).sin());
                 ports.pending = Some(light);
             }
+            // Every mode path: paused at 8000, manual (10 Hz) from 9000 to 9500, the deadman,
+            // resumed (a fresh controller) at 11000.
+            match k {
+                8000 => ports.request = Some(ModeRequest::new(ModeAction::Pause, CommandSource::Test, 1, wake.at_ns)),
+                9000..9500 if k % 10 == 0 => {
+                    ports.manual = Some(ManualCommand::new(CommandSource::Test, 0.1, 0.3, wake.at_ns));
+                }
+                11000 => ports.request = Some(ModeRequest::new(ModeAction::Resume, CommandSource::Test, 2, wake.at_ns)),
+                _ => {}
+            }
             wake = node.poll(wake.at_ns, &mut ports);
+            modes_seen[node.mode().mode().code() as usize] = true;
         }
     });
     assert!(node.ticks() > 9_900, "{} ticks", node.ticks());
+    let seen: Vec<OperatingMode> =
+        (1..5).filter(|m| modes_seen[*m]).filter_map(|m| OperatingMode::from_code(m as u32)).collect();
+    assert_eq!(seen, [OperatingMode::Paused, OperatingMode::Seeking, OperatingMode::Manual], "every mode path ran");
+    assert_eq!(node.mode().state().deadman_stops, 1);
+    assert!(ports.modes > 150, "{} mode records", ports.modes);
     assert_eq!(n, 0, "polling the node allocated {n} times");
 }

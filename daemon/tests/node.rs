@@ -8,11 +8,13 @@ use std::convert::Infallible;
 
 use lightseek_bus::payload::counters;
 use lightseek_bus::{
-    CommandFlags, Drained, EscTelemetry, EventSummary, Health, HealthState, LightSample, TelemetryFlags, WheelCommand,
+    CommandFlags, CommandSource, Drained, EscTelemetry, EventSummary, Health, HealthState, LightSample, ManualCommand,
+    ModeAction, ModeCause, ModeRequest, ModeState, OperatingMode, RequestResult, TelemetryFlags, WheelCommand,
     WheelState,
 };
 use lightseek_runtime::Wake;
-use lightseekd::{DaemonConfig, DaemonNode, DaemonPorts};
+use lightseek_tb3::{DiffDriveGeometry, Twist, twist_to_wheels};
+use lightseekd::{DaemonConfig, DaemonNode, DaemonPorts, StartMode};
 
 const MS: u64 = 1_000_000;
 /// What each read of the fake's clock adds: the modelled cost of the work between stamps.
@@ -26,11 +28,17 @@ struct FakePorts {
     clock_ns: u64,
     light: VecDeque<LightSample>,
     light_seq: u64,
+    /// Read time of the last sample published.
+    last_read_ns: u64,
     events: EventSummary,
     wheels: Option<WheelState>,
     commands: Vec<WheelCommand>,
     telemetry: Vec<EscTelemetry>,
     health: Vec<Health>,
+    /// Mode requests and manual commands delivered and not yet taken.
+    requests: VecDeque<ModeRequest>,
+    manual: VecDeque<ManualCommand>,
+    modes: Vec<ModeState>,
     /// When each dead-node scan ran (the poll's time).
     scans_ns: Vec<u64>,
     /// The light publisher's process is dead: the next scan finds it and its PUBLISHER_DEAD.
@@ -42,6 +50,7 @@ impl FakePorts {
     /// The light publisher sends a sample read at `t_read_ns`.
     fn publish_light(&mut self, t_read_ns: u64) {
         self.light_seq += 1;
+        self.last_read_ns = t_read_ns;
         let mut s = LightSample::zeroed();
         (s.seq, s.t_read_ns, s.t_publish_ns) = (self.light_seq, t_read_ns, t_read_ns);
         s.value = 100.0 + 30.0 * (self.light_seq as f64 * 0.1).sin();
@@ -96,6 +105,19 @@ impl DaemonPorts for FakePorts {
         Ok(())
     }
 
+    fn receive_request(&mut self) -> Result<Option<ModeRequest>, Infallible> {
+        Ok(self.requests.pop_front())
+    }
+
+    fn receive_manual(&mut self) -> Result<Option<ManualCommand>, Infallible> {
+        Ok(self.manual.pop_front())
+    }
+
+    fn send_mode(&mut self, state: ModeState) -> Result<(), Infallible> {
+        self.modes.push(state);
+        Ok(())
+    }
+
     fn scan_dead_nodes(&mut self) -> u64 {
         self.scans_ns.push(self.poll_ns);
         if std::mem::take(&mut self.publisher_dead) {
@@ -116,9 +138,14 @@ struct Sim {
 }
 
 impl Sim {
-    /// Made at t = 0 and polled once there (the schedule starts).
+    /// Made at t = 0, seeking from the start, and polled once there (the schedule starts).
     fn start() -> Sim {
-        let cfg = DaemonConfig::default().validate().unwrap();
+        Sim::start_in(StartMode::Seeking)
+    }
+
+    /// Made at t = 0 in `mode` and polled once there.
+    fn start_in(mode: StartMode) -> Sim {
+        let cfg = DaemonConfig { start_mode: mode, ..DaemonConfig::default() }.validate().unwrap();
         let mut ports = FakePorts::default();
         let mut node = DaemonNode::new(&cfg, 0);
         let wake = node.poll(0, &mut ports);
@@ -346,4 +373,227 @@ fn stop_sends_a_zero_command_flagged_stopped_then_a_stopping_health_record() {
     assert_eq!(h.t_ns, 503 * MS + 2 * STAMP_STEP_NS);
     assert_eq!(h.counters[counters::daemon::COMMANDS_PUBLISHED], commands as u64 + 1);
     assert_eq!(sim.ports.telemetry.len(), commands, "no telemetry for the stop command");
+}
+
+// ---- operating modes (docs/operating.md) ----
+
+impl Sim {
+    /// [`Sim::run_until`] with the sensor's rhythm (every 20 ms, 0.1 ms before a tick) going
+    /// on from the last sample published.
+    fn run_steady(&mut self, end_ns: u64) {
+        let after = self.ports.last_read_ns;
+        let mut k = if self.ports.light_seq == 0 { 0 } else { (after - 9_900_000) / (20 * MS) + 1 };
+        self.run_until(end_ns, move || {
+            let t = 9_900_000 + k * 20 * MS;
+            k += 1;
+            Some(t)
+        });
+    }
+}
+
+fn request(action: ModeAction, id: u64) -> ModeRequest {
+    ModeRequest::new(action, CommandSource::Test, id, 0)
+}
+
+fn manual(source: CommandSource, v_mps: f64, w_radps: f64, t_ns: u64) -> ManualCommand {
+    ManualCommand::new(source, v_mps, w_radps, t_ns)
+}
+
+fn command_at(sim: &Sim, t_ns: u64) -> WheelCommand {
+    *sim.ports.commands.iter().find(|c| c.t_tick_ns == t_ns).unwrap_or_else(|| panic!("no command at {t_ns}"))
+}
+
+fn mode_at(sim: &Sim, t_ns: u64) -> ModeState {
+    // The record a tick publishes is stamped after its command (and telemetry): the last one
+    // stamped before the next tick.
+    *sim.ports
+        .modes
+        .iter()
+        .rev()
+        .find(|m| m.t_ns > t_ns && m.t_ns < t_ns + 10 * MS)
+        .unwrap_or_else(|| panic!("no mode record for the tick at {t_ns}"))
+}
+
+#[test]
+fn booting_paused_commands_zero_flagged_stopped_and_runs_no_controller() {
+    let mut sim = Sim::start_in(StartMode::Paused);
+    sim.run_until(2_000 * MS, rhythm(100, |_| 0));
+    assert_eq!(sim.ports.commands.len(), 200);
+    for c in &sim.ports.commands {
+        assert!(c.is_zero_speed() && c.flags.contains(CommandFlags::STOPPED), "{c:?}");
+        assert!(!c.flags.contains(CommandFlags::STALE_INPUT));
+    }
+    assert!(sim.ports.telemetry.is_empty(), "the controller does not run while paused");
+    assert!(sim.node.last_tick().is_none());
+    // The mode at the first tick, then every 100 ms.
+    let first = sim.ports.modes[0];
+    assert_eq!((first.mode, first.cause), (OperatingMode::Paused.code(), ModeCause::Boot.code()));
+    assert_eq!((first.t_mode_ns, first.seq), (0, 0));
+    let times: Vec<u64> = sim.ports.modes.iter().map(|m| (m.t_ns / MS) * MS).collect();
+    assert_eq!(times.len(), 20);
+    assert_eq!(times[..3], [10 * MS, 110 * MS, 210 * MS]);
+    // The light is fresh: health is running, and counts every tick.
+    let h = sim.ports.health.last().unwrap();
+    assert_eq!(h.state, HealthState::Running.code());
+    assert_eq!(h.counters[counters::daemon::TICKS], 101, "ticks at 10 ms .. 1010 ms");
+}
+
+#[test]
+fn paused_without_light_is_degraded_as_seeking_is() {
+    let mut sim = Sim::start_in(StartMode::Paused);
+    sim.run_until(1_050 * MS, || None);
+    assert_eq!(sim.ports.health.last().unwrap().state, HealthState::Degraded.code());
+}
+
+#[test]
+fn start_restarts_the_controller_at_the_next_tick_and_echoes_the_request() {
+    let mut sim = Sim::start_in(StartMode::Paused);
+    sim.run_until(300 * MS, rhythm(100, |_| 0));
+    sim.ports.requests.push_back(request(ModeAction::Start, 42));
+    sim.run_steady(1_000 * MS);
+    // The first tick after the request (310 ms) runs a fresh controller whose t = 0 is one
+    // period before it, as the daemon's first tick is.
+    let tele = &sim.ports.telemetry;
+    assert_eq!(tele[0].t_tick_ns, 310 * MS);
+    assert_eq!((tele[0].tick, tele[0].t0_ns), (1, 300 * MS));
+    assert_eq!(tele.len(), 70, "310 .. 1000 ms");
+    assert!(!command_at(&sim, 310 * MS).flags.contains(CommandFlags::STOPPED));
+    let m = mode_at(&sim, 310 * MS);
+    assert_eq!((m.mode, m.cause, m.t_mode_ns), (OperatingMode::Seeking.code(), ModeCause::Request.code(), 310 * MS));
+    assert_eq!((m.request_id, m.request_action), (42, ModeAction::Start.code()));
+    assert_eq!((m.request_result, m.request_source), (RequestResult::Accepted.code(), CommandSource::Test.code()));
+    assert_eq!(m.requests, 1);
+}
+
+#[test]
+fn pause_zeroes_the_very_next_tick_and_resume_seeks_with_a_fresh_controller() {
+    let mut sim = Sim::start();
+    sim.run_until(500 * MS, rhythm(200, |_| 0));
+    assert_eq!(sim.ports.telemetry.len(), 50);
+    sim.ports.requests.push_back(request(ModeAction::Pause, 1));
+    sim.run_steady(800 * MS);
+    let paused = command_at(&sim, 510 * MS);
+    assert!(paused.is_zero_speed() && paused.flags.contains(CommandFlags::STOPPED));
+    for c in sim.ports.commands.iter().filter(|c| c.t_tick_ns > 510 * MS) {
+        assert!(c.is_zero_speed() && c.flags.contains(CommandFlags::STOPPED));
+    }
+    assert_eq!(sim.ports.telemetry.len(), 50, "no controller tick while paused");
+    assert_eq!(mode_at(&sim, 510 * MS).mode, OperatingMode::Paused.code());
+    // A second pause changes nothing; resume seeks again from tick 1.
+    sim.ports.requests.push_back(request(ModeAction::Pause, 2));
+    sim.run_steady(850 * MS);
+    assert_eq!(sim.ports.modes.last().unwrap().request_result, RequestResult::Unchanged.code());
+    sim.ports.requests.push_back(request(ModeAction::Resume, 3));
+    sim.run_steady(900 * MS);
+    let resumed = sim.ports.telemetry.iter().find(|t| t.t_tick_ns == 860 * MS).unwrap();
+    assert_eq!((resumed.tick, resumed.t0_ns), (1, 850 * MS));
+    // Resume while seeking: unchanged, the controller goes on.
+    sim.ports.requests.push_back(request(ModeAction::Resume, 4));
+    sim.run_steady(950 * MS);
+    assert_eq!(sim.ports.modes.last().unwrap().request_result, RequestResult::Unchanged.code());
+    assert_eq!(sim.ports.telemetry.last().unwrap().tick, 10, "860 .. 950 ms, one controller");
+    // The health counters go on across the controllers.
+    let h = sim.node.daemon_loop().health(0, 0);
+    assert_eq!(h.counters[counters::daemon::TICKS], 95);
+}
+
+#[test]
+fn a_bad_request_is_refused_and_changes_nothing() {
+    let mut sim = Sim::start_in(StartMode::Paused);
+    sim.ports.requests.push_back(request(ModeAction::Start, 0));
+    let mut unknown = request(ModeAction::Start, 9);
+    unknown.action = 77;
+    sim.ports.requests.push_back(unknown);
+    sim.run_until(100 * MS, || None);
+    let m = *sim.ports.modes.last().unwrap();
+    assert_eq!((m.mode, m.requests, m.request_id), (OperatingMode::Paused.code(), 2, 9));
+    assert_eq!(m.request_result, RequestResult::Refused.code());
+    assert!(sim.ports.telemetry.is_empty());
+}
+
+#[test]
+fn manual_drives_through_the_limits_and_the_deadman_zeroes_within_half_a_second() {
+    let mut sim = Sim::start_in(StartMode::Paused);
+    sim.run_until(300 * MS, || None);
+    // Issued at 305 ms: the 310 ms tick takes it.
+    sim.ports.manual.push_back(manual(CommandSource::Ros2, 0.1, 0.5, 305 * MS));
+    sim.run_until(310 * MS, || None);
+    let c = command_at(&sim, 310 * MS);
+    let g = DiffDriveGeometry::default();
+    let want = twist_to_wheels(Twist { linear_mps: 0.1, angular_radps: 0.5 }, &g);
+    assert_eq!((c.left_radps, c.right_radps), (want.left_radps, want.right_radps));
+    assert_eq!((c.linear_mps, c.angular_radps), (0.1, 0.5));
+    assert!(c.flags.is_empty(), "{:?}", c.flags);
+    let m = mode_at(&sim, 310 * MS);
+    assert_eq!((m.mode, m.cause), (OperatingMode::Manual.code(), ModeCause::ManualCommand.code()));
+    assert_eq!((m.manual_source, m.manual_linear_mps, m.manual_accepted), (CommandSource::Ros2.code(), 0.1, 1));
+    // Nothing more: the command holds until the last tick before 305 + 500 ms.
+    sim.run_until(1_000 * MS, || None);
+    let last_moving = sim.ports.commands.iter().rev().find(|c| !c.is_zero_speed()).unwrap();
+    assert_eq!(last_moving.t_tick_ns, 790 * MS);
+    let zero = command_at(&sim, 800 * MS);
+    assert!(zero.is_zero_speed() && zero.flags.contains(CommandFlags::STOPPED));
+    assert!(zero.t_tick_ns - 305 * MS <= 500 * MS);
+    let m = mode_at(&sim, 800 * MS);
+    assert_eq!((m.mode, m.cause, m.deadman_stops), (OperatingMode::Paused.code(), ModeCause::Deadman.code(), 1));
+    assert!(sim.ports.telemetry.is_empty(), "the deadman pauses, it never seeks");
+}
+
+#[test]
+fn manual_out_of_range_is_clamped_non_finite_and_stale_are_refused_and_all_are_counted() {
+    let mut sim = Sim::start_in(StartMode::Paused);
+    sim.run_until(700 * MS, || None);
+    sim.ports.manual.push_back(manual(CommandSource::Ros2, f64::NAN, 0.0, 700 * MS));
+    sim.ports.manual.push_back(manual(CommandSource::Ros2, 0.1, f64::INFINITY, 700 * MS));
+    // Issued 0.5 s before it arrives: as old as the deadman.
+    sim.ports.manual.push_back(manual(CommandSource::Ros2, 0.1, 0.0, 210 * MS));
+    sim.run_until(710 * MS, || None);
+    assert!(command_at(&sim, 710 * MS).is_zero_speed());
+    let m = *sim.ports.modes.last().unwrap();
+    assert_eq!((m.mode, m.manual_refused, m.manual_accepted), (OperatingMode::Paused.code(), 3, 0));
+    // 1 m/s, 10 rad/s: scaled to the Burger's limits with the direction kept.
+    sim.ports.manual.push_back(manual(CommandSource::Ros2, 1.0, 10.0, 715 * MS));
+    sim.run_until(720 * MS, || None);
+    let c = command_at(&sim, 720 * MS);
+    assert!(c.flags.contains(CommandFlags::SATURATED));
+    let limits = lightseek_tb3::DriveLimits::default();
+    assert!(c.linear_mps.abs() <= limits.max_linear_mps && c.angular_radps.abs() <= limits.max_angular_radps);
+    assert!(c.left_radps.abs() <= limits.max_wheel_radps + 1e-12);
+    assert!(c.right_radps.abs() <= limits.max_wheel_radps + 1e-12);
+    assert!((c.angular_radps / c.linear_mps - 10.0).abs() < 1e-9, "direction kept");
+    let m = *sim.ports.modes.last().unwrap();
+    assert_eq!((m.manual_accepted, m.manual_clamped, m.manual_refused), (1, 1, 3));
+}
+
+#[test]
+fn a_second_source_is_refused_while_the_first_holds_manual() {
+    let mut sim = Sim::start_in(StartMode::Paused);
+    sim.run_until(100 * MS, || None);
+    sim.ports.manual.push_back(manual(CommandSource::Cli, 0.05, 0.0, 100 * MS));
+    sim.ports.manual.push_back(manual(CommandSource::Ros2, -0.1, 0.0, 100 * MS));
+    sim.run_until(110 * MS, || None);
+    assert_eq!(command_at(&sim, 110 * MS).linear_mps, 0.05);
+    let m = *sim.ports.modes.last().unwrap();
+    assert_eq!((m.manual_source, m.manual_refused), (CommandSource::Cli.code(), 1));
+    // Once the first source's deadman ended manual, the other may take over.
+    sim.run_until(700 * MS, || None);
+    sim.ports.manual.push_back(manual(CommandSource::Ros2, -0.1, 0.0, 700 * MS));
+    sim.run_until(710 * MS, || None);
+    assert_eq!(command_at(&sim, 710 * MS).linear_mps, -0.1);
+}
+
+#[test]
+fn manual_takes_over_from_seeking_and_resume_restarts_the_seek() {
+    let mut sim = Sim::start();
+    sim.run_until(400 * MS, rhythm(200, |_| 0));
+    let seeking_ticks = sim.ports.telemetry.len();
+    sim.ports.manual.push_back(manual(CommandSource::Ros2, 0.0, 1.0, 400 * MS));
+    sim.run_steady(450 * MS);
+    assert_eq!(command_at(&sim, 410 * MS).angular_radps, 1.0);
+    assert_eq!(sim.ports.telemetry.len(), seeking_ticks, "the controller stops when manual takes over");
+    sim.ports.requests.push_back(request(ModeAction::Resume, 5));
+    sim.run_steady(500 * MS);
+    let m = mode_at(&sim, 460 * MS);
+    assert_eq!((m.mode, m.request_result, m.manual_source), (OperatingMode::Seeking.code(), 1, 0));
+    assert_eq!(sim.ports.telemetry.last().unwrap().tick, 5, "460 .. 500 ms on a fresh controller");
 }

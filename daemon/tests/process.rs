@@ -11,7 +11,7 @@ use lightseek_testkit::{ok, temp_dir};
 
 fn spawn(prefix: &str, extra: &[&str]) -> TestProcess {
     Spawn::bin("lightseekd")
-        .args(["--prefix", prefix, "--rate-hz", "100", "--log-level", "warn"])
+        .args(["--prefix", prefix, "--rate-hz", "100", "--log-level", "warn", "--start-mode", "seeking"])
         .args(extra)
         .stdout(Output::Null)
         .stderr(Output::Inherit)

@@ -8,8 +8,11 @@ use lightseek_testkit::process::{Output, Spawn};
 #[test]
 fn status_reports_the_daemons_rate_and_health() {
     let names = unique_names("ls-status");
-    let mut daemon =
-        Spawn::bin("lightseekd").args(["--prefix", names.prefix(), "--log-level", "warn"]).stderr(Output::Null).spawn();
+    // Seeking, so that the missing light shows (paused, the daemon commands zero flagged STOPPED).
+    let mut daemon = Spawn::bin("lightseekd")
+        .args(["--prefix", names.prefix(), "--log-level", "warn", "--start-mode", "seeking"])
+        .stderr(Output::Null)
+        .spawn();
     std::thread::sleep(Duration::from_millis(1500));
     let out = Spawn::bin("lightseek")
         .args(["status", "--prefix", names.prefix(), "--window", "2"])

@@ -224,6 +224,15 @@ impl<T: Topic> MemTopic<T> {
         Drained { kept, dropped }
     }
 
+    /// The oldest sample visible at `now_ns`, taken (as `TopicSubscriber::receive`).
+    pub fn receive(&mut self, sub: MemSubscriber<T>, now_ns: u64) -> Option<T> {
+        let q = self.queue(sub)?;
+        if q.samples.front().is_none_or(|(t, _)| *t > now_ns) {
+            return None;
+        }
+        q.samples.pop_front().map(|(_, v)| v)
+    }
+
     /// The newest sample visible at `now_ns`, taking the older ones with it (as
     /// `TopicSubscriber::receive_latest`).
     pub fn receive_latest(&mut self, sub: MemSubscriber<T>, now_ns: u64) -> Option<Latest<T>> {

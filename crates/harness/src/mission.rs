@@ -9,7 +9,7 @@ use lightseek_sim::run::trace_row;
 use lightseek_sim::{Peaks, Preset, PresetError, RunOptions, RunResult, Summary, TickRecord, Trace};
 use lightseek_tb3::MotorKind;
 use lightseek_world::{PlantConfig, World};
-use lightseekd::DaemonConfig;
+use lightseekd::{DaemonConfig, StartMode};
 use tb3_sim::faults::FaultPlan;
 use tb3_sim::node::{LightSource, WorldSettings};
 
@@ -57,8 +57,10 @@ pub fn prepared(preset: &Preset, opts: &RunOptions) -> Preset {
     opts.applied_to(preset)
 }
 
-/// The stack a preset describes: lightseekd with the preset's controller at its `dt_s`, the
-/// bridge and driver with their shipped defaults, the world of the preset.
+/// The stack a preset describes: lightseekd with the preset's controller at its `dt_s`,
+/// seeking from its start (a mission is a user's choice to seek; the shipped daemon starts
+/// paused, docs/operating.md), the bridge and driver with their shipped defaults, the world of
+/// the preset.
 ///
 /// # Errors
 /// The preset is not a TB3 or a process refuses its configuration.
@@ -72,6 +74,7 @@ pub fn stack_config(preset: &Preset, mission: &MissionOptions) -> Result<StackCo
     let daemon = DaemonConfig {
         controller: Some(preset.controller.clone()),
         rate_hz: 1.0 / preset.controller.dt_s,
+        start_mode: StartMode::Seeking,
         ..DaemonConfig::default()
     }
     .validate()

@@ -7,7 +7,9 @@ use std::cell::RefCell;
 use std::rc::Rc;
 
 use lightseek_bus::payload::GroundTruth;
-use lightseek_bus::{EscTelemetry, Health, LightSample, ProcessKind, WheelCommand, WheelState};
+use lightseek_bus::{
+    EscTelemetry, Health, LightSample, ManualCommand, ModeRequest, ModeState, ProcessKind, WheelCommand, WheelState,
+};
 
 use crate::mem_bus::MemTopic;
 
@@ -26,6 +28,12 @@ pub struct StackBus {
     pub ground_truth: MemTopic<GroundTruth>,
     /// `health/<process>`, in [`ProcessKind::ALL`] order.
     pub health: [MemTopic<Health>; 4],
+    /// `mode`: lightseekd's operating mode to the tools.
+    pub mode: MemTopic<ModeState>,
+    /// `mode_request`: a test (standing for `lightseek seek`, the ROS 2 process) to lightseekd.
+    pub mode_request: MemTopic<ModeRequest>,
+    /// `manual_cmd`: a test's teleop source to lightseekd.
+    pub manual_cmd: MemTopic<ManualCommand>,
     /// Processes killed and not yet found by a dead-node scan.
     dead_nodes: u64,
 }
@@ -53,6 +61,7 @@ impl StackBus {
             ProcessKind::Daemon => {
                 self.wheel_cmd.kill_publisher();
                 self.telemetry.kill_publisher();
+                self.mode.kill_publisher();
             }
             ProcessKind::MotorBridge => self.wheel_state.kill_publisher(),
             ProcessKind::Sim => self.ground_truth.kill_publisher(),
@@ -69,6 +78,7 @@ impl StackBus {
         self.wheel_state.scan_dead(visible_ns);
         self.telemetry.scan_dead(visible_ns);
         self.ground_truth.scan_dead(visible_ns);
+        self.mode.scan_dead(visible_ns);
         for h in &mut self.health {
             h.scan_dead(visible_ns);
         }

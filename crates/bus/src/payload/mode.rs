@@ -50,12 +50,12 @@ bus_code! {
     }
 }
 
-/// The longest the daemon goes without publishing its [`ModeState`].
+/// The period of the daemon's [`ModeState`] records while nothing changes (10 Hz, at its ticks).
 pub const MODE_PERIOD_NS: u64 = 100_000_000;
 
 /// The daemon's operating mode, published on `<prefix>/mode` on every change, after every
-/// request it handles and at least every [`MODE_PERIOD_NS`] (100 ms); the topic keeps the last one (history 1), so
-/// a tool that connects late sees the mode at once.
+/// request it handles and every [`MODE_PERIOD_NS`] (100 ms, at its ticks); the topic keeps the
+/// last one (history 1), so a tool that connects late sees the mode at once.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[type_name("lightseek::ModeState")]

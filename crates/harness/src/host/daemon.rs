@@ -3,7 +3,10 @@
 
 use std::convert::Infallible;
 
-use lightseek_bus::{Drained, EscTelemetry, EventSummary, Health, LightSample, ProcessKind, WheelCommand, WheelState};
+use lightseek_bus::{
+    Drained, EscTelemetry, EventSummary, Health, LightSample, ManualCommand, ModeRequest, ModeState, ProcessKind,
+    WheelCommand, WheelState,
+};
 use lightseek_runtime::Wake;
 use lightseekd::{DaemonNode, DaemonPorts, ValidDaemonConfig};
 
@@ -18,8 +21,16 @@ pub struct DaemonHost {
     node: DaemonNode,
     light: MemSubscriber<LightSample>,
     wheels: MemSubscriber<WheelState>,
+    inputs: ModeInputs,
     latency: LatencyModel,
     wake: Wake,
+}
+
+/// The daemon's subscriptions to its mode inputs.
+#[derive(Debug, Clone, Copy)]
+struct ModeInputs {
+    requests: MemSubscriber<ModeRequest>,
+    manual: MemSubscriber<ManualCommand>,
 }
 
 impl DaemonHost {
@@ -29,17 +40,26 @@ impl DaemonHost {
         let mut b = bus.borrow_mut();
         let light = b.light.subscribe();
         let wheels = b.wheel_state.subscribe();
+        let inputs = ModeInputs { requests: b.mode_request.subscribe(), manual: b.manual_cmd.subscribe() };
         b.wheel_cmd.open_publisher();
         b.telemetry.open_publisher();
+        b.mode.open_publisher();
         b.health_of(ProcessKind::Daemon).open_publisher();
-        DaemonHost { node: DaemonNode::new(cfg, now), light, wheels, latency, wake: Wake::at(now) }
+        DaemonHost { node: DaemonNode::new(cfg, now), light, wheels, inputs, latency, wake: Wake::at(now) }
     }
 
     /// One poll at the clock's time; returns (and remembers) the wake it asks for.
     pub fn poll(&mut self, bus: &SharedBus, clock: &SimClock) -> Wake {
         let now = clock.now_ns();
-        let mut ports =
-            Ports { bus, clock, latency: &mut self.latency, light: self.light, wheels: self.wheels, stamp: None };
+        let mut ports = Ports {
+            bus,
+            clock,
+            latency: &mut self.latency,
+            light: self.light,
+            wheels: self.wheels,
+            inputs: self.inputs,
+            stamp: None,
+        };
         self.wake = self.node.poll(now, &mut ports);
         self.wake
     }
@@ -47,16 +67,26 @@ impl DaemonHost {
     /// A clean stop (SIGTERM): the stop command and health, then the publishers leave.
     pub fn stop(&mut self, bus: &SharedBus, clock: &SimClock) {
         let now = clock.now_ns();
-        let mut ports =
-            Ports { bus, clock, latency: &mut self.latency, light: self.light, wheels: self.wheels, stamp: None };
+        let mut ports = Ports {
+            bus,
+            clock,
+            latency: &mut self.latency,
+            light: self.light,
+            wheels: self.wheels,
+            inputs: self.inputs,
+            stamp: None,
+        };
         self.node.stop(now, &mut ports);
         let t = clock.now_ns();
         let mut b = bus.borrow_mut();
         b.wheel_cmd.close_publisher(t);
         b.telemetry.close_publisher(t);
+        b.mode.close_publisher(t);
         b.health_of(ProcessKind::Daemon).close_publisher(t);
         b.light.unsubscribe(self.light);
         b.wheel_state.unsubscribe(self.wheels);
+        b.mode_request.unsubscribe(self.inputs.requests);
+        b.manual_cmd.unsubscribe(self.inputs.manual);
     }
 
     /// SIGKILL: the publishers die unannounced.
@@ -65,6 +95,8 @@ impl DaemonHost {
         b.kill(ProcessKind::Daemon);
         b.light.unsubscribe(self.light);
         b.wheel_state.unsubscribe(self.wheels);
+        b.mode_request.unsubscribe(self.inputs.requests);
+        b.manual_cmd.unsubscribe(self.inputs.manual);
     }
 
     /// When input ends the current wait early: the light topic's next event while the tick
@@ -88,6 +120,7 @@ struct Ports<'a> {
     latency: &'a mut LatencyModel,
     light: MemSubscriber<LightSample>,
     wheels: MemSubscriber<WheelState>,
+    inputs: ModeInputs,
     /// The tick's work done: the poll's time plus a drawn cost, fixed at the first stamp.
     stamp: Option<u64>,
 }
@@ -146,6 +179,36 @@ impl DaemonPorts for Ports<'_> {
     fn send_health(&mut self, health: Health) -> Result<(), Infallible> {
         let t = self.visible();
         self.bus.borrow_mut().health_of(ProcessKind::Daemon).publish(health, t);
+        Ok(())
+    }
+
+    fn receive_request(&mut self) -> Result<Option<ModeRequest>, Infallible> {
+        let now = self.clock.now_ns();
+        let mut b = self.bus.borrow_mut();
+        let request = b.mode_request.receive(self.inputs.requests, now);
+        if request.is_none() {
+            // As the real host: nothing waits on these events, they are drained.
+            b.mode_request.take_events(self.inputs.requests, now);
+        }
+        Ok(request)
+    }
+
+    fn receive_manual(&mut self) -> Result<Option<ManualCommand>, Infallible> {
+        let now = self.clock.now_ns();
+        let mut b = self.bus.borrow_mut();
+        let command = b.manual_cmd.receive(self.inputs.manual, now);
+        if command.is_none() {
+            b.manual_cmd.take_events(self.inputs.manual, now);
+        }
+        Ok(command)
+    }
+
+    fn send_mode(&mut self, state: ModeState) -> Result<(), Infallible> {
+        // Visible at its stamp, with no delivery draw: no process of the stack reads it, and a
+        // draw would shift every later one, so a run that seeks from its start stays bit for
+        // bit the run from before the modes.
+        let t = self.now_ns();
+        self.bus.borrow_mut().mode.publish(state, t);
         Ok(())
     }
 

@@ -3,12 +3,16 @@
 //! with the stack at hand to kill, restart and fault it between two calls of [`Run::until`].
 
 use lightseek_bus::payload::GroundTruth;
-use lightseek_bus::{EscTelemetry, Health, TelemetryFlags, Topic, WheelCommand};
+use lightseek_bus::{
+    CommandSource, EscTelemetry, Health, ManualCommand, ModeAction, ModeRequest, ModeState, TelemetryFlags, Topic,
+    WheelCommand,
+};
 use lightseek_harness::mem_bus::{MemSubscriber, MemTopic};
 use lightseek_harness::mission::{MissionOptions, prepared, stack_config};
 use lightseek_harness::stack::{LatencyKind, Proc, START_NS, Stack};
 use lightseek_sim::{Preset, RunOptions};
 use lightseek_tb3::MotorKind;
+use lightseekd::StartMode;
 use tb3_sim::faults::FaultPlan;
 
 /// What a run is made of.
@@ -28,6 +32,8 @@ pub struct Setup {
     pub duration_s: f64,
     /// tb3-sim's `--faults` SPEC.
     pub faults: &'static str,
+    /// The daemon's start mode (the missions seek from the start).
+    pub start_mode: StartMode,
 }
 
 impl Setup {
@@ -42,6 +48,7 @@ impl Setup {
             heading_rad: 0.7,
             duration_s,
             faults: "",
+            start_mode: StartMode::Seeking,
         }
     }
 }
@@ -58,6 +65,10 @@ pub struct Run {
     pub telemetry: Vec<EscTelemetry>,
     /// The newest Health of each process, in [`Proc::ALL`] order.
     pub health: [Option<Health>; 4],
+    /// Every operating-mode record.
+    pub modes: Vec<ModeState>,
+    /// Mode requests sent so far (their ids are 1, 2, ...).
+    requests: u64,
     subs: Subs,
 }
 
@@ -66,6 +77,7 @@ struct Subs {
     commands: MemSubscriber<WheelCommand>,
     telemetry: MemSubscriber<EscTelemetry>,
     health: [MemSubscriber<Health>; 4],
+    modes: MemSubscriber<ModeState>,
 }
 
 /// Everything visible on `topic` for `sub` at `now_ns`, appended to `out`.
@@ -93,7 +105,7 @@ macro_rules! zeroed {
         }
     })*};
 }
-zeroed!(GroundTruth, WheelCommand, EscTelemetry, Health);
+zeroed!(GroundTruth, WheelCommand, EscTelemetry, Health, ModeState);
 
 impl Run {
     /// The stack of `setup`, started at virtual time 0.
@@ -111,17 +123,31 @@ impl Run {
             faults: FaultPlan::parse(setup.faults).unwrap(),
             motor: Some(setup.motor),
         };
-        let stack = Stack::new(stack_config(&preset, &mission).unwrap()).unwrap();
+        let mut cfg = stack_config(&preset, &mission).unwrap();
+        cfg.daemon = cfg.daemon.with_start_mode(setup.start_mode);
+        let stack = Stack::new(cfg).unwrap();
         let subs = {
             let mut b = stack.bus().borrow_mut();
+            b.mode_request.open_publisher();
+            b.manual_cmd.open_publisher();
             Subs {
                 truth: b.ground_truth.subscribe_with_buffer(256),
                 commands: b.wheel_cmd.subscribe_with_buffer(256),
                 telemetry: b.telemetry.subscribe_with_buffer(256),
                 health: Proc::ALL.map(|p| b.health_of(p.kind()).subscribe_with_buffer(16)),
+                modes: b.mode.subscribe_with_buffer(8),
             }
         };
-        Run { stack, truth: Vec::new(), commands: Vec::new(), telemetry: Vec::new(), health: [None; 4], subs }
+        Run {
+            stack,
+            truth: Vec::new(),
+            commands: Vec::new(),
+            telemetry: Vec::new(),
+            health: [None; 4],
+            modes: Vec::new(),
+            requests: 0,
+            subs,
+        }
     }
 
     /// Runs the stack up to `t_s` seconds of world time (or the world's end), recording the bus.
@@ -151,6 +177,7 @@ impl Run {
         drain(&mut b.ground_truth, self.subs.truth, now, &mut self.truth);
         drain(&mut b.wheel_cmd, self.subs.commands, now, &mut self.commands);
         drain(&mut b.telemetry, self.subs.telemetry, now, &mut self.telemetry);
+        drain(&mut b.mode, self.subs.modes, now, &mut self.modes);
         for (i, p) in Proc::ALL.iter().enumerate() {
             let mut hs = Vec::new();
             drain(b.health_of(p.kind()), self.subs.health[i], now, &mut hs);
@@ -158,6 +185,22 @@ impl Run {
                 self.health[i] = Some(*h);
             }
         }
+    }
+
+    /// A test's `lightseek seek ACTION` now (visible to the daemon at once); its request id.
+    pub fn request(&mut self, action: ModeAction) -> u64 {
+        self.requests += 1;
+        let now = self.stack.now_ns();
+        let req = ModeRequest::new(action, CommandSource::Test, self.requests, now);
+        self.stack.bus().borrow_mut().mode_request.publish(req, now);
+        self.requests
+    }
+
+    /// A teleop command issued now (visible to the daemon at once).
+    pub fn manual(&mut self, linear_mps: f64, angular_radps: f64) {
+        let now = self.stack.now_ns();
+        let cmd = ManualCommand::new(CommandSource::Test, linear_mps, angular_radps, now);
+        self.stack.bus().borrow_mut().manual_cmd.publish(cmd, now);
     }
 
     /// World time now, seconds.

@@ -6,6 +6,7 @@
 
 mod judge;
 mod missions;
+mod modes;
 mod motor_faults;
 mod restarts;
 mod safety_chain;
