@@ -21,6 +21,8 @@ if [ ${#need_apt[@]} -gt 0 ]; then
 fi
 # The official Python MCAP reader: the recorder's torn-file test opens repaired files with it.
 python3 -c 'import importlib.metadata as m, sys; sys.exit(not m.version("mcap").startswith("1.6."))' 2>/dev/null || PIP_BREAK_SYSTEM_PACKAGES=1 PIP_ROOT_USER_ACTION=ignore python3 -m pip install --quiet --disable-pip-version-check "mcap==1.6.*"
+# Eclipse Cyclone DDS for Python: the independent ROS 2 peer of the ros2-bridge interop test.
+python3 -c 'import importlib.metadata as m, sys; sys.exit(not m.version("cyclonedds").startswith("11."))' 2>/dev/null || PIP_BREAK_SYSTEM_PACKAGES=1 PIP_ROOT_USER_ACTION=ignore python3 -m pip install --quiet --disable-pip-version-check "cyclonedds==11.*"
 # The test command checks formatting and lints.
 cargo fmt --version >/dev/null 2>&1 || rustup component add rustfmt
 cargo clippy --version >/dev/null 2>&1 || rustup component add clippy
