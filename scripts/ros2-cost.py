@@ -1,0 +1,133 @@
+#!/usr/bin/env python3
+"""What ros2-bridge costs the control path (issue 24: no daemon overrun, <= 1 % CPU added).
+
+Runs the stack as deployed twice for --seconds each, seeking from the start: tb3-sim,
+sensor-driver, lightseekd and motor-bridge at the units' SCHED_FIFO priorities (50/60/80/70,
+as `lightseek-lab demo --sched fifo`; needs root, else it says so and runs them at the normal
+scheduler), first alone, then with ros2-bridge (nice 10, teleop and services on, loopback
+DDS) and a Cyclone DDS peer (scripts/ros2-peer.py's types) subscribed to every topic, so
+every message is really serialised and sent. For each run it prints each process's CPU
+(utime + stime over the window, % of one core), the bridge's peak RSS (VmHWM), and the
+daemon's overruns (its log at exit). The control path is lightseekd + motor-bridge +
+sensor-driver.
+
+  scripts/ros2-cost.py [--bin-dir target/release] [--seconds 30]
+"""
+
+import argparse
+import os
+import re
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+ap = argparse.ArgumentParser()
+ap.add_argument("--bin-dir", default="target/release")
+ap.add_argument("--seconds", type=float, default=30.0)
+ap.add_argument("--domain", type=int, default=1 + os.getpid() % 200)
+args = ap.parse_args()
+root = os.geteuid() == 0
+HZ = os.sysconf("SC_CLK_TCK")
+PEER = os.path.join(os.path.dirname(os.path.abspath(__file__)), "ros2-peer.py")
+
+
+def cpu_ticks(pid):
+    with open(f"/proc/{pid}/stat") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    return int(fields[11]) + int(fields[12])  # utime + stime
+
+
+def hwm_kib(pid):
+    with open(f"/proc/{pid}/status") as f:
+        for line in f:
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1])
+    return 0
+
+
+def start(cmd, log, fifo=None, nice=None):
+    pre = []
+    if fifo is not None and root:
+        pre = ["chrt", "-f", str(fifo)]
+    if nice is not None:
+        pre = ["nice", "-n", str(nice)] + pre
+    env = dict(os.environ, RUST_LOG="info")
+    return subprocess.Popen(pre + cmd, stdout=open(log, "w"), stderr=subprocess.STDOUT, env=env)
+
+
+def run(with_bridge):
+    d = tempfile.mkdtemp(prefix="ros2-cost-")
+    b = args.bin_dir
+    prefix = f"ros2cost-{os.getpid()}-{int(with_bridge)}"
+    procs = {}
+    procs["tb3-sim"] = start([f"{b}/tb3-sim", "--prefix", prefix, "--light-port", f"{d}/light", "--motor-port", f"{d}/motor",
+                              "--motor", "opencr", "--preset", "tb3", "--seed", "1"], f"{d}/sim.log", fifo=50)
+    for _ in range(100):
+        if os.path.exists(f"{d}/light") and os.path.exists(f"{d}/motor"):
+            break
+        time.sleep(0.05)
+    procs["motor-bridge"] = start([f"{b}/motor-bridge", "--prefix", prefix, "--port", f"{d}/motor", "--mode", "opencr"],
+                                  f"{d}/mb.log", fifo=70)
+    procs["sensor-driver"] = start([f"{b}/sensor-driver", "--prefix", prefix, "--port", f"{d}/light"], f"{d}/sd.log", fifo=60)
+    procs["lightseekd"] = start([f"{b}/lightseekd", "--prefix", prefix, "--preset", "tb3", "--start-mode", "seeking"],
+                                f"{d}/d.log", fifo=80)
+    peer = None
+    if with_bridge:
+        with open(f"{d}/ros2.toml", "w") as f:
+            f.write(f'[bus]\nprefix = "{prefix}"\n[ros]\ndomain_id = {args.domain}\ninterfaces = ["127.0.0.1"]\n'
+                    '[cmd_vel]\nenabled = true\n[services]\nenabled = true\n')
+        procs["ros2-bridge"] = start([f"{b}/ros2-bridge", "--config", f"{d}/ros2.toml"], f"{d}/r.log", nice=10)
+        # The peer only listens (its --listen-s covers the window; it is stopped after it).
+        peer = subprocess.Popen([sys.executable, PEER, "--domain", str(args.domain), "--loopback",
+                                 "--listen-s", str(args.seconds + 30)], stdout=open(f"{d}/peer.log", "w"),
+                                stderr=subprocess.STDOUT)
+    time.sleep(5.0)  # settle: discovery, phase lock
+    t0 = time.monotonic()
+    c0 = {n: cpu_ticks(p.pid) for n, p in procs.items()}
+    if peer:
+        c0["peer (python)"] = cpu_ticks(peer.pid)
+    time.sleep(args.seconds)
+    dt = time.monotonic() - t0
+    c1 = {n: cpu_ticks(p.pid) for n, p in procs.items()}
+    if peer:
+        c1["peer (python)"] = cpu_ticks(peer.pid)
+    rss = hwm_kib(procs["ros2-bridge"].pid) if with_bridge else None
+    exited = [n for n, p in procs.items() if p.poll() is not None]
+    if peer:
+        peer.send_signal(signal.SIGTERM)
+        peer.wait(10)
+    for n in ["ros2-bridge", "lightseekd", "sensor-driver", "motor-bridge", "tb3-sim"]:
+        if n in procs:
+            procs[n].send_signal(signal.SIGTERM)
+            procs[n].wait(10)
+    log = open(f"{d}/d.log").read()
+    m = re.findall(r"overruns=(\d+)", log)
+    overruns = int(m[-1]) if m else None
+    cpu = {n: 100.0 * (c1[n] - c0[n]) / HZ / dt for n in c1}
+    return cpu, rss, overruns, exited, d
+
+
+print(f"ros2-cost: {args.seconds:.0f} s windows, binaries {args.bin_dir}, "
+      f"{'SCHED_FIFO as deployed' if root else 'normal scheduler (not root)'}, {os.cpu_count()} CPUs")
+results = {}
+for with_bridge in (False, True):
+    cpu, rss, overruns, exited, d = run(with_bridge)
+    label = "with ros2-bridge + peer" if with_bridge else "stack alone"
+    results[with_bridge] = (cpu, overruns)
+    print(f"\n{label} (logs {d}):")
+    for n, v in cpu.items():
+        print(f"  {n:16s} {v:6.2f} % CPU")
+    control = sum(cpu[n] for n in ("lightseekd", "motor-bridge", "sensor-driver"))
+    print(f"  {'control path':16s} {control:6.2f} % CPU (lightseekd + motor-bridge + sensor-driver)")
+    print(f"  daemon overruns  {overruns}")
+    if rss is not None:
+        print(f"  ros2-bridge peak RSS {rss / 1024:.1f} MiB")
+    if exited:
+        print(f"  EXITED EARLY: {exited}")
+ctl = lambda c: sum(c[n] for n in ("lightseekd", "motor-bridge", "sensor-driver"))
+a, b = results[False][0], results[True][0]
+print(f"\ncontrol path CPU added by the bridge: {ctl(b) - ctl(a):+.2f} % of one core "
+      f"({ctl(a):.2f} -> {ctl(b):.2f}); the bridge itself {b['ros2-bridge']:.2f} %; "
+      f"daemon overruns {results[False][1]} -> {results[True][1]}")
