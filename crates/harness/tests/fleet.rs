@@ -9,13 +9,13 @@ use std::f64::consts::PI;
 
 use lightseek_bus::payload::GroundTruth;
 use lightseek_bus::{EscTelemetry, WheelCommand};
-use lightseek_harness::fleet::{Fleet, RobotSetup, fleet_setups, load_fleet, robot_setup};
+use lightseek_harness::fleet::{Fleet, RobotSetup, RobotSpec, fleet_setups, load_fleet, robot_setup};
 use lightseek_harness::mem_bus::MemSubscriber;
 use lightseek_harness::mission::{MissionOptions, prepared, stack_config};
 use lightseek_harness::stack::{LatencyKind, Stack, StackConfig};
 use lightseek_harness::{Proc, SharedBus};
 use lightseek_sim::{Preset, RunOptions};
-use lightseek_world::fleet::{DriftBound, OdometryError, SharedFrame};
+use lightseek_world::fleet::{DriftBound, OdometryError, SensorCalibration, SharedFrame};
 use lightseek_world::{Field, Plant, Pose, SourcePath, Waypoint, WaypointMode};
 
 fn wrap(a: f64) -> f64 {
@@ -80,7 +80,13 @@ fn one_robot_is_todays_harness_exactly() {
     let cfg = stack_config(&tb3(10.0), &MissionOptions { stack_seed: 7, ..mission() }).unwrap();
     let alone = solo(cfg.clone());
     assert!(alone.len() > 100_000, "a 10 s run publishes ~3000 samples ({} bytes)", alone.len());
-    let setup = RobotSetup { id: 1, stack: cfg, frame: SharedFrame::new(Pose::default()), error: OdometryError::NONE };
+    let setup = RobotSetup {
+        id: 1,
+        stack: cfg,
+        frame: SharedFrame::new(Pose::default()),
+        error: OdometryError::NONE,
+        calibration: SensorCalibration::NONE,
+    };
     let mut fleet = Fleet::new(vec![setup]).unwrap();
     assert_eq!(fleet_transcripts(&mut fleet), vec![alone]);
 }
@@ -93,7 +99,8 @@ fn far_apart(preset: &Preset) -> Vec<RobotSetup> {
             let bearing = 2.0 * PI * f64::from(k) / 3.0;
             let measured = Pose::new(2.1 * bearing.cos(), 2.1 * bearing.sin(), bearing + PI);
             let error = OdometryError::draw(0.02, 0.05, 0.02, 5, k + 1);
-            robot_setup(preset, k + 1, measured, error, 100 + u64::from(k), 200 + u64::from(k), &mission()).unwrap()
+            let spec = RobotSpec { error, ..RobotSpec::exact(k + 1, measured, 100 + u64::from(k), 200 + u64::from(k)) };
+            robot_setup(preset, &spec, &mission()).unwrap()
         })
         .collect()
 }
@@ -165,7 +172,7 @@ fn separation_at_1_khz_agrees_with_the_ground_truth_and_catches_contacts() {
         .into_iter()
         .map(|(id, x, th)| {
             let m = Pose::new(x, 0.0, th);
-            robot_setup(&preset, id, m, OdometryError::NONE, u64::from(id), 50 + u64::from(id), &mission()).unwrap()
+            robot_setup(&preset, &RobotSpec::exact(id, m, u64::from(id), 50 + u64::from(id)), &mission()).unwrap()
         })
         .collect();
     let mut fleet = Fleet::new(setups).unwrap();
@@ -225,7 +232,8 @@ fn drift_run(preset: &Preset, errors: &[OdometryError], bounds: (f64, f64)) -> D
         .zip(errors)
         .map(|(r, e)| {
             let m = r.axle_pose(0.10);
-            robot_setup(preset, r.id, m, *e, 10 + u64::from(r.id), 20 + u64::from(r.id), &mission()).unwrap()
+            let spec = RobotSpec { error: *e, ..RobotSpec::exact(r.id, m, 10 + u64::from(r.id), 20 + u64::from(r.id)) };
+            robot_setup(preset, &spec, &mission()).unwrap()
         })
         .collect();
     let mut fleet = Fleet::new(setups).unwrap();
@@ -388,4 +396,43 @@ fn line_3_seeking_alone_the_first_arrival_is_the_best_of_three() {
         assert!(sep.contacts() >= 1 && sep.min_sensor().unwrap().distance_m < 0.05, "seed {seed}: they meet");
         eprintln!("    min sensor separation {:?}, contacts {}", sep.min_sensor(), sep.contacts());
     }
+}
+
+#[test]
+fn a_miscalibrated_sensor_reads_gain_times_the_light_plus_offset_and_still_finds_the_lamp() {
+    // Two robots from the same start and seeds: one with a sensor reading 10 % high and
+    // 20 lx over, one exact. The world's truth records the light as each sensor sees it.
+    let preset = tb3(30.0);
+    let exact = RobotSpec::exact(1, Pose::new(2.1, 0.0, PI), 3, 4);
+    let off = RobotSpec { calibration: SensorCalibration { gain: 1.1, offset_lx: 20.0 }, ..exact };
+    let setups: Vec<_> = [exact, off].iter().map(|s| robot_setup(&preset, s, &mission()).unwrap()).collect();
+    let seen0: Vec<_> = setups.iter().map(|s| s.stack.world.world.ground_truth().true_light).collect();
+    assert!((seen0[0] - (237.5 / (4.0 + 0.25) + 50.0)).abs() < 1e-9, "{seen0:?}");
+    assert!((seen0[1] - (1.1 * seen0[0] + 20.0)).abs() < 1e-9, "{seen0:?}");
+    let mut fleet = Fleet::new(setups).unwrap();
+    while fleet.step().unwrap().is_some() {}
+    let arrived = fleet.truth().arrived_s();
+    // Both arrive as the tb3 preset does from 2 m (13.6 s and 13.4 s measured): the log
+    // objective turns the gain into a constant the gradient does not see, and 20 lx on a
+    // 50 lx ambient hardly flattens it.
+    let (a, b) = (arrived[0].unwrap(), arrived[1].unwrap());
+    assert!((12.0..16.0).contains(&a) && (a - b).abs() < 1.0, "{arrived:?}");
+    eprintln!("arrivals: exact {:?}, 1.1x + 20 lx {:?}", arrived[0], arrived[1]);
+}
+
+#[test]
+fn the_fleet_file_draws_sensor_calibrations() {
+    let mut file = load_fleet("line-3").unwrap();
+    file.sim_error.sensor_gain = 0.05;
+    file.sim_error.sensor_offset_lx = 10.0;
+    let setups = fleet_setups(&tb3(1.0), &file, &mission()).unwrap();
+    for s in &setups {
+        assert!(((s.calibration.gain - 1.0).abs() - 0.05).abs() < 1e-15 && s.calibration.offset_lx.abs() == 10.0);
+        let Field::InverseSquare(f) = s.stack.world.world.field() else { panic!("the tb3 lamp") };
+        assert!((f.power - 237.5 * s.calibration.gain).abs() < 1e-9);
+        assert!((f.ambient - (50.0 * s.calibration.gain + s.calibration.offset_lx)).abs() < 1e-9);
+    }
+    // The odometry errors are drawn from their own stream: the same with or without.
+    let plain = fleet_setups(&tb3(1.0), &load_fleet("line-3").unwrap(), &mission()).unwrap();
+    assert!(setups.iter().zip(&plain).all(|(a, b)| a.error == b.error && b.calibration == SensorCalibration::NONE));
 }

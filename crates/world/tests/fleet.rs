@@ -8,6 +8,7 @@ use lightseek_world::fleet::{
     BODY_RADIUS_M, DriftBound, FleetConfig, FleetConfigError, OdometryError, Separation, SharedFrame, body_centre,
 };
 use lightseek_world::{Pose, PoseReference, Tb3PlantParams};
+use nalgebra::Vector2;
 
 const LINE: &str = r#"
 name = "line"
@@ -74,6 +75,12 @@ fn every_rule_names_its_key() {
         ("start_heading_rad = 0.05", "start_heading_rad = -0.05", "`sim_error.start_heading_rad`"),
         ("seed = 3", "seed = 3\nduration_s = 0.0", "`duration_s` must be positive"),
         ("seed = 3", "seed = 3\nspeed = 1", "unknown field `speed`"),
+        (
+            "wheel_radius = 0.02",
+            "wheel_radius = 0.02\nsensor_gain = 0.6",
+            "`sim_error.sensor_gain` must be in [0, 0.5]",
+        ),
+        ("wheel_radius = 0.02", "wheel_radius = 0.02\nsensor_offset_lx = -1", "`sim_error.sensor_offset_lx`"),
     ];
     for (from, to, want) in cases {
         let got = field_of(with(LINE, from, to).unwrap_err());
@@ -187,4 +194,33 @@ fn separation_and_contacts_on_known_poses() {
     assert_eq!(s.instants(), 5);
     let centre = body_centre(&Pose::new(1.0, 1.0, FRAC_PI_2));
     assert!((centre.x - 1.0).abs() < 1e-12 && (centre.y - 0.968).abs() < 1e-12);
+}
+
+#[test]
+fn a_miscalibrated_sensor_sees_gain_times_the_field_plus_offset() {
+    use lightseek_world::fleet::SensorCalibration;
+    use lightseek_world::{InverseSquareField, QuadraticField, SourcePath};
+    // The tb3 preset's lamp: 1000 lx under it (237.5 / 0.25 + 50), 50 lx ambient.
+    let lamp = lightseek_world::Field::InverseSquare(InverseSquareField {
+        power: 237.5,
+        height_m: 0.5,
+        ambient: 50.0,
+        source: SourcePath::fixed(0.0, 0.0),
+    });
+    let c = SensorCalibration { gain: 1.05, offset_lx: 10.0 };
+    let seen = c.seen_field(&lamp);
+    for p in [Vector2::new(0.0, 0.0), Vector2::new(2.0, 0.5)] {
+        let (truth, read) = (lamp.value(3.0, p), seen.value(3.0, p));
+        assert!((read - (1.05 * truth + 10.0)).abs() < 1e-9, "{truth} -> {read}");
+    }
+    assert!((seen.value(0.0, Vector2::zeros()) - 1060.0).abs() < 1e-9);
+    assert_eq!(seen.source(0.0), lamp.source(0.0));
+    let q = lightseek_world::Field::Quadratic(QuadraticField::seed_phase1());
+    let p = Vector2::new(2.0, 2.0);
+    let read = c.seen_field(&q).value(0.0, p);
+    assert!((read - (1.05 * q.value(0.0, p) + 10.0)).abs() < 1e-12, "{read}");
+    let drawn: Vec<_> = (1..=20).map(|id| SensorCalibration::draw(0.05, 10.0, 4, id)).collect();
+    assert!(drawn.iter().all(|d| ((d.gain - 1.0).abs() - 0.05).abs() < 1e-15 && d.offset_lx.abs() == 10.0));
+    assert!(drawn.iter().any(|d| d.offset_lx > 0.0) && drawn.iter().any(|d| d.offset_lx < 0.0));
+    assert_ne!(drawn[0], SensorCalibration::draw(0.05, 10.0, 5, 1));
 }

@@ -1,9 +1,10 @@
 //! Each robot's whole stack from the scenario and the fleet file: the scenario's controller,
-//! sensor and field (the field is the fleet's shared one), the robot's true start and wheels
-//! (the measured start plus its drawn error), and its own seeds.
+//! sensor and field (the field is the fleet's shared one, seen through the robot's sensor
+//! calibration), the robot's true start and wheels (the measured start plus its drawn
+//! error), and its own seeds.
 
 use lightseek_sim::Preset;
-use lightseek_world::fleet::{FleetConfig, OdometryError, SharedFrame};
+use lightseek_world::fleet::{FleetConfig, OdometryError, SensorCalibration, SharedFrame};
 use lightseek_world::{PlantConfig, Pose, PoseReference};
 
 use crate::mission::{MissionError, MissionOptions, stack_config};
@@ -18,8 +19,41 @@ pub struct RobotSetup {
     pub stack: StackConfig,
     /// Where its odometry's origin is in the shared frame: the measured start.
     pub frame: SharedFrame,
-    /// What its world gets wrong about it on purpose.
+    /// What its world gets wrong about its wheels and start on purpose.
     pub error: OdometryError,
+    /// How its sensor misreads the light.
+    pub calibration: SensorCalibration,
+}
+
+/// One robot as a test or a fleet file describes it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotSpec {
+    /// Its id.
+    pub id: u16,
+    /// Its measured start: axle midpoint, shared frame.
+    pub measured: Pose,
+    /// Its wheel-radius and start errors.
+    pub error: OdometryError,
+    /// Its sensor's gain and offset.
+    pub calibration: SensorCalibration,
+    /// Its sensor-noise seed.
+    pub sensor_seed: u64,
+    /// Its latency seed.
+    pub stack_seed: u64,
+}
+
+impl RobotSpec {
+    /// A perfect robot at `measured` with the given seeds.
+    pub fn exact(id: u16, measured: Pose, sensor_seed: u64, stack_seed: u64) -> Self {
+        RobotSpec {
+            id,
+            measured,
+            error: OdometryError::NONE,
+            calibration: SensorCalibration::NONE,
+            sensor_seed,
+            stack_seed,
+        }
+    }
 }
 
 /// SplitMix64's finaliser: spreads a fleet seed, a robot id and a purpose into one seed.
@@ -41,21 +75,13 @@ pub fn stack_seed(seed: u64, id: u16) -> u64 {
     mix(seed, id, 2)
 }
 
-/// One robot on `preset` (already prepared: duration, design, field): measured start
-/// `measured` (axle midpoint, shared frame), errors `error`, its own seeds. `mission` gives
-/// the latencies, faults and motor; its `stack_seed` is replaced by `stack_seed`.
+/// Robot `spec` on `preset` (already prepared: duration, design, field). `mission` gives the
+/// latencies, faults and motor; its `stack_seed` is replaced by the robot's.
 ///
 /// # Errors
 /// The preset is not a TB3, or a process refuses its configuration.
-pub fn robot_setup(
-    preset: &Preset,
-    id: u16,
-    measured: Pose,
-    error: OdometryError,
-    sensor_seed: u64,
-    stack_seed: u64,
-    mission: &MissionOptions,
-) -> Result<RobotSetup, MissionError> {
+pub fn robot_setup(preset: &Preset, spec: &RobotSpec, mission: &MissionOptions) -> Result<RobotSetup, MissionError> {
+    let RobotSpec { id, measured, error, calibration, sensor_seed, stack_seed } = *spec;
     let mut p = preset.clone();
     let PlantConfig::Tb3 { params, .. } = p.world.plant else {
         return Err(p.invalid("world.plant.kind", "a fleet is of TB3s: the full stack drives wheels".into()).into());
@@ -68,15 +94,16 @@ pub fn robot_setup(
         reference: PoseReference::Axle,
         params: error.true_params(&params),
     };
+    p.world.field = calibration.seen_field(&p.world.field);
     p.world.sensor.seed = sensor_seed;
     let mission = MissionOptions { stack_seed, ..mission.clone() };
     let stack = stack_config(&p, &mission)?;
-    Ok(RobotSetup { id, stack, frame: SharedFrame::new(measured), error })
+    Ok(RobotSetup { id, stack, frame: SharedFrame::new(measured), error, calibration })
 }
 
 /// Every robot of `fleet` on `preset` (already prepared; the fleet's duration, if any,
-/// replaces the preset's): measured starts from the file, errors drawn from the fleet's seed
-/// and each id, seeds from both.
+/// replaces the preset's): measured starts from the file, errors and calibrations drawn from
+/// the fleet's seed and each id, seeds from both.
 ///
 /// # Errors
 /// The fleet file breaks a rule for this preset's sensor offset, the preset is not a TB3, or a
@@ -103,17 +130,15 @@ pub fn fleet_setups(
         .robots
         .iter()
         .map(|r| {
-            let error = OdometryError::draw(e.wheel_radius, e.start_heading_rad, e.start_position_m, fleet.seed, r.id);
-            let measured = r.axle_pose(params.sensor_offset_m);
-            robot_setup(
-                &preset,
-                r.id,
-                measured,
-                error,
-                sensor_seed(fleet.seed, r.id),
-                stack_seed(fleet.seed, r.id),
-                mission,
-            )
+            let spec = RobotSpec {
+                id: r.id,
+                measured: r.axle_pose(params.sensor_offset_m),
+                error: OdometryError::draw(e.wheel_radius, e.start_heading_rad, e.start_position_m, fleet.seed, r.id),
+                calibration: SensorCalibration::draw(e.sensor_gain, e.sensor_offset_lx, fleet.seed, r.id),
+                sensor_seed: sensor_seed(fleet.seed, r.id),
+                stack_seed: stack_seed(fleet.seed, r.id),
+            };
+            robot_setup(&preset, &spec, mission)
         })
         .collect()
 }

@@ -1,6 +1,6 @@
 //! A fleet in one field: N robots, each its own whole [`Stack`] (its own in-memory bus,
 //! serial lines, emulated sensor and motor device, and world holding the fleet's one light
-//! field), stepped in one virtual-time order. Nothing passes between two robots' stacks: what
+//! field, seen through its own sensor's calibration), stepped in one virtual-time order. Nothing passes between two robots' stacks: what
 //! robots learn of each other will come only through the link (issue 26), so one robot alone
 //! is today's harness exactly. The fleet judges from outside: each robot's shared-frame pose
 //! against its truth, and the separation between robots (docs/fleet.md).
@@ -14,9 +14,9 @@ pub mod file;
 pub mod truth;
 
 use lightseek_world::Pose;
-use lightseek_world::fleet::{OdometryError, Separation, SharedFrame};
+use lightseek_world::fleet::{OdometryError, SensorCalibration, Separation, SharedFrame};
 
-pub use build::{RobotSetup, fleet_setups, robot_setup, sensor_seed, stack_seed};
+pub use build::{RobotSetup, RobotSpec, fleet_setups, robot_setup, sensor_seed, stack_seed};
 pub use file::{FleetFileError, load_fleet};
 pub use truth::{ARRIVAL_RADIUS_M, FleetTruth};
 
@@ -30,6 +30,7 @@ pub struct FleetRobot {
     stack: Stack,
     frame: SharedFrame,
     error: OdometryError,
+    calibration: SensorCalibration,
 }
 
 impl FleetRobot {
@@ -54,9 +55,14 @@ impl FleetRobot {
         &self.frame
     }
 
-    /// What its world gets wrong about it.
+    /// What its world gets wrong about its wheels and start.
     pub fn error(&self) -> &OdometryError {
         &self.error
+    }
+
+    /// How its sensor misreads the light.
+    pub fn calibration(&self) -> &SensorCalibration {
+        &self.calibration
     }
 
     /// The axle pose its odometry believes, in its own frame (`None` while lightseekd is
@@ -94,7 +100,8 @@ impl Fleet {
         let dt_s = setups.first().map_or(lightseek_world::DEFAULT_DT_S, |s| s.stack.world.world.dt_s());
         let mut robots = Vec::with_capacity(setups.len());
         for s in setups {
-            robots.push(FleetRobot { id: s.id, stack: Stack::new(s.stack)?, frame: s.frame, error: s.error });
+            let stack = Stack::new(s.stack)?;
+            robots.push(FleetRobot { id: s.id, stack, frame: s.frame, error: s.error, calibration: s.calibration });
         }
         let mut fleet = Fleet { agenda: Agenda::new(robots.len()), truth: FleetTruth::new(robots.len(), dt_s), robots };
         for i in 0..fleet.robots.len() {

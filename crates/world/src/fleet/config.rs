@@ -18,6 +18,10 @@ const MAX_WHEEL_RADIUS_ERROR: f64 = 0.2;
 const MAX_START_HEADING_ERROR_RAD: f64 = 0.5;
 /// Largest start-position error accepted.
 const MAX_START_POSITION_ERROR_M: f64 = 1.0;
+/// Largest sensor gain error accepted.
+const MAX_SENSOR_GAIN_ERROR: f64 = 0.5;
+/// Largest sensor offset accepted (lx): a BH1750 reads up to 54612 lx.
+const MAX_SENSOR_OFFSET_LX: f64 = 1000.0;
 
 fn default_seed() -> u64 {
     1
@@ -54,7 +58,7 @@ impl RobotStart {
 }
 
 /// The simulator's deliberate errors: magnitudes each robot draws a sign or direction for
-/// (`OdometryError::draw`).
+/// (`OdometryError::draw`, `SensorCalibration::draw`).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SimError {
@@ -64,6 +68,10 @@ pub struct SimError {
     pub start_heading_rad: f64,
     /// Start-position error.
     pub start_position_m: f64,
+    /// Sensor gain error as a fraction (0.05: a sensor reads 5 % high or low).
+    pub sensor_gain: f64,
+    /// Sensor offset error, in the field's unit (lx for a lamp).
+    pub sensor_offset_lx: f64,
 }
 
 /// A fleet in one field.
@@ -203,6 +211,8 @@ impl FleetConfig {
         within("sim_error.wheel_radius".into(), e.wheel_radius, MAX_WHEEL_RADIUS_ERROR, "[0, 0.2]")?;
         within("sim_error.start_heading_rad".into(), e.start_heading_rad, MAX_START_HEADING_ERROR_RAD, "[0, 0.5]")?;
         within("sim_error.start_position_m".into(), e.start_position_m, MAX_START_POSITION_ERROR_M, "[0, 1]")?;
+        within("sim_error.sensor_gain".into(), e.sensor_gain, MAX_SENSOR_GAIN_ERROR, "[0, 0.5]")?;
+        within("sim_error.sensor_offset_lx".into(), e.sensor_offset_lx, MAX_SENSOR_OFFSET_LX, "[0, 1000]")?;
         Ok(())
     }
 }
