@@ -66,9 +66,13 @@ pub fn apply(s: &RtSettings) -> RtReport {
     r
 }
 
-/// SCHED_FIFO at `priority` for the calling thread. Neither rustix nor nix wraps
-/// sched_setscheduler, so this is the one raw libc call.
-fn set_fifo(priority: u8) -> std::io::Result<()> {
+/// SCHED_FIFO at `priority` (1..=99) for the calling thread. Neither rustix nor nix wraps
+/// sched_setscheduler, so this is the workspace's one raw libc call for it. Async-signal-safe
+/// (one syscall, errno read back, no allocation): a `pre_exec` hook may call it.
+///
+/// # Errors
+/// The kernel refused (no CAP_SYS_NICE or RLIMIT_RTPRIO, or a priority out of range).
+pub fn set_fifo(priority: u8) -> std::io::Result<()> {
     let param = libc::sched_param { sched_priority: i32::from(priority) };
     // SAFETY: `param` is a valid, initialised sched_param that outlives the call, which only
     // reads it; pid 0 is the calling thread.

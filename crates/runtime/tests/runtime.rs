@@ -1,7 +1,7 @@
 //! The runtime's OS-facing pieces.
 
 use lightseek_runtime::config::{parse_config, positive};
-use lightseek_runtime::rt::{RtSettings, apply};
+use lightseek_runtime::rt::{RtSettings, apply, set_fifo};
 use lightseek_runtime::{ConfigError, Shutdown, load_config, monotonic_ns, sleep_until_ns};
 use serde::Deserialize;
 
@@ -43,6 +43,12 @@ fn refused_rt_settings_are_warnings_not_errors() {
     assert!(!r.pinned && r.warnings.len() == 1, "{r:?}");
     let r = apply(&RtSettings { cpu: Some(0), ..RtSettings::default() });
     assert!(r.pinned || !r.warnings.is_empty());
+}
+
+#[test]
+fn fifo_priority_zero_is_refused_by_the_kernel() {
+    // SCHED_FIFO's priorities are 1..=99: 0 is EINVAL whatever the process may do.
+    assert_eq!(set_fifo(0).unwrap_err().raw_os_error(), Some(22));
 }
 
 #[test]
