@@ -5,8 +5,8 @@
 
 use lightseek_bus::layout::PayloadLayout;
 use lightseek_bus::{
-    CommandFlags, EscTelemetry, GroundTruth, Health, LightFlags, LightSample, TelemetryFlags, Topic, WheelCommand,
-    WheelState, WheelStateFlags,
+    CommandFlags, EscTelemetry, GroundTruth, Health, LightFlags, LightSample, ManualCommand, ModeRequest, ModeState,
+    TelemetryFlags, Topic, WheelCommand, WheelState, WheelStateFlags,
 };
 use serde_json::{Map, Value};
 
@@ -273,6 +273,27 @@ fn field_expected<T: FieldJson>(_: &T) -> &'static str {
     T::EXPECTED
 }
 
+recorded!(ModeState {
+    seq,
+    t_ns,
+    mode,
+    cause,
+    t_mode_ns,
+    request_id,
+    request_action,
+    request_result,
+    request_source,
+    manual_source,
+    manual_linear_mps,
+    manual_angular_radps,
+    manual_accepted,
+    manual_refused,
+    manual_clamped,
+    deadman_stops,
+    requests
+});
+recorded!(ModeRequest { seq, t_ns, request_id, action, source });
+recorded!(ManualCommand { seq, t_ns, linear_mps, angular_radps, source, _pad });
 recorded!(LightSample { seq, t_read_ns, device_seq, device_ms, value, flags, _pad, t_publish_ns });
 recorded!(WheelCommand {
     seq,
@@ -373,7 +394,9 @@ pub fn schema(layout: &PayloadLayout) -> Value {
 }
 
 /// Every payload the recorder knows, for the layout fingerprint (docs/bus.md's order, ground
-/// truth last).
+/// truth last). The operating modes' payloads (`ModeState`, `ModeRequest`, `ManualCommand`)
+/// are recorded but left out: replay reads none of them, and files from before the modes keep
+/// their fingerprint, so they stay readable.
 pub const RECORDED_LAYOUTS: [&PayloadLayout; 6] = [
     &LightSample::LAYOUT,
     &WheelCommand::LAYOUT,

@@ -15,8 +15,8 @@ use std::time::{Duration, Instant};
 use lightseek_bus::iceoryx2::port::subscriber::Subscriber;
 use lightseek_bus::iceoryx2::prelude::{Config, Node, NodeBuilder, NodeName, SignalHandlingMode};
 use lightseek_bus::{
-    Endpoint, EscTelemetry, GroundTruth, Health, Ipc, LightSample, NodeError, OpenError, ProcessKind, ReceiveError,
-    ServiceNames, Topic, WheelCommand, WheelState, open,
+    Endpoint, EscTelemetry, GroundTruth, Health, Ipc, LightSample, ManualCommand, ModeRequest, ModeState, NodeError,
+    OpenError, ProcessKind, ReceiveError, ServiceNames, Topic, WheelCommand, WheelState, open,
 };
 use lightseek_runtime::{ConfigError, Exit, ExitReason, Process, Shutdown, Systemd};
 use serde::Deserialize;
@@ -349,6 +349,9 @@ struct Subs {
     telemetry: Poll<EscTelemetry>,
     truth: Poll<GroundTruth>,
     health: Vec<Poll<Health>>,
+    mode: Poll<ModeState>,
+    mode_request: Poll<ModeRequest>,
+    manual_cmd: Poll<ManualCommand>,
 }
 
 impl Subs {
@@ -373,6 +376,15 @@ impl Subs {
             while let Some(x) = h.receive()? {
                 rec.health(&x);
             }
+        }
+        while let Some(r) = self.mode_request.receive()? {
+            rec.mode_request(&r);
+        }
+        while let Some(c) = self.manual_cmd.receive()? {
+            rec.manual_cmd(&c);
+        }
+        while let Some(m) = self.mode.receive()? {
+            rec.mode(&m);
         }
         Ok(())
     }
@@ -433,6 +445,9 @@ pub fn record(
             .into_iter()
             .map(|k| Poll::open(&node, n.health(k), max_buffer::<Health>()))
             .collect::<Result<_, _>>()?,
+        mode: Poll::open(&node, n.mode(), max_buffer::<ModeState>())?,
+        mode_request: Poll::open(&node, n.mode_request(), max_buffer::<ModeRequest>())?,
+        manual_cmd: Poll::open(&node, n.manual_cmd(), max_buffer::<ManualCommand>())?,
     };
     let ctx = foxglove::Context::new();
     let mut rec = Recorder::new(&ctx)?;

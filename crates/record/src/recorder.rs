@@ -10,8 +10,8 @@ use foxglove::messages::{FrameTransforms, PoseInFrame, PosesInFrame, SceneUpdate
 use foxglove::{Channel, Context, PartialMetadata, RawChannel, Schema};
 use lightseek_bus::payload::{counters, fault};
 use lightseek_bus::{
-    CommandFlags, EscTelemetry, GroundTruth, Health, HealthState, LightSample, ProcessKind, TelemetryFlags,
-    WheelCommand, WheelState,
+    CommandFlags, EscTelemetry, GroundTruth, Health, HealthState, LightSample, ManualCommand, ModeRequest, ModeState,
+    ProcessKind, TelemetryFlags, WheelCommand, WheelState,
 };
 use serde_json::{Value, json};
 
@@ -62,12 +62,21 @@ pub struct Counts {
     pub health: TopicCount,
     /// `ground_truth`.
     pub ground_truth: TopicCount,
+    /// `mode`.
+    pub modes: TopicCount,
+    /// `mode_request` messages (several publishers: no gap count).
+    pub mode_requests: u64,
+    /// `manual_cmd` messages (several publishers: no gap count).
+    pub manual_commands: u64,
 }
 
 impl Counts {
     /// Messages lost on all topics.
     pub fn lost(&self) -> u64 {
-        [self.light, self.wheel_cmd, self.wheel_state, self.telemetry, self.ground_truth].iter().map(|c| c.lost).sum()
+        [self.light, self.wheel_cmd, self.wheel_state, self.telemetry, self.ground_truth, self.modes]
+            .iter()
+            .map(|c| c.lost)
+            .sum()
     }
 }
 
@@ -129,6 +138,10 @@ pub struct Recorder {
     telemetry: Arc<RawChannel>,
     ground_truth: Arc<RawChannel>,
     health: Vec<(ProcessKind, Arc<RawChannel>, Arc<RawChannel>)>,
+    /// The operating modes' topics, as sent.
+    mode: Arc<RawChannel>,
+    mode_request: Arc<RawChannel>,
+    manual_cmd: Arc<RawChannel>,
     odom_pose: Channel<PoseInFrame>,
     odom_path: Channel<PosesInFrame>,
     truth_pose: Channel<PoseInFrame>,
@@ -179,6 +192,9 @@ impl Recorder {
             telemetry: raw_channel::<EscTelemetry>(ctx, topics::TELEMETRY)?,
             ground_truth: raw_channel::<GroundTruth>(ctx, topics::GROUND_TRUTH)?,
             health,
+            mode: raw_channel::<ModeState>(ctx, topics::MODE)?,
+            mode_request: raw_channel::<ModeRequest>(ctx, topics::MODE_REQUEST)?,
+            manual_cmd: raw_channel::<ManualCommand>(ctx, topics::MANUAL_CMD)?,
             odom_pose: ctx.channel_builder(topics::ODOM_POSE).build(),
             odom_path: ctx.channel_builder(topics::ODOM_PATH).build(),
             truth_pose: ctx.channel_builder(topics::TRUTH_POSE).build(),
@@ -352,6 +368,24 @@ impl Recorder {
             ObjectWriter::new(&mut self.buf).field("value", &s.value).field("f", &t.f).finish();
             log_buf(&self.plot_light, &self.buf, log_t);
         }
+    }
+
+    /// One `ModeState`.
+    pub fn mode(&mut self, m: &ModeState) {
+        self.counts.modes.saw(m.seq);
+        log_payload(&self.mode, &mut self.buf, m, self.clock.log_time(m.t_ns));
+    }
+
+    /// One `ModeRequest` (several publishers: `seq` is per publisher, so no gap is counted).
+    pub fn mode_request(&mut self, r: &ModeRequest) {
+        self.counts.mode_requests += 1;
+        log_payload(&self.mode_request, &mut self.buf, r, self.clock.log_time(r.t_ns));
+    }
+
+    /// One `ManualCommand` (several publishers, as requests).
+    pub fn manual_cmd(&mut self, c: &ManualCommand) {
+        self.counts.manual_commands += 1;
+        log_payload(&self.manual_cmd, &mut self.buf, c, self.clock.log_time(c.t_ns));
     }
 
     /// One `Health` record of any process.

@@ -14,6 +14,12 @@ pub const WHEEL_STATE: &str = "/bus/wheel_state";
 pub const TELEMETRY: &str = "/bus/telemetry";
 /// Raw bus topic: the simulator's `GroundTruth` (only in loopback).
 pub const GROUND_TRUTH: &str = "/bus/ground_truth";
+/// Raw bus topic: the daemon's `ModeState` (docs/operating.md).
+pub const MODE: &str = "/bus/mode";
+/// Raw bus topic: every `ModeRequest` (`lightseek seek`, the ROS 2 process).
+pub const MODE_REQUEST: &str = "/bus/mode_request";
+/// Raw bus topic: every `ManualCommand` (teleop), as sent: refused ones too.
+pub const MANUAL_CMD: &str = "/bus/manual_cmd";
 
 /// Raw bus topic: one process's `Health`.
 pub fn health(kind: ProcessKind) -> String {
