@@ -9,7 +9,7 @@ use std::f64::consts::PI;
 
 use lightseek_bus::payload::GroundTruth;
 use lightseek_bus::{EscTelemetry, WheelCommand};
-use lightseek_harness::fleet::{Fleet, RobotSetup, RobotSpec, fleet_setups, load_fleet, robot_setup};
+use lightseek_harness::fleet::{Fleet, RobotSetup, RobotSpec, fleet_setups, load_fleet, robot_setup, room_drift_seed};
 use lightseek_harness::mem_bus::MemSubscriber;
 use lightseek_harness::mission::{MissionOptions, prepared, stack_config};
 use lightseek_harness::stack::{LatencyKind, Stack, StackConfig};
@@ -158,6 +158,10 @@ fn the_fleet_file_places_each_robot_and_draws_its_errors() {
     }
     let seeds: Vec<_> = setups.iter().map(|s| s.stack.seed).collect();
     assert!(seeds[0] != seeds[1] && seeds[1] != seeds[2]);
+    // Each sensor its own noise, the room one drift.
+    let sensors: Vec<_> = setups.iter().map(|s| *s.stack.world.world.sensor().model()).collect();
+    assert!(sensors[0].seed != sensors[1].seed && sensors[1].seed != sensors[2].seed);
+    assert!(sensors.iter().all(|m| m.drift_seed == Some(room_drift_seed(1)) && m.ambient_drift == 2.0));
     assert_eq!(load_fleet("triangle-3").unwrap().robots.len(), 3);
     let e = load_fleet("no-such-fleet").unwrap_err().to_string();
     assert!(e.contains("line-3, triangle-3"), "{e}");
@@ -383,8 +387,8 @@ fn line_3_seeking_alone_the_first_arrival_is_the_best_of_three() {
         );
         let best = arrived.iter().flatten().copied().reduce(f64::min);
         assert_eq!(t.first_arrival_s(), best);
-        // Measured (2026-12-24): each robot arrives at 23.2-24.7 s, the first at 23.2-23.7 s,
-        // so the best of three gains under 2 s; all three end within 0.03 m of the lamp, on
+        // Measured (2026-12-24): each robot arrives at 22.7-24.8 s, the first at 22.7-23.6 s,
+        // so the best of three gains under 2 s; all three end within 0.035 m of the lamp, on
         // top of each other: nothing keeps them apart yet.
         for (k, a) in arrived.iter().enumerate() {
             assert!(a.is_some_and(|s| (20.0..30.0).contains(&s)), "seed {seed} robot {}: {a:?}", k + 1);

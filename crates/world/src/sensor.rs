@@ -58,6 +58,11 @@ pub struct LightSensorModel {
     pub max_value: Option<f64>,
     /// Seed of the noise stream.
     pub seed: u64,
+    /// Seed of the ambient drift's stream; none: drawn from `seed`. The room's drift is one
+    /// for every robot in it, so a fleet gives all its sensors the same drift seed and each
+    /// its own noise seed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub drift_seed: Option<u64>,
 }
 
 impl Default for LightSensorModel {
@@ -82,6 +87,7 @@ impl LightSensorModel {
             min_value: None,
             max_value: None,
             seed: 0,
+            drift_seed: None,
         }
     }
 
@@ -102,6 +108,7 @@ impl LightSensorModel {
             min_value: Some(0.0),
             max_value: Some(65535.0 / 1.2),
             seed,
+            drift_seed: None,
         }
     }
 
@@ -124,6 +131,7 @@ impl LightSensorModel {
             min_value: Some(0.0),
             max_value: Some(65535.0 / 1.2),
             seed,
+            drift_seed: None,
         }
     }
 
@@ -148,6 +156,7 @@ impl LightSensorModel {
             min_value: Some(0.0),
             max_value: Some(full_scale),
             seed,
+            drift_seed: None,
         }
     }
 
@@ -243,7 +252,11 @@ impl LightSensor {
         Ok(LightSensor {
             model,
             rng: ChaCha8Rng::seed_from_u64(model.seed),
-            drift: AmbientDrift::new(model.ambient_drift, model.ambient_drift_tau_s, model.seed),
+            drift: AmbientDrift::new(
+                model.ambient_drift,
+                model.ambient_drift_tau_s,
+                model.drift_seed.unwrap_or(model.seed),
+            ),
             next_sample: 0,
             pending: [SensorReading::default(); PENDING_CAPACITY],
             head: 0,

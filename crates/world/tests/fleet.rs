@@ -224,3 +224,32 @@ fn a_miscalibrated_sensor_sees_gain_times_the_field_plus_offset() {
     assert!(drawn.iter().any(|d| d.offset_lx > 0.0) && drawn.iter().any(|d| d.offset_lx < 0.0));
     assert_ne!(drawn[0], SensorCalibration::draw(0.05, 10.0, 5, 1));
 }
+
+#[test]
+fn sensors_with_one_drift_seed_share_the_rooms_drift_and_keep_their_own_noise() {
+    use lightseek_world::{LightSensor, LightSensorModel};
+    let room = |seed: u64, drift_seed: Option<u64>, noise_abs: f64| LightSensorModel {
+        ambient_drift: 2.0,
+        ambient_drift_tau_s: 5.0,
+        noise_abs,
+        seed,
+        drift_seed,
+        ..LightSensorModel::ideal(0.02)
+    };
+    let readings = |model: LightSensorModel| {
+        let mut s = LightSensor::new(model).unwrap();
+        (0..3000).filter_map(|k| s.poll(f64::from(k) * 0.001, || 100.0).map(|r| r.value)).collect::<Vec<_>>()
+    };
+    // No noise: the readings are the true 100 lx plus the drift alone.
+    let a = readings(room(1, Some(42), 0.0));
+    assert_eq!(a.len(), 150);
+    assert_eq!(a, readings(room(2, Some(42), 0.0)), "one drift seed, one drift, whatever the noise seed");
+    assert_ne!(a, readings(room(1, Some(43), 0.0)));
+    assert_eq!(readings(room(1, None, 0.0)), readings(room(1, Some(1), 0.0)), "none: the sensor's own seed");
+    assert!(a.iter().any(|v| (v - 100.0).abs() > 0.5), "the drift moves: {:?}", &a[140..]);
+    // With noise the two differ by their noise only.
+    let (n1, n2) = (readings(room(1, Some(42), 1.0)), readings(room(2, Some(42), 1.0)));
+    assert_ne!(n1, n2);
+    let mean_diff = n1.iter().zip(&n2).map(|(x, y)| x - y).sum::<f64>() / n1.len() as f64;
+    assert!(mean_diff.abs() < 0.4, "common drift cancels: mean difference {mean_diff}");
+}

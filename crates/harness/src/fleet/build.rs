@@ -40,6 +40,9 @@ pub struct RobotSpec {
     pub sensor_seed: u64,
     /// Its latency seed.
     pub stack_seed: u64,
+    /// The room's ambient-drift seed, one for the whole fleet; none: the robot's own (drawn
+    /// from its sensor seed, as a lone robot's is).
+    pub drift_seed: Option<u64>,
 }
 
 impl RobotSpec {
@@ -52,6 +55,7 @@ impl RobotSpec {
             calibration: SensorCalibration::NONE,
             sensor_seed,
             stack_seed,
+            drift_seed: None,
         }
     }
 }
@@ -75,13 +79,18 @@ pub fn stack_seed(seed: u64, id: u16) -> u64 {
     mix(seed, id, 2)
 }
 
+/// The room's ambient-drift seed in a fleet seeded `seed` (id 0 is no robot's).
+pub fn room_drift_seed(seed: u64) -> u64 {
+    mix(seed, 0, 3)
+}
+
 /// Robot `spec` on `preset` (already prepared: duration, design, field). `mission` gives the
 /// latencies, faults and motor; its `stack_seed` is replaced by the robot's.
 ///
 /// # Errors
 /// The preset is not a TB3, or a process refuses its configuration.
 pub fn robot_setup(preset: &Preset, spec: &RobotSpec, mission: &MissionOptions) -> Result<RobotSetup, MissionError> {
-    let RobotSpec { id, measured, error, calibration, sensor_seed, stack_seed } = *spec;
+    let RobotSpec { id, measured, error, calibration, sensor_seed, stack_seed, drift_seed } = *spec;
     let mut p = preset.clone();
     let PlantConfig::Tb3 { params, .. } = p.world.plant else {
         return Err(p.invalid("world.plant.kind", "a fleet is of TB3s: the full stack drives wheels".into()).into());
@@ -96,6 +105,9 @@ pub fn robot_setup(preset: &Preset, spec: &RobotSpec, mission: &MissionOptions) 
     };
     p.world.field = calibration.seen_field(&p.world.field);
     p.world.sensor.seed = sensor_seed;
+    if drift_seed.is_some() {
+        p.world.sensor.drift_seed = drift_seed;
+    }
     let mission = MissionOptions { stack_seed, ..mission.clone() };
     let stack = stack_config(&p, &mission)?;
     Ok(RobotSetup { id, stack, frame: SharedFrame::new(measured), error, calibration })
@@ -103,7 +115,7 @@ pub fn robot_setup(preset: &Preset, spec: &RobotSpec, mission: &MissionOptions) 
 
 /// Every robot of `fleet` on `preset` (already prepared; the fleet's duration, if any,
 /// replaces the preset's): measured starts from the file, errors and calibrations drawn from
-/// the fleet's seed and each id, seeds from both.
+/// the fleet's seed and each id, seeds from both, one ambient drift for the room.
 ///
 /// # Errors
 /// The fleet file breaks a rule for this preset's sensor offset, the preset is not a TB3, or a
@@ -137,6 +149,7 @@ pub fn fleet_setups(
                 calibration: SensorCalibration::draw(e.sensor_gain, e.sensor_offset_lx, fleet.seed, r.id),
                 sensor_seed: sensor_seed(fleet.seed, r.id),
                 stack_seed: stack_seed(fleet.seed, r.id),
+                drift_seed: Some(room_drift_seed(fleet.seed)),
             };
             robot_setup(&preset, &spec, mission)
         })

@@ -16,7 +16,7 @@ pub mod truth;
 use lightseek_world::Pose;
 use lightseek_world::fleet::{OdometryError, SensorCalibration, Separation, SharedFrame};
 
-pub use build::{RobotSetup, RobotSpec, fleet_setups, robot_setup, sensor_seed, stack_seed};
+pub use build::{RobotSetup, RobotSpec, fleet_setups, robot_setup, room_drift_seed, sensor_seed, stack_seed};
 pub use file::{FleetFileError, load_fleet};
 pub use truth::{ARRIVAL_RADIUS_M, FleetTruth};
 
