@@ -12,6 +12,7 @@ mod check_controller;
 mod found;
 mod recover_cmd;
 mod replay_cmd;
+mod seek;
 mod status;
 
 /// Where a command this tool lacks may be: said after clap's "unrecognized subcommand".
@@ -40,7 +41,9 @@ enum Command {
     Recover(recover_cmd::Args),
     /// Re-run a recording through the daemon's tick: every command bit for bit, or another tuning open loop.
     Replay(replay_cmd::Args),
-    /// Show the live bus: each topic's rate and sample age, each process' health.
+    /// Start, pause or resume seeking: ask the daemon to change its operating mode.
+    Seek(seek::Args),
+    /// Show the live bus: each topic's rate and sample age, each process' health, the mode.
     Status(status::Args),
 }
 
@@ -60,6 +63,7 @@ fn main() -> ExitCode {
         Command::Record(a) => return lightseek_runtime::run::<lightseek_record::RecordProcess>(*a).into(),
         Command::Recover(a) => recover_cmd::run(&a),
         Command::Replay(a) => replay_cmd::run(&a),
+        Command::Seek(a) => seek::run(&a),
         Command::Status(a) => status::run(&a),
     };
     match result {

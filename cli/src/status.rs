@@ -5,7 +5,8 @@
 //! given, it shows that one). A process whose health has been silent for
 //! [`HEALTH_SILENCE_NS`] is reported as failed. When the bus belongs to another user
 //! (iceoryx2 services open only for their owner), it names that user and the `sudo -u`
-//! command instead of iceoryx2's bare error.
+//! command instead of iceoryx2's bare error. The daemon's operating mode (docs/operating.md)
+//! is shown under the topics.
 
 use std::fmt::Write as _;
 use std::time::{Duration, Instant};
@@ -17,8 +18,8 @@ use lightseek_bus::iceoryx2::prelude::{CallbackProgression, Service as _, Signal
 use lightseek_bus::iceoryx2::service::static_config::messaging_pattern::MessagingPattern as StaticPattern;
 use lightseek_bus::payload::{counters, fault};
 use lightseek_bus::{
-    EscTelemetry, Health, HealthState, LightSample, ProcessKind, ServiceNames, Topic, TopicSubscriber, WheelCommand,
-    WheelState, create_node, monotonic_ns,
+    EscTelemetry, Health, HealthState, LightSample, ModeState, OperatingMode, ProcessKind, ServiceNames, Topic,
+    TopicSubscriber, WheelCommand, WheelState, create_node, monotonic_ns,
 };
 
 /// Health silent this long means the process has failed (hung or gone): the demo stops on it
@@ -112,7 +113,7 @@ fn user_name(uid: u32) -> String {
 
 /// iceoryx2's node creation failed: if its directory belongs to someone else, say whose bus
 /// it is and how to look at it.
-fn node_error(e: lightseek_bus::NodeError) -> anyhow::Error {
+pub(crate) fn node_error(e: lightseek_bus::NodeError) -> anyhow::Error {
     use std::os::unix::fs::MetadataExt;
     let root = Config::global_config().global.root_path().to_string();
     let owner = std::fs::metadata(&root).map(|m| m.uid()).ok();
@@ -166,6 +167,8 @@ pub fn run(args: &Args) -> Result<()> {
     let cmd = TopicSubscriber::open(&node, names.wheel_cmd())?;
     let state = TopicSubscriber::open(&node, names.wheel_state())?;
     let tel = TopicSubscriber::open(&node, names.telemetry())?;
+    let mode = TopicSubscriber::open(&node, names.mode())?;
+    let mut last_mode: Option<ModeState> = None;
     let health: Vec<(ProcessKind, TopicSubscriber<Health>)> = ProcessKind::ALL
         .into_iter()
         .map(|k| TopicSubscriber::open(&node, names.health(k)).map(|s| (k, s)))
@@ -181,6 +184,9 @@ pub fn run(args: &Args) -> Result<()> {
             last_cmd = drain(&cmd, &mut s[1], since, |v: &WheelCommand| v.t_ns)?.or(last_cmd);
             last_state = drain(&state, &mut s[2], since, |v: &WheelState| v.t_ns)?.or(last_state);
             last_tel = drain(&tel, &mut s[3], since, |v: &EscTelemetry| v.t_ns)?.or(last_tel);
+            while let Some(m) = mode.receive()? {
+                last_mode = Some(m);
+            }
             for (i, (_, sub)) in health.iter().enumerate() {
                 while let Some(h) = sub.receive()? {
                     last_health[i] = Some(h);
@@ -211,7 +217,17 @@ pub fn run(args: &Args) -> Result<()> {
                 t.tick_cost_ns
             )
         });
+        let tel_extra = match last_mode.and_then(|m| m.operating_mode()) {
+            Some(m @ (OperatingMode::Paused | OperatingMode::Manual)) if s[3].count == 0 => {
+                format!("none while {}: the controller does not run", m.name())
+            }
+            _ => tel_extra,
+        };
         writeln!(out, "{}", s[3].line("telemetry", args.window, now, &tel_extra))?;
+        match last_mode {
+            Some(m) => writeln!(out, "  mode         {}", crate::seek::mode_line(&m, now))?,
+            None => writeln!(out, "  mode         no mode record (lightseekd not running under this prefix)")?,
+        }
         writeln!(out, "  processes:")?;
         for ((kind, _), h) in health.iter().zip(&last_health) {
             match h {

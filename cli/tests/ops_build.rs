@@ -7,7 +7,7 @@
 use std::process::{Command, Output};
 
 /// The operations commands, as `lightseek --help` lists them.
-const OPS: [&str; 5] = ["check-config", "record", "recover", "replay", "status"];
+const OPS: [&str; 6] = ["check-config", "record", "recover", "replay", "seek", "status"];
 
 fn lightseek(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_lightseek")).args(args).output().expect("lightseek runs")

@@ -178,7 +178,8 @@ impl StackConfig {
                 c.arg("--port").arg(self.light_port());
             }
             Proc::Daemon => {
-                c.arg("--preset").arg(&self.preset);
+                // The stack is started to seek: opt in (the shipped daemon starts paused).
+                c.arg("--preset").arg(&self.preset).args(["--start-mode", "seeking"]);
                 if let Some(d) = self.design {
                     c.arg("--design").arg(d.to_string());
                 }
