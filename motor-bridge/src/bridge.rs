@@ -7,8 +7,8 @@ use std::time::Duration;
 
 use lightseek_bus::iceoryx2::prelude::{Node, SignalHandlingMode};
 use lightseek_bus::{
-    EventSummary, Health, Ipc, ProcessKind, ReceiveError, SendError, TopicPublisher, TopicSubscriber, WheelCommand,
-    WheelState, create_node,
+    Battery, EventSummary, Health, Ipc, ProcessKind, ReceiveError, SendError, TopicPublisher, TopicSubscriber,
+    WheelCommand, WheelState, create_node,
 };
 use lightseek_runtime::{Exit, Shutdown, Systemd, WaitHow, Wake, monotonic_ns, sleep_until_ns};
 use tracing::{error, warn};
@@ -20,12 +20,13 @@ use crate::transport::SerialTransport;
 
 pub use crate::node::MIN_CYCLE_NS;
 
-/// The bus side: one subscriber, two publishers, and the node they live on (declared last so
+/// The bus side: one subscriber, three publishers, and the node they live on (declared last so
 /// it drops last).
 struct BusPorts {
     commands: TopicSubscriber<WheelCommand>,
     states: TopicPublisher<WheelState>,
     health: TopicPublisher<Health>,
+    battery: TopicPublisher<Battery>,
     node: Node<Ipc>,
 }
 
@@ -36,6 +37,7 @@ fn open_bus(settings: &Settings) -> anyhow::Result<BusPorts> {
         commands: TopicSubscriber::open(&node, names.wheel_cmd())?,
         states: TopicPublisher::open(&node, names.wheel_state())?,
         health: TopicPublisher::open(&node, names.health(ProcessKind::MotorBridge))?,
+        battery: TopicPublisher::open(&node, names.battery())?,
         node,
     })
 }
@@ -140,6 +142,15 @@ impl BridgePorts for Host<'_> {
 
     fn send_health(&mut self, health: Health) -> Result<(), HostError> {
         self.bus.health.send(health)?;
+        Ok(())
+    }
+
+    fn battery_wanted(&mut self) -> bool {
+        true
+    }
+
+    fn send_battery(&mut self, battery: Battery) -> Result<(), HostError> {
+        self.bus.battery.send(battery)?;
         Ok(())
     }
 

@@ -3,13 +3,14 @@
 //! backoff, WheelState and Health out, and the final zero + torque off. It decides nothing
 //! about when: every method gets the time from the node.
 
-use lightseek_bus::{HealthState, WheelState, WheelStateFlags};
+use lightseek_bus::payload::BATTERY_PERIOD_NS;
+use lightseek_bus::{Battery, HealthState, WheelState, WheelStateFlags};
 use lightseek_tb3::MotorKind;
 use tracing::{debug, info, warn};
 
 use crate::command::{CommandWatchdog, Decision};
 use crate::config::Settings;
-use crate::device::{MotorDevice, Readback};
+use crate::device::{BatteryReading, MotorDevice, Readback};
 use crate::driver::driver;
 use crate::health::{self, BridgeCounters, Status};
 use crate::link::{Link, LinkError, LinkStats};
@@ -73,6 +74,9 @@ pub struct DeviceCycle<T: Transport> {
     rejected_streak: bool,
     status: Option<Status>,
     next_health_ns: u64,
+    next_battery_ns: u64,
+    battery_wanted: bool,
+    battery: Option<BatteryReading>,
 }
 
 impl<T: Transport + 'static> DeviceCycle<T> {
@@ -96,6 +100,9 @@ impl<T: Transport + 'static> DeviceCycle<T> {
             rejected_streak: false,
             status: None,
             next_health_ns: 0,
+            next_battery_ns: 0,
+            battery_wanted: false,
+            battery: None,
         }
     }
 }
@@ -211,6 +218,16 @@ impl<T: Transport> DeviceCycle<T> {
                 }
             }
         }
+        // After the readback, so the command and the state it answers keep their timing; a
+        // failed battery read fails nothing else (it is retried a period later).
+        if self.battery_wanted && !device_absent && first_error.is_none() && now_ns >= self.next_battery_ns {
+            self.next_battery_ns = now_ns.saturating_add(BATTERY_PERIOD_NS);
+            match self.driver.read_battery() {
+                Some(Ok(b)) => self.battery = Some(b),
+                Some(Err(e)) => debug!("battery read failed: {e}"),
+                None => {}
+            }
+        }
         match first_error {
             None => {
                 if self.failed_cycles > 0 {
@@ -296,6 +313,16 @@ impl<T: Transport> DeviceCycle<T> {
         flags.set(WheelStateFlags::DEVICE_ERROR, !healthy);
         ports.send_state(self.state(now_ns, flags))?;
         self.counters.states_published += 1;
+        // Read by the next cycle: a host with no battery topic never costs the link a read.
+        self.battery_wanted = ports.battery_wanted();
+        if let Some(b) = self.battery.take() {
+            ports.send_battery(Battery {
+                t_ns: now_ns,
+                voltage_v: b.voltage_v,
+                charge_percent: b.charge_percent,
+                ..Battery::zeroed()
+            })?;
+        }
         let down = matches!(self.connection, Connection::Down { .. });
         let status = Status::of(down, self.device_fault, decision.stale.is_some());
         if self.status != Some(status) || now_ns >= self.next_health_ns {

@@ -18,6 +18,15 @@ pub struct Readback {
     pub right_radps: f64,
 }
 
+/// The battery as a device reports it.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct BatteryReading {
+    /// Voltage (about 0 on USB power alone).
+    pub voltage_v: f64,
+    /// The device's own charge estimate, 0..100.
+    pub charge_percent: f64,
+}
+
 /// Why the device could not be brought up.
 #[derive(Debug, thiserror::Error)]
 pub enum ConnectError {
@@ -64,6 +73,15 @@ pub trait MotorDevice<T: Transport> {
     /// # Errors
     /// The failed transaction.
     fn read_state(&mut self) -> Result<Readback, LinkError>;
+
+    /// The battery, where the device has a register for it (the OpenCR); `None` for one
+    /// without (the XL430 pair, powered from the OpenCR or a supply the bridge cannot see).
+    ///
+    /// # Errors
+    /// The failed transaction.
+    fn read_battery(&mut self) -> Option<Result<BatteryReading, LinkError>> {
+        None
+    }
 
     /// Zero, then torque off; every step is attempted.
     ///

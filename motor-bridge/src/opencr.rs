@@ -8,12 +8,14 @@ use lightseek_dxl::{instruction, units};
 use lightseek_tb3::DriveLimits;
 
 use crate::command::Drive;
-use crate::device::{ConnectError, MotorDevice, Readback};
+use crate::device::{BatteryReading, ConnectError, MotorDevice, Readback};
 use crate::link::{Link, LinkError};
 use crate::transport::Transport;
 
 /// How often the heartbeat byte changes (the firmware zeroes the wheels after 500 ms).
 pub const HEARTBEAT_PERIOD_NS: u64 = 100_000_000;
+/// The battery registers, read together: voltage (42) and percentage (46), both x100.
+const BATTERY_LEN: u16 = opencr::BATTERY_PERCENTAGE.end() - opencr::BATTERY_VOLTAGE.address;
 /// Bytes read back each cycle: velocity left/right, position left/right.
 const STATE_LEN: u16 = opencr::PRESENT_POSITION_RIGHT.end() - opencr::PRESENT_VELOCITY_LEFT.address;
 
@@ -106,6 +108,20 @@ impl<T: Transport> MotorDevice<T> for OpenCr<T> {
             left_ticks: reply.i32_at(8),
             right_ticks: reply.i32_at(12),
         })
+    }
+
+    /// `battery_voltage` and `battery_percentage` in one read (the firmware's units: V x 100,
+    /// % x 100).
+    fn read_battery(&mut self) -> Option<Result<BatteryReading, LinkError>> {
+        let reply = self.link.transact(
+            |b| instruction::read(b, opencr::ID, opencr::BATTERY_VOLTAGE.address, BATTERY_LEN),
+            opencr::ID,
+            usize::from(BATTERY_LEN),
+        );
+        Some(reply.map(|r| BatteryReading {
+            voltage_v: f64::from(r.i32_at(0)) / 100.0,
+            charge_percent: f64::from(r.i32_at(4)) / 100.0,
+        }))
     }
 
     /// Zero velocity, then torque off; both are attempted.
@@ -203,5 +219,18 @@ mod tests {
         assert!(d.stop().is_ok());
         assert_eq!((table.borrow().get_i32(150), table.borrow().get_i32(170)), (Some(0), Some(0)));
         assert_eq!(table.borrow().get_u8(149), Some(0));
+    }
+
+    #[test]
+    fn battery_reads_volts_and_percent_from_42_and_46() {
+        let (mut d, table) = board(opencr::MODEL);
+        {
+            let mut t = table.borrow_mut();
+            assert!(t.set_i32(42, 1148).and(t.set_i32(46, 8725)).is_ok());
+        }
+        match d.read_battery() {
+            Some(Ok(b)) => assert_eq!(b, BatteryReading { voltage_v: 11.48, charge_percent: 87.25 }),
+            other => panic!("{other:?}"),
+        }
     }
 }

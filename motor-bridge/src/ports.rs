@@ -4,7 +4,7 @@
 //! serial port ([`crate::bridge`]); the deterministic harness on its in-memory bus, virtual
 //! clock and emulated devices.
 
-use lightseek_bus::{EventSummary, Health, WheelCommand, WheelState};
+use lightseek_bus::{Battery, EventSummary, Health, WheelCommand, WheelState};
 
 use crate::transport::Transport;
 
@@ -46,6 +46,23 @@ pub trait BridgePorts {
     /// # Errors
     /// Publishing failed.
     fn send_health(&mut self, health: Health) -> Result<(), Self::Error>;
+
+    /// True when the host publishes the battery: the bridge then reads the OpenCR's battery
+    /// registers once a second. A host without a battery topic keeps this default, and no
+    /// battery transaction is made (the deterministic harness: no process of the stack reads
+    /// the battery, and its seeded missions keep their exact timing).
+    fn battery_wanted(&mut self) -> bool {
+        false
+    }
+
+    /// Publishes the device's battery reading (the port numbers it); called only when
+    /// [`Self::battery_wanted`].
+    ///
+    /// # Errors
+    /// Publishing failed.
+    fn send_battery(&mut self, _battery: Battery) -> Result<(), Self::Error> {
+        Ok(())
+    }
 
     /// Opens the device's transport (at startup and on every reconnect attempt).
     ///

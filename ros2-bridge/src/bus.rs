@@ -6,8 +6,8 @@
 use lightseek_bus::iceoryx2::prelude::{Node, SignalHandlingMode};
 use lightseek_bus::payload::{CommandSource, ManualCommand, ModeAction, ModeRequest, ModeState};
 use lightseek_bus::{
-    EscTelemetry, Ipc, LightSample, NodeError, OpenError, ReceiveError, SendError, ServiceNames, TopicPublisher,
-    TopicSubscriber, WheelState, create_node,
+    Battery, EscTelemetry, Ipc, LightSample, NodeError, OpenError, ReceiveError, SendError, ServiceNames,
+    TopicPublisher, TopicSubscriber, WheelState, create_node,
 };
 
 /// Name of the bridge's iceoryx2 node.
@@ -30,6 +30,7 @@ pub struct BusPorts {
     light: TopicSubscriber<LightSample>,
     telemetry: TopicSubscriber<EscTelemetry>,
     mode: TopicSubscriber<ModeState>,
+    battery: TopicSubscriber<Battery>,
     manual: Option<TopicPublisher<ManualCommand>>,
     requests: Option<TopicPublisher<ModeRequest>>,
     _node: Node<Ipc>,
@@ -45,9 +46,10 @@ impl BusPorts {
         let light = TopicSubscriber::open(&node, names.light())?;
         let telemetry = TopicSubscriber::open(&node, names.telemetry())?;
         let mode = TopicSubscriber::open(&node, names.mode())?;
+        let battery = TopicSubscriber::open(&node, names.battery())?;
         let manual = if manual { Some(TopicPublisher::open(&node, names.manual_cmd())?) } else { None };
         let requests = if requests { Some(TopicPublisher::open(&node, names.mode_request())?) } else { None };
-        Ok(Self { wheel_state, light, telemetry, mode, manual, requests, _node: node })
+        Ok(Self { wheel_state, light, telemetry, mode, battery, manual, requests, _node: node })
     }
 
     /// The next wheel state, oldest first.
@@ -68,6 +70,11 @@ impl BusPorts {
     /// The next mode record, oldest first.
     pub fn mode(&self) -> Result<Option<ModeState>, ReceiveError> {
         self.mode.receive()
+    }
+
+    /// The next battery reading, oldest first.
+    pub fn battery(&self) -> Result<Option<Battery>, ReceiveError> {
+        self.battery.receive()
     }
 
     /// Sends a manual velocity (already through the gate) stamped `now_ns`.

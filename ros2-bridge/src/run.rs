@@ -8,7 +8,8 @@
 use std::time::{SystemTime, UNIX_EPOCH};
 
 use lightseek_bus::payload::{ModeAction, ModeCause, ModeState, OperatingMode};
-use lightseek_bus::{EscTelemetry, monotonic_ns};
+use lightseek_bus::{Battery, EscTelemetry, monotonic_ns};
+use lightseek_ros2::battery::battery_state;
 use lightseek_ros2::config::Valid;
 use lightseek_ros2::gate::{CmdVelGate, GateCounters, Verdict};
 use lightseek_ros2::odom::OdomTracker;
@@ -27,6 +28,9 @@ use crate::requests::{Requests, Submitted};
 pub const POLL_NS: u64 = 10_000_000;
 /// Odometry is not published from a wheel state older than this (the motor bridge is gone).
 pub const WHEEL_STALE_NS: u64 = 1_000_000_000;
+
+/// A battery reading older than this (the motor bridge reads once a second) is not published.
+pub const BATTERY_STALE_NS: u64 = 5_000_000_000;
 
 /// What the bridge counted since it started (logged at exit, published on `/diagnostics`).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -94,6 +98,7 @@ struct Loop {
     odom: OdomTracker,
     telemetry: Option<EscTelemetry>,
     mode: Option<ModeState>,
+    battery: Option<Battery>,
     gate: Option<CmdVelGate>,
     requests: Option<Requests<(usize, RmwRequestId)>>,
     offset: ClockOffset,
@@ -110,6 +115,7 @@ impl Loop {
             odom: OdomTracker::new(DiffDriveGeometry::TB3_BURGER),
             telemetry: None,
             mode: None,
+            battery: None,
             gate: v.cmd_vel.map(|(rules, _)| CmdVelGate::new(rules)),
             requests: v.services_timeout_ns.map(|t| Requests::new(u64::from(std::process::id()) << 32, t)),
             offset: clock_offset(),
@@ -179,6 +185,16 @@ impl Loop {
         loop {
             match bus.telemetry() {
                 Ok(Some(t)) => self.telemetry = Some(t),
+                Ok(None) => break,
+                Err(_) => {
+                    self.counters.bus_errors += 1;
+                    break;
+                }
+            }
+        }
+        loop {
+            match bus.battery() {
+                Ok(Some(b)) => self.battery = Some(b),
                 Ok(None) => break,
                 Err(_) => {
                     self.counters.bus_errors += 1;
@@ -277,6 +293,13 @@ impl Loop {
             hardware_id: v.bus.prefix(),
         };
         if !dds.diagnostics(diagnostics(&inputs, stamp)) {
+            self.counters.dds_write_errors += 1;
+        }
+        // The reading is about a second old at most (the motor bridge's period); one older
+        // than BATTERY_STALE_NS is not republished as if it were current.
+        if let Some(b) = self.battery.filter(|b| now.saturating_sub(b.t_ns) < BATTERY_STALE_NS)
+            && !dds.battery(battery_state(b.voltage_v, b.charge_percent / 100.0, self.offset.stamp(b.t_ns)))
+        {
             self.counters.dds_write_errors += 1;
         }
     }
