@@ -130,8 +130,10 @@ fn quick_run_writes_every_entry_with_consistent_figures() {
             let p50 = v.map_or(f64::NAN, |s| s.p50_us);
             assert!(p50 <= e2e.summary.max_us, "{key}: {v:?} vs e2e {e2e:?}");
         }
-        // 5 s at the tb3 preset's 50 Hz sensor: about 250 samples, most followed end to end.
-        assert!(e2e.summary.n >= 100, "{e2e:?}");
+        // The run at the tb3 preset's 50 Hz sensor (3 s: about 150 samples): at least 40 % of
+        // them followed end to end.
+        let samples = procs.duration_s * 50.0;
+        assert!(e2e.summary.n as f64 >= 0.4 * samples, "{} of ~{samples:.0} samples: {e2e:?}", e2e.summary.n);
         let age_max = doc.e2e.sample_age.as_ref().map_or(f64::NAN, |a| a.summary.max_us);
         assert!(age_max < 1e6, "a sample was used {age_max} us after it was read");
         // The dump: a row per command after the header, and the four processes' logs.

@@ -41,7 +41,7 @@ const COST_RATIO_TARGET: f64 = 5.0;
     args_conflicts_with_subcommands = true
 )]
 pub struct Args {
-    /// Short run (under 2 minutes) with fewer samples per figure.
+    /// Short run (about 25 s) with a tenth of the samples per figure.
     #[arg(long)]
     quick: bool,
     /// Output directory for latency.json and latency.md (created).
@@ -93,13 +93,16 @@ impl Plan {
     fn new(quick: bool) -> Plan {
         let period_ns = 1_000_000; // 1 kHz messages, each waking a sleeping peer
         if quick {
+            // About 25 s in a debug build, half of it the six jitter runs (1 s of each loop):
+            // every figure of the full run from a tenth of its samples (of its cost messages, a
+            // twentieth), for a look and for the test.
             Plan {
-                wake: wake::WakeSettings { messages: 2_000, round: 100, warmup: 50, period_ns },
-                wake_100hz: wake::WakeSettings { messages: 200, round: 10, warmup: 10, period_ns: 10_000_000 },
-                cost: cost::CostSettings { rounds: 5, per_round: 2_000 },
-                jitter_100hz: jitter::JitterSettings { ticks: 200, round: 10 },
-                jitter_1khz: jitter::JitterSettings { ticks: 2_000, round: 100 },
-                stack_run: Duration::from_secs(5),
+                wake: wake::WakeSettings { messages: 1_000, round: 100, warmup: 50, period_ns },
+                wake_100hz: wake::WakeSettings { messages: 100, round: 10, warmup: 10, period_ns: 10_000_000 },
+                cost: cost::CostSettings { rounds: 5, per_round: 1_000 },
+                jitter_100hz: jitter::JitterSettings { ticks: 100, round: 10 },
+                jitter_1khz: jitter::JitterSettings { ticks: 1_000, round: 100 },
+                stack_run: Duration::from_secs(3),
                 ticks: 20_000,
             }
         } else {
