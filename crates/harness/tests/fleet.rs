@@ -440,3 +440,11 @@ fn the_fleet_file_draws_sensor_calibrations() {
     let plain = fleet_setups(&tb3(1.0), &load_fleet("line-3").unwrap(), &mission()).unwrap();
     assert!(setups.iter().zip(&plain).all(|(a, b)| a.error == b.error && b.calibration == SensorCalibration::NONE));
 }
+
+#[test]
+fn an_empty_fleet_has_nothing_to_run() {
+    let mut fleet = Fleet::new(Vec::new()).unwrap();
+    assert!(fleet.step().unwrap().is_none());
+    assert_eq!(fleet.separation().instants(), 0);
+    assert_eq!(fleet.truth().first_arrival_s(), None);
+}

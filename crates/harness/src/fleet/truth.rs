@@ -64,7 +64,10 @@ impl FleetTruth {
     }
 
     fn judge(&mut self) {
-        while self.pending.iter().all(|q| q.back().is_some_and(|(s, ..)| *s >= self.next_step)) {
+        // No robot: no instant to judge (and `all` of none would be true forever).
+        while !self.pending.is_empty()
+            && self.pending.iter().all(|q| q.back().is_some_and(|(s, ..)| *s >= self.next_step))
+        {
             let target = self.next_step;
             for q in &mut self.pending {
                 while q.front().is_some_and(|(s, ..)| *s < target) {
