@@ -6,7 +6,7 @@
 //! against its truth, and the separation between robots (docs/fleet.md).
 //!
 //! - [`build`]: each robot's stack from the scenario and the fleet file;
-//! - [`file`]: fleet files by name (`presets/fleet/`) or path;
+//! - [`file`](mod@file): fleet files by name (`presets/fleet/`) or path;
 //! - [`truth`]: the separation judged at common physics steps.
 
 pub mod build;
