@@ -139,7 +139,7 @@ impl Fleet {
         self.agenda.peek_ns()
     }
 
-    /// Runs the next poll due of any robot (ties: the earlier robot); which robot and process
+    /// Runs the next poll due of any robot (ties: the robot booked first); which robot and process
     /// ran, or `None` once every robot's run is over.
     ///
     /// # Errors
