@@ -14,6 +14,7 @@ use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
 use lightseek_bus::{ServiceNames, TopicSubscriber, WheelCommand, WheelState, create_node};
 use lightseek_lab::stack::{Stack, StackConfig};
 use lightseek_tb3::MotorKind;
+use rustix::process::{Pid, Signal, kill_process};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -105,8 +106,7 @@ fn usage(pid: u32) -> Option<(f64, u64, u64)> {
     let rest = stat.rsplit_once(')')?.1;
     let fields: Vec<&str> = rest.split_whitespace().collect();
     let ticks: u64 = fields.get(11)?.parse::<u64>().ok()? + fields.get(12)?.parse::<u64>().ok()?;
-    // SAFETY: sysconf has no preconditions.
-    let hz = unsafe { libc::sysconf(libc::_SC_CLK_TCK) }.max(1) as f64;
+    let hz = rustix::param::clock_ticks_per_second().max(1) as f64;
     let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
     let kib = |key: &str| {
         status
@@ -157,11 +157,12 @@ fn with_recorder(
         .arg(rec_dir)
         .stdout(std::process::Stdio::null())
         .stderr(std::fs::File::create(log)?);
-    // SAFETY: nice(2) is async-signal-safe; the child only calls it before exec. Nice 10 over
-    // the stack, as lightseek-record.service's `Nice=10` on the robot.
+    // SAFETY: the hook runs in the forked child before exec and makes one raw syscall
+    // (rustix's nice: no allocation, no lock), which is async-signal-safe. Nice 10 over the
+    // stack, as lightseek-record.service's `Nice=10` on the robot; a refusal leaves it at 0.
     unsafe {
         command.pre_exec(|| {
-            libc::nice(RECORDER_NICE);
+            rustix::process::nice(RECORDER_NICE).ok();
             Ok(())
         });
     }
@@ -172,8 +173,8 @@ fn with_recorder(
     let timing = measure_phase()?;
     let (cpu1, rss_kib, hwm_kib) = usage(recorder.id()).context("reading the recorder's /proc")?;
     let (bytes1, wall_s) = (dir_bytes(rec_dir), t0.elapsed().as_secs_f64());
-    // SAFETY: kill(2) on our own child.
-    unsafe { libc::kill(recorder.id() as i32, libc::SIGTERM) };
+    // Fails only if it already exited, which the wait below reports.
+    kill_process(Pid::from_child(&recorder), Signal::TERM).ok();
     let status = recorder.wait()?;
     if !status.success() {
         bail!("lightseek record exited with {status} (log: {})", log.display());

@@ -12,6 +12,7 @@ use lightseek_core::Design;
 /// The motor device kind [`StackConfig`] takes (lightseek-tb3's one enum), re-exported so the
 /// loopback tests need no extra dependency.
 pub use lightseek_tb3::MotorKind;
+use rustix::process::{Pid, Signal, kill_process};
 use thiserror::Error;
 
 /// The processes of the stack, in start order.
@@ -45,7 +46,7 @@ impl Proc {
     /// of its unit in deploy/systemd/ (a test keeps the two equal). tb3-sim stands in for the
     /// light sensor's and the OpenCR's own processors, which no load on the Pi delays: it runs
     /// at SCHED_FIFO too, below the stack so it never delays the stack either.
-    pub fn fifo_priority(self) -> i32 {
+    pub fn fifo_priority(self) -> u8 {
         match self {
             Proc::Sim => 50,
             Proc::SensorDriver => 60,
@@ -294,17 +295,11 @@ impl Stack {
             command.env(key, value);
         }
         if fifo {
-            let param = libc::sched_param { sched_priority: p.fifo_priority() };
-            // SAFETY: runs in the forked child before exec; sched_setscheduler is a plain,
-            // async-signal-safe syscall on a stack value, and the error is read from errno.
+            let priority = p.fifo_priority();
+            // SAFETY: the hook runs in the forked child before exec; `rt::set_fifo` is one
+            // async-signal-safe syscall on a stack value, its error read from errno.
             unsafe {
-                command.pre_exec(move || {
-                    if libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) == 0 {
-                        Ok(())
-                    } else {
-                        Err(std::io::Error::last_os_error())
-                    }
-                });
+                command.pre_exec(move || lightseek_runtime::rt::set_fifo(priority));
             }
         }
         command
@@ -360,8 +355,11 @@ impl Stack {
     /// Sends `signal` to one process (e.g. SIGKILL for fault injection) and reaps it.
     pub fn kill(&mut self, p: Proc, signal: i32) {
         if let Some(mut child) = self.children[index(p)].1.take() {
-            // SAFETY: kill(2) on the pid of a child we have not reaped yet.
-            unsafe { libc::kill(child.id() as i32, signal) };
+            // Fails only for a child that already exited (reaped by the wait) or a number that
+            // is no signal (then the wait's SIGKILL after 5 s ends it).
+            if let Some(signal) = Signal::from_named_raw(signal) {
+                kill_process(Pid::from_child(&child), signal).ok();
+            }
             wait_or_kill(&mut child, Duration::from_secs(5));
         }
     }
@@ -379,8 +377,8 @@ impl Stack {
         let mut out = Vec::new();
         for p in Proc::ALL.iter().rev() {
             let status = self.children[index(*p)].1.take().map(|mut child| {
-                // SAFETY: kill(2) on the pid of a child we have not reaped yet.
-                unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
+                // Fails only for a child that already exited, which the wait then reaps.
+                kill_process(Pid::from_child(&child), Signal::TERM).ok();
                 wait_or_kill(&mut child, Duration::from_secs(5))
             });
             out.push((*p, status.flatten()));
@@ -412,7 +410,7 @@ mod tests {
     use super::Proc;
 
     /// `CPUSchedulingPriority=` of a unit in deploy/systemd/.
-    fn unit_priority(unit: &str) -> i32 {
+    fn unit_priority(unit: &str) -> u8 {
         let path = format!("{}/../deploy/systemd/{unit}", env!("CARGO_MANIFEST_DIR"));
         let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
         assert!(text.lines().any(|l| l.trim() == "CPUSchedulingPolicy=fifo"), "{unit} is not SCHED_FIFO");

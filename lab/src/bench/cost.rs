@@ -6,13 +6,14 @@
 
 use std::fmt::Debug;
 use std::hint::black_box;
-use std::os::fd::{AsRawFd, FromRawFd, OwnedFd};
+use std::os::fd::OwnedFd;
 
 use anyhow::{Context, Result, anyhow, bail};
 use lightseek_bus::iceoryx2::port::publisher::Publisher;
 use lightseek_bus::iceoryx2::port::subscriber::Subscriber;
 use lightseek_bus::iceoryx2::prelude::{Node, ServiceName, ZeroCopySend};
 use lightseek_bus::{Ipc, LightSample, WheelCommand};
+use rustix::net::{AddressFamily, RecvFlags, SendFlags, SocketFlags, SocketType, recv, send, socketpair};
 
 use super::os::thread_cpu_ns;
 
@@ -165,15 +166,8 @@ struct SocketPair {
 
 impl SocketPair {
     fn new() -> Result<Self> {
-        let mut fds = [0 as libc::c_int; 2];
-        // SAFETY: `fds` has room for the two descriptors socketpair writes.
-        let rc =
-            unsafe { libc::socketpair(libc::AF_UNIX, libc::SOCK_SEQPACKET | libc::SOCK_CLOEXEC, 0, fds.as_mut_ptr()) };
-        if rc != 0 {
-            return Err(std::io::Error::last_os_error()).context("socketpair(AF_UNIX, SOCK_SEQPACKET)");
-        }
-        // SAFETY: both descriptors were just created and are owned by nobody else.
-        let (writer, reader) = unsafe { (OwnedFd::from_raw_fd(fds[0]), OwnedFd::from_raw_fd(fds[1])) };
+        let (writer, reader) = socketpair(AddressFamily::UNIX, SocketType::SEQPACKET, SocketFlags::CLOEXEC, None)
+            .context("socketpair(AF_UNIX, SOCK_SEQPACKET)")?;
         Ok(Self { writer, reader })
     }
 
@@ -183,15 +177,13 @@ impl SocketPair {
         let t0 = thread_cpu_ns();
         for i in 0..u64::from(n) {
             out[..8].copy_from_slice(&i.to_le_bytes());
-            // SAFETY: `out` is valid for `len` bytes of reading.
-            let sent = unsafe { libc::send(self.writer.as_raw_fd(), out.as_ptr().cast(), len, 0) };
-            if usize::try_from(sent).ok() != Some(len) {
-                return Err(std::io::Error::last_os_error()).context(format!("send of {len} bytes"));
+            let sent = send(&self.writer, out, SendFlags::empty()).context(format!("send of {len} bytes"))?;
+            if sent != len {
+                bail!("send of {len} bytes sent {sent}");
             }
-            // SAFETY: `inb` is valid for `inb.len()` bytes of writing.
-            let got = unsafe { libc::recv(self.reader.as_raw_fd(), inb.as_mut_ptr().cast(), inb.len(), 0) };
-            if usize::try_from(got).ok() != Some(len) {
-                return Err(std::io::Error::last_os_error()).context(format!("recv of {len} bytes"));
+            let (got, _) = recv(&self.reader, &mut *inb, RecvFlags::empty()).context(format!("recv of {len} bytes"))?;
+            if got != len {
+                bail!("recv of {len} bytes got {got}");
             }
             if black_box(inb[..8] != out[..8]) {
                 bail!("socket delivered the wrong message for {i}");

@@ -74,9 +74,10 @@ pub fn peak_rss_kib(status: &str) -> Option<u64> {
 }
 
 fn clock_ticks_per_s() -> f64 {
-    // SAFETY: sysconf has no memory effects.
-    let t = unsafe { libc::sysconf(libc::_SC_CLK_TCK) };
-    if t > 0 { t as f64 } else { 100.0 }
+    match rustix::param::clock_ticks_per_second() {
+        0 => 100.0,
+        t => t as f64,
+    }
 }
 
 fn read_proc(pid: u32, file: &str) -> Option<String> {

@@ -5,16 +5,12 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::thread::JoinHandle;
 
 use lightseek_runtime::rt::{self, RtSettings};
+use rustix::time::{ClockId, DynamicClockId, clock_gettime_dynamic};
 
 /// CPU time (user + system) consumed by the calling thread, in ns. Unlike wall time it does
 /// not grow while the thread is preempted by other work on this shared machine.
 pub fn thread_cpu_ns() -> u64 {
-    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
-    // SAFETY: `ts` is a valid, writable timespec for the duration of the call.
-    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-    if rc != 0 {
-        return 0;
-    }
+    let Ok(ts) = clock_gettime_dynamic(DynamicClockId::Known(ClockId::ThreadCPUTime)) else { return 0 };
     let sec = u64::try_from(ts.tv_sec).unwrap_or(0);
     let nsec = u64::try_from(ts.tv_nsec).unwrap_or(0);
     sec.saturating_mul(1_000_000_000).saturating_add(nsec)
