@@ -14,6 +14,7 @@ use lightseek_testkit::bus::unique_names;
 use lightseek_testkit::process::{Output, Spawn, TestProcess, bin_path};
 use lightseek_testkit::{temp_dir, wait_until};
 use lightseek_tests::{logs, remove_run_dir, stack_config};
+use rustix::process::{Pid, Signal, kill_process};
 
 /// Generous bounds: a debug build on a loaded two-core machine.
 const UP: Duration = Duration::from_secs(60);
@@ -22,6 +23,12 @@ const UP: Duration = Duration::from_secs(60);
 /// follows it, from the state on. The name is in parentheses and may hold spaces.
 fn split_stat(stat: &str) -> Option<(&str, &str)> {
     stat.split_once(" (")?.1.rsplit_once(") ")
+}
+
+/// Sends `signal` to `pid` (a process of this test's stack or demo).
+fn send(pid: i32, signal: Signal) {
+    let target = Pid::from_raw(pid).unwrap_or_else(|| panic!("{pid} is not a pid"));
+    kill_process(target, signal).unwrap_or_else(|e| panic!("kill({pid}, {signal:?}): {e}"));
 }
 
 /// The pid of the child of `parent` whose command name is `comm`.
@@ -70,8 +77,8 @@ fn the_demo_names_a_hung_process_stops_and_still_writes_its_report() {
     let dir = temp_dir("demo-hang");
     let (demo, prefix) = demo("ls-demo-hang", dir.path());
     let bridge = child_pid(demo.pid(), "motor-bridge").expect("motor-bridge runs under the demo");
-    // SAFETY: kill(2) on a child of the demo we just found; SIGSTOP hangs it on purpose.
-    unsafe { libc::kill(bridge, libc::SIGSTOP) };
+    // SIGSTOP hangs it on purpose.
+    send(bridge, Signal::STOP);
     let done = demo.finish(UP);
     assert!(!done.status.success(), "the demo must fail: {}", done.all_output());
     assert!(done.stdout.contains(&format!("bus prefix {prefix}")), "{}", done.stdout);
@@ -90,8 +97,7 @@ fn the_demo_names_a_killed_process_and_its_signal() {
     let dir = temp_dir("demo-kill");
     let (demo, _) = demo("ls-demo-kill", dir.path());
     let daemon = child_pid(demo.pid(), "lightseekd").expect("lightseekd runs under the demo");
-    // SAFETY: kill(2) on a child of the demo we just found.
-    unsafe { libc::kill(daemon, libc::SIGKILL) };
+    send(daemon, Signal::KILL);
     let done = demo.finish(UP);
     assert!(!done.status.success(), "{}", done.all_output());
     assert!(done.stderr.contains("lightseekd failed") && done.stderr.contains("signal 9 (SIGKILL)"), "{}", done.stderr);
@@ -120,14 +126,13 @@ fn status_reports_a_hung_process_and_finds_the_stack_from_another_prefix() {
     assert!(out.stderr.contains(&format!("lightseek status --prefix {}", cfg.prefix)), "{}", out.stderr);
     // Hang the bridge: status reports it failed, the others still running.
     let bridge = stack.pid(Proc::MotorBridge).expect("bridge running") as i32;
-    // SAFETY: kill(2) on a child of this test's stack.
-    unsafe { libc::kill(bridge, libc::SIGSTOP) };
+    send(bridge, Signal::STOP);
     let out = status(&["--prefix", &cfg.prefix, "--window", "2.5"]);
     let line = |p: &str| out.stdout.lines().find(|l| l.trim_start().starts_with(p)).unwrap_or_default().to_owned();
     assert!(line("motor_bridge").contains("FAILED"), "{}", out.stdout);
     assert!(line("sim").contains("Running"), "{}", out.stdout);
-    // SAFETY: as above; continue it so the stack stops cleanly.
-    unsafe { libc::kill(bridge, libc::SIGCONT) };
+    // Continue it so the stack stops cleanly.
+    send(bridge, Signal::CONT);
     stack.stop();
     remove_run_dir(&cfg);
 }
@@ -207,8 +212,8 @@ fn a_hung_daemon_bridge_or_driver_stops_its_watchdog_and_shows_as_failed() {
     });
     for (i, p) in hung.iter().enumerate() {
         let pid = stack.pid(*p).expect("running") as i32;
-        // SAFETY: kill(2) on a child of this test's stack; SIGSTOP hangs it on purpose.
-        unsafe { libc::kill(pid, libc::SIGSTOP) };
+        // SIGSTOP hangs it on purpose.
+        send(pid, Signal::STOP);
         // A ping sent just before the stop may still be queued: count only from the stop on.
         wait_until("the process to stop", UP, Duration::from_millis(1), || all_threads_stopped(pid));
         watchdog_pings(&sockets, Duration::ZERO);
@@ -229,8 +234,8 @@ fn a_hung_daemon_bridge_or_driver_stops_its_watchdog_and_shows_as_failed() {
         let segment = lightseek_tests::health_segment(*p);
         let line = out.stdout.lines().find(|l| l.trim_start().starts_with(segment)).unwrap_or_default();
         assert!(line.contains("FAILED"), "{} hung, status says:\n{}", p.binary(), out.stdout);
-        // SAFETY: as above; it runs on and pings again.
-        unsafe { libc::kill(pid, libc::SIGCONT) };
+        // It runs on and pings again.
+        send(pid, Signal::CONT);
         wait_until("the continued process pings again", UP, Duration::from_millis(10), || {
             watchdog_pings(&sockets, Duration::from_millis(600))[i] >= 1
         });

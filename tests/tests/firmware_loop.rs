@@ -10,7 +10,6 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::collections::HashMap;
-use std::os::fd::AsRawFd;
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Duration;
@@ -41,8 +40,8 @@ fn firmware_built() -> bool {
     let out = lightseek_testkit::process::bin_dir().parent().unwrap().join("firmware");
     std::fs::create_dir_all(&out).unwrap();
     let lock = std::fs::File::create(out.join(".build.lock")).unwrap();
-    // SAFETY: flock on an fd we own; released when `lock` closes.
-    assert_eq!(unsafe { libc::flock(lock.as_raw_fd(), libc::LOCK_EX) }, 0);
+    // flock(2): released when `lock` closes.
+    lock.lock().unwrap();
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts/build-firmware.sh");
     let status = Command::new(script).arg("--out").arg(&out).stdout(Stdio::null()).status().unwrap();
     assert!(status.success(), "scripts/build-firmware.sh failed");
