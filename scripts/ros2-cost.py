@@ -53,7 +53,7 @@ def start(cmd, log, fifo=None, nice=None):
         pre = ["chrt", "-f", str(fifo)]
     if nice is not None:
         pre = ["nice", "-n", str(nice)] + pre
-    env = dict(os.environ, RUST_LOG="info")
+    env = {k: v for k, v in os.environ.items() if k != "RUST_LOG"}  # each process's own filter
     return subprocess.Popen(pre + cmd, stdout=open(log, "w"), stderr=subprocess.STDOUT, env=env)
 
 
