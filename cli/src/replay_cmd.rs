@@ -9,7 +9,7 @@ use lightseek_core::Design;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// The recording (`lightseek record`'s or `lightseek demo`'s .mcap).
+    /// The recording (`lightseek record`'s or `lightseek-lab demo`'s .mcap).
     file: PathBuf,
     /// Another controller preset: re-run the recorded inputs under it (open loop).
     #[arg(long)]

@@ -42,8 +42,8 @@ fn a_recording_from_before_the_epoch_clock_replays_bit_for_bit() {
         check.divergence.is_none(),
         "{:?}\nThe recorded controller no longer gives the recorded commands. If the control law (crates/core, \
          crates/control) was changed on purpose, old recordings diverge by design: record a new fixture with \
-         `lightseek demo --duration 4 --out /tmp/fx`, replace tests/fixtures/ and drop the checks above that its log \
-         times are monotonic (docs/recording.md, Clock).",
+         `lightseek-lab demo --duration 4 --out /tmp/fx`, replace tests/fixtures/ and drop the checks above that its \
+         log times are monotonic (docs/recording.md, Clock).",
         check.divergence
     );
     assert_eq!((check.ticks, check.commands_checked, check.commands_missing), (ticks.len(), ticks.len(), 0));

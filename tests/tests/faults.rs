@@ -61,7 +61,7 @@ fn the_bridge_stops_the_wheels_when_the_daemon_is_killed_and_the_restarted_daemo
     let stop = stop.unwrap_or_else(|| panic!("wheels never stopped before the restart\n{}", logs(&cfg)));
     assert!(said.contains("zeroing the wheels"), "the bridge did not say it stopped the wheels:\n{}", logs(&cfg));
     // The bound is the fallback, which needs no dead-node scan (the scan stops the death in
-    // 25-40 ms: `lightseek soak` measures that against its 50 ms target; the harness, 13-20 ms):
+    // 25-40 ms: `lightseek-lab soak` measures that against its 50 ms target; the harness, 13-20 ms):
     // the bridge's 200 ms command watchdog plus a bridge cycle, and a truth row of slack.
     assert!(!fifo || stop <= 260.0, "the bridge stopped the wheels after {stop:.0} ms (bound 250 ms)");
     let resume = resume.unwrap_or_else(|| panic!("the mission did not resume\n{}", logs(&cfg)));
