@@ -7,6 +7,7 @@ use std::process::ExitCode;
 use clap::error::ErrorKind;
 use clap::{Parser, Subcommand};
 
+mod bus_owner;
 mod check_config;
 mod check_controller;
 mod found;

@@ -97,7 +97,7 @@ pub fn run(args: &Args) -> Result<()> {
     let prefix = args.prefix.as_deref().unwrap_or(lightseek_bus::DEFAULT_PREFIX);
     let names = ServiceNames::new(prefix)?;
     let node = create_node("lightseek-seek", SignalHandlingMode::HandleTerminationRequests)
-        .map_err(crate::status::node_error)?;
+        .map_err(crate::bus_owner::node_error)?;
     let modes = TopicSubscriber::open(&node, names.mode())?;
     let requests = TopicPublisher::open(&node, names.mode_request())?;
     let until = Instant::now() + Duration::from_secs_f64(args.timeout);
