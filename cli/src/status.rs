@@ -101,7 +101,8 @@ fn live_health(config: &Config) -> Vec<(String, String)> {
 
 pub fn run(args: &Args) -> Result<()> {
     anyhow::ensure!(args.window.is_finite() && args.window > 0.0, "--window must be > 0 s");
-    let node = create_node("lightseek-status", SignalHandlingMode::HandleTerminationRequests).map_err(crate::bus_owner::node_error)?;
+    let node = create_node("lightseek-status", SignalHandlingMode::HandleTerminationRequests)
+        .map_err(crate::bus_owner::node_error)?;
     let health_services = live_health(node.config());
     let mut live: Vec<String> = health_services.iter().map(|(p, _)| p.clone()).collect();
     live.dedup();
