@@ -8,7 +8,7 @@ use lightseek_lux::{
 
 /// An [`Event`] that owns its strings, so tests can collect and compare them.
 #[derive(Debug, Clone, PartialEq)]
-pub enum Ev {
+pub(crate) enum Ev {
     Sample { seq: u32, device_ms: u32, value: f64 },
     Boot { version: String, kind: String, rate_hz: f64 },
     DeviceError { seq: u32, device_ms: u32, code: u32 },
@@ -33,14 +33,14 @@ impl From<Event<'_>> for Ev {
 }
 
 /// Feeds `bytes` in one call and returns the events.
-pub fn feed(parser: &mut LineParser, bytes: &[u8]) -> Vec<Ev> {
+pub(crate) fn feed(parser: &mut LineParser, bytes: &[u8]) -> Vec<Ev> {
     let mut events = Vec::new();
     parser.push_bytes(bytes, &mut |e| events.push(Ev::from(e)));
     events
 }
 
 /// Feeds `bytes` one call per byte and returns the events.
-pub fn feed_bytewise(parser: &mut LineParser, bytes: &[u8]) -> Vec<Ev> {
+pub(crate) fn feed_bytewise(parser: &mut LineParser, bytes: &[u8]) -> Vec<Ev> {
     let mut events = Vec::new();
     for &b in bytes {
         parser.push_bytes(&[b], &mut |e| events.push(Ev::from(e)));
@@ -49,28 +49,28 @@ pub fn feed_bytewise(parser: &mut LineParser, bytes: &[u8]) -> Vec<Ev> {
 }
 
 /// A sample line exactly as the formatter writes it.
-pub fn sample_line(seq: u32, device_ms: u32, value: f64) -> Vec<u8> {
+pub(crate) fn sample_line(seq: u32, device_ms: u32, value: f64) -> Vec<u8> {
     let mut buf = [0u8; MAX_FORMATTED_LEN];
     let n = format_sample(seq, device_ms, value, &mut buf).expect("sample fits");
     buf[..n].to_vec()
 }
 
 /// A BH1750 boot banner.
-pub fn boot_line(rate_hz: f64) -> Vec<u8> {
+pub(crate) fn boot_line(rate_hz: f64) -> Vec<u8> {
     let mut buf = [0u8; MAX_FORMATTED_LEN];
     let n = format_boot("1.0.0", SensorKind::Bh1750, rate_hz, &mut buf).expect("banner fits");
     buf[..n].to_vec()
 }
 
 /// A device error line.
-pub fn error_line(seq: u32, device_ms: u32, code: u32) -> Vec<u8> {
+pub(crate) fn error_line(seq: u32, device_ms: u32, code: u32) -> Vec<u8> {
     let mut buf = [0u8; MAX_FORMATTED_LEN];
     let n = format_error(seq, device_ms, code, &mut buf).expect("error line fits");
     buf[..n].to_vec()
 }
 
 /// `$<body>*XX` plus `terminator` with a correct checksum, for any body bytes at all.
-pub fn raw_frame(body: &[u8], terminator: &[u8]) -> Vec<u8> {
+pub(crate) fn raw_frame(body: &[u8], terminator: &[u8]) -> Vec<u8> {
     let mut line = vec![b'$'];
     line.extend_from_slice(body);
     line.extend_from_slice(format!("*{:02X}", lightseek_lux::checksum(body)).as_bytes());
@@ -78,6 +78,6 @@ pub fn raw_frame(body: &[u8], terminator: &[u8]) -> Vec<u8> {
     line
 }
 
-pub fn sample(seq: u32, device_ms: u32, value: f64) -> Ev {
+pub(crate) fn sample(seq: u32, device_ms: u32, value: f64) -> Ev {
     Ev::Sample { seq, device_ms, value }
 }
