@@ -12,41 +12,41 @@ use lightseek_testkit::process::{Output, Spawn, TestProcess};
 use lightseek_testkit::pty::{PortLink, Pty};
 
 /// `$LUX,<seq>,<ms>,<value>*XX\r\n`.
-pub fn sample_line(seq: u32, device_ms: u32, value: f64) -> Vec<u8> {
+pub(crate) fn sample_line(seq: u32, device_ms: u32, value: f64) -> Vec<u8> {
     let mut out = [0u8; MAX_FORMATTED_LEN];
     let n = ok(format_sample(seq, device_ms, value, &mut out));
     out[..n].to_vec()
 }
 
 /// `$<body>*XX\r\n` with a correct checksum around any body.
-pub fn frame(body: &[u8]) -> Vec<u8> {
+pub(crate) fn frame(body: &[u8]) -> Vec<u8> {
     let mut out = [0u8; MAX_FORMATTED_LEN];
     let n = ok(format_frame(body, &mut out));
     out[..n].to_vec()
 }
 
 /// A boot banner.
-pub fn boot_line() -> Vec<u8> {
+pub(crate) fn boot_line() -> Vec<u8> {
     let mut out = [0u8; MAX_FORMATTED_LEN];
     let n = ok(format_boot("1.0.0", SensorKind::Photodiode, 100.0, &mut out));
     out[..n].to_vec()
 }
 
 /// A device error line.
-pub fn error_line(seq: u32, device_ms: u32, code: u32) -> Vec<u8> {
+pub(crate) fn error_line(seq: u32, device_ms: u32, code: u32) -> Vec<u8> {
     let mut out = [0u8; MAX_FORMATTED_LEN];
     let n = ok(format_error(seq, device_ms, code, &mut out));
     out[..n].to_vec()
 }
 
 /// The port path the driver is given: a symlink in a temp dir, re-pointable to a new pty.
-pub fn port_link() -> PortLink {
+pub(crate) fn port_link() -> PortLink {
     PortLink::new("lightsensor")
 }
 
 /// Starts the driver with `args` (and extra environment variables, e.g. `NOTIFY_SOCKET`);
 /// its stderr goes to a file in `log_dir`. Stopped with SIGTERM (then SIGKILL) when dropped.
-pub fn spawn_driver(args: &[&str], log_dir: &Path, env: &[(&str, &str)]) -> TestProcess {
+pub(crate) fn spawn_driver(args: &[&str], log_dir: &Path, env: &[(&str, &str)]) -> TestProcess {
     Spawn::bin("sensor-driver")
         .args(args)
         .envs(env.iter().copied())
@@ -57,54 +57,54 @@ pub fn spawn_driver(args: &[&str], log_dir: &Path, env: &[(&str, &str)]) -> Test
 
 /// Runs the binary to completion (killed, and the test failed, after `timeout`); returns
 /// (code, stdout, stderr).
-pub fn run_to_exit(args: &[&str], timeout: Duration) -> (Option<i32>, String, String) {
+pub(crate) fn run_to_exit(args: &[&str], timeout: Duration) -> (Option<i32>, String, String) {
     let done = Spawn::bin("sensor-driver").args(args).run(timeout);
     (done.code(), done.stdout, done.stderr)
 }
 
 /// The test's view of the bus: a light and a health subscriber under a unique prefix,
 /// opened before the driver starts so nothing it publishes is missed.
-pub struct Bus {
+pub(crate) struct Bus {
     pub light: TopicSubscriber<LightSample>,
     pub health: TopicSubscriber<Health>,
     bus: TestBus,
 }
 
 impl Bus {
-    pub fn new() -> Self {
+    pub(crate) fn new() -> Self {
         let bus = TestBus::new("lightseek-test-sd");
         let light = bus.subscribe(bus.names().light());
         let health = bus.subscribe(bus.names().health(ProcessKind::SensorDriver));
         Self { light, health, bus }
     }
 
-    pub fn prefix(&self) -> &str {
+    pub(crate) fn prefix(&self) -> &str {
         self.bus.prefix()
     }
 
     /// Takes whatever light samples are buffered now, without waiting.
-    pub fn drain(&self, into: &mut Vec<LightSample>) {
+    pub(crate) fn drain(&self, into: &mut Vec<LightSample>) {
         into.extend(self.light.drain());
     }
 
     /// Collects light samples until `n` arrived or `timeout` passed.
-    pub fn samples(&self, n: usize, timeout: Duration) -> Vec<LightSample> {
+    pub(crate) fn samples(&self, n: usize, timeout: Duration) -> Vec<LightSample> {
         self.light.collect_n(n, timeout)
     }
 
     /// The first health record matching `pred` within `timeout`.
-    pub fn health_where(&self, timeout: Duration, pred: impl Fn(&Health) -> bool) -> Option<Health> {
+    pub(crate) fn health_where(&self, timeout: Duration, pred: impl Fn(&Health) -> bool) -> Option<Health> {
         self.health.first_where(timeout, pred)
     }
 
     /// Waits for a record in `state`.
-    pub fn health_state(&self, state: HealthState, timeout: Duration) -> Option<Health> {
+    pub(crate) fn health_state(&self, state: HealthState, timeout: Duration) -> Option<Health> {
         self.health_where(timeout, |h| h.health_state() == Some(state))
     }
 }
 
 /// A config file for faster tests: health every 100 ms, reconnect at most every 400 ms.
-pub fn fast_config(dir: &Path) -> PathBuf {
+pub(crate) fn fast_config(dir: &Path) -> PathBuf {
     let path = dir.join("sensor-driver.toml");
     ok(std::fs::write(&path, "[serial]\nreconnect_min_ms = 50\nreconnect_max_ms = 400\n[health]\nperiod_ms = 100\n"));
     path
@@ -112,7 +112,7 @@ pub fn fast_config(dir: &Path) -> PathBuf {
 
 /// A pty, its symlink, the bus, and the driver running on them (waited until it reports
 /// Running).
-pub struct Rig {
+pub(crate) struct Rig {
     pub pty: Option<Pty>,
     pub link: PortLink,
     pub bus: Bus,
@@ -120,7 +120,7 @@ pub struct Rig {
 }
 
 impl Rig {
-    pub fn start() -> Self {
+    pub(crate) fn start() -> Self {
         let pty = Pty::open();
         let link = port_link();
         link.point_to(&pty);
@@ -148,7 +148,7 @@ impl Rig {
     }
 
     /// Writes to the current pty.
-    pub fn write(&mut self, bytes: &[u8]) {
+    pub(crate) fn write(&mut self, bytes: &[u8]) {
         match self.pty.as_mut() {
             Some(p) => p.write(bytes),
             None => panic!("no pty plugged in"),
