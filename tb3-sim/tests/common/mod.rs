@@ -17,18 +17,18 @@ use lightseek_testkit::pty::Terminal;
 use lightseek_testkit::temp::TempDir;
 use lightseek_testkit::{Deadline, OrPanic, temp_dir, wait_until};
 
-pub use tb3_sim::truth::TruthRow as Row;
+pub(crate) use tb3_sim::truth::TruthRow as Row;
 
 /// The simulator binary.
-pub const EXE: &str = env!("CARGO_BIN_EXE_tb3-sim");
+pub(crate) const EXE: &str = env!("CARGO_BIN_EXE_tb3-sim");
 
 /// Holds the process tests' lock for the test's lifetime.
-pub fn serialize() -> ExclusiveLock {
+pub(crate) fn serialize() -> ExclusiveLock {
     exclusive("tb3-sim-process-tests")
 }
 
 /// A running simulator.
-pub struct Sim {
+pub(crate) struct Sim {
     /// The process (stopped when dropped).
     pub process: TestProcess,
     /// Its temp dir (ports, CSV).
@@ -49,13 +49,13 @@ pub struct Sim {
 
 impl Sim {
     /// Starts the simulator playing `motor`, with `extra` arguments, under a fresh prefix.
-    pub fn start(motor: &str, extra: &[&str]) -> Sim {
+    pub(crate) fn start(motor: &str, extra: &[&str]) -> Sim {
         let prefix = lightseek_testkit::bus::unique_names("tb3sim-test").prefix().to_owned();
         Sim::start_with_prefix(motor, &prefix, extra)
     }
 
     /// As [`Sim::start`] under a given bus prefix (open subscribers on it first).
-    pub fn start_with_prefix(motor: &str, prefix: &str, extra: &[&str]) -> Sim {
+    pub(crate) fn start_with_prefix(motor: &str, prefix: &str, extra: &[&str]) -> Sim {
         let guard = serialize();
         let dir = temp_dir("tb3-sim");
         let light = dir.path().join("light");
@@ -81,29 +81,29 @@ impl Sim {
     }
 
     /// SIGTERM, then wait (at most 10 s).
-    pub fn stop(&mut self) -> ExitStatus {
+    pub(crate) fn stop(&mut self) -> ExitStatus {
         self.process.stop(Duration::from_secs(10)).or_panic("tb3-sim did not exit within 10 s of SIGTERM")
     }
 }
 
 /// Waits for `cond` at most `limit`; a timeout fails the test naming `what`.
-pub fn wait_for(limit: Duration, cond: impl FnMut() -> bool, what: &str) {
+pub(crate) fn wait_for(limit: Duration, cond: impl FnMut() -> bool, what: &str) {
     wait_until(what, limit, Duration::from_millis(10), cond);
 }
 
 /// Opens one of the simulator's ports as its host would.
-pub fn open_port(path: &Path) -> Terminal {
+pub(crate) fn open_port(path: &Path) -> Terminal {
     Terminal::open(path)
 }
 
 /// Reads whatever arrives for `dur`, with the CLOCK_MONOTONIC time of each chunk.
-pub fn read_for(port: &mut Terminal, dur: Duration) -> Vec<(u64, Vec<u8>)> {
+pub(crate) fn read_for(port: &mut Terminal, dur: Duration) -> Vec<(u64, Vec<u8>)> {
     port.read_chunks_for(dur)
 }
 
 /// One status packet: id, error byte, params.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Status {
+pub(crate) struct Status {
     /// The id that answered.
     pub id: u8,
     /// Its error byte.
@@ -114,7 +114,7 @@ pub struct Status {
 
 /// A minimal Dynamixel 2.0 host on the motor port, built from lightseek-dxl's encoders and
 /// parser.
-pub struct DxlHost {
+pub(crate) struct DxlHost {
     /// The port.
     pub port: Terminal,
     parser: Parser<1024>,
@@ -122,22 +122,22 @@ pub struct DxlHost {
 
 impl DxlHost {
     /// Opens the motor port.
-    pub fn open(path: &Path) -> DxlHost {
+    pub(crate) fn open(path: &Path) -> DxlHost {
         DxlHost { port: open_port(path), parser: Parser::new() }
     }
 
     /// Sends `frame` and collects `expect` status packets (waiting at most 1 s).
-    pub fn transact(&mut self, frame: &[u8], expect: usize) -> Vec<Status> {
+    pub(crate) fn transact(&mut self, frame: &[u8], expect: usize) -> Vec<Status> {
         self.transact_within(frame, expect, Duration::from_secs(1))
     }
 
     /// Status frames with a bad CRC seen so far.
-    pub fn bad_crc(&self) -> u64 {
+    pub(crate) fn bad_crc(&self) -> u64 {
         self.parser.stats().bad_crc
     }
 
     /// As [`Self::transact`], waiting at most `limit`.
-    pub fn transact_within(&mut self, frame: &[u8], expect: usize, limit: Duration) -> Vec<Status> {
+    pub(crate) fn transact_within(&mut self, frame: &[u8], expect: usize, limit: Duration) -> Vec<Status> {
         self.port.write(frame);
         let mut got = Vec::new();
         let deadline = Deadline::after(limit);
@@ -155,31 +155,31 @@ impl DxlHost {
     }
 
     /// Sends `frame` and expects no answer (broadcast Sync Write).
-    pub fn send(&mut self, frame: &[u8]) {
+    pub(crate) fn send(&mut self, frame: &[u8]) {
         self.port.write(frame);
     }
 }
 
 /// Builds a frame with one of lightseek-dxl's encoders.
-pub fn frame(encode: impl FnOnce(&mut [u8]) -> Result<usize, lightseek_dxl::EncodeError>) -> Vec<u8> {
+pub(crate) fn frame(encode: impl FnOnce(&mut [u8]) -> Result<usize, lightseek_dxl::EncodeError>) -> Vec<u8> {
     let mut buf = [0u8; 512];
     let n = encode(&mut buf).expect("encodes");
     buf[..n].to_vec()
 }
 
 /// The header the CSV must start with: [`tb3_sim::truth::COLUMNS`].
-pub fn header() -> String {
+pub(crate) fn header() -> String {
     tb3_sim::truth::COLUMNS.join(",")
 }
 
 /// The CSV's header line and its rows, read back with the writer's own row type.
-pub fn read_csv(path: &Path) -> (String, Vec<Row>) {
+pub(crate) fn read_csv(path: &Path) -> (String, Vec<Row>) {
     let text = std::fs::read_to_string(path).or_panic("read the truth CSV");
     let header = text.lines().next().unwrap_or_default().to_owned();
     (header, tb3_sim::truth::parse(&text).or_panic("parse the truth CSV"))
 }
 
 /// Rows whose mono_ns lies in `[from, to)`.
-pub fn between(rows: &[Row], from_ns: u64, to_ns: u64) -> Vec<Row> {
+pub(crate) fn between(rows: &[Row], from_ns: u64, to_ns: u64) -> Vec<Row> {
     rows.iter().filter(|r| r.mono_ns >= from_ns && r.mono_ns < to_ns).copied().collect()
 }
