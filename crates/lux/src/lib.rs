@@ -29,7 +29,6 @@
 //! # Ok::<(), lightseek_lux::FormatError>(())
 //! ```
 #![warn(unreachable_pub)]
-
 #![no_std]
 
 pub mod checksum;
