@@ -13,6 +13,7 @@ use crate::filters::{HighPass, LowPass};
 use crate::gekf::{DitherGains, Gekf, Observation, UpdateOutcome};
 use crate::homing::{Approach, Finish, FinishEvent, NoiseScale, approach_velocity, dither_target};
 use crate::params::{ControllerParams, Design, Objective, ParamError};
+use crate::stall::Stall;
 
 /// One measurement of the objective, stamped on the controller's clock.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -106,6 +107,8 @@ pub struct Esc {
     approach: Approach,
     /// The homing design's measured noise against the configured model.
     noise: NoiseScale,
+    /// The homing design's still finish: the sensor point's recent path.
+    stall: Stall,
     counters: EscCounters,
 }
 
@@ -136,6 +139,7 @@ impl Esc {
                 Some(h) if e.design.is_homing() && h.noise_adapt_tau_s > 0.0 => NoiseScale::new(&h),
                 _ => NoiseScale::default(),
             },
+            stall: Stall::default(),
             counters: EscCounters::default(),
             params,
         })
@@ -175,6 +179,7 @@ impl Esc {
         if let Some(finish) = &mut self.finish {
             finish.reset();
         }
+        self.stall.reset();
     }
 
     /// The homing design's gradient: the estimate, or zero for its ablation.
@@ -284,6 +289,13 @@ impl Esc {
             UpdateOutcome::Anchored => {}
         }
         self.last = Some((f, m.t_s));
+        if let Some(h) = self.params.esc.homing.filter(|h| self.params.esc.design.is_homing() && h.stall_radius_m > 0.0)
+        {
+            match point {
+                Some(pt) if self.approach.is_near() => self.stall.update(&h, m.t_s, pt),
+                _ => self.stall.reset(),
+            }
+        }
         let var_f = self.params.gekf.r + extra_var;
         if let Some(finish) = &mut self.finish
             && finish.on_measurement(m.t_s, m.value, f, var_f) == FinishEvent::Resume
@@ -326,8 +338,9 @@ impl Esc {
         let (fx, fy) = self.filter_step(f);
         let mut flags = flags;
         let g = self.gradient_used();
+        let still = self.stall.is_still();
         if let Some(finish) = &mut self.finish
-            && (finish.is_found() || finish.on_tick(t_s, self.a, g, &self.gekf.gradient_covariance()))
+            && (finish.is_found() || finish.on_tick_with(t_s, self.a, g, &self.gekf.gradient_covariance(), still))
         {
             // Found: stand still, the dither and its adaptation frozen where they died out.
             flags.found = true;

@@ -286,13 +286,27 @@ impl Finish {
         }
     }
 
-    /// One tick while seeking: are the dither `a` died out and the gradient known to be small,
-    /// and has the value changed within the hold? Returns true once found.
+    /// One tick while seeking without the still finish: see [`Finish::on_tick_with`].
     pub fn on_tick(&mut self, t_s: f64, a: [f64; 2], grad: [f64; 2], cov: &[[f64; 2]; 2]) -> bool {
+        self.on_tick_with(t_s, a, grad, cov, false)
+    }
+
+    /// One tick while seeking: are the dither `a` died out and the gradient known to be below
+    /// `found_grad`, and has the value changed within the hold? Or (the still
+    /// finish) has the sensor point stayed put (`still`, from `crate::stall::Stall`) with the
+    /// value changing within the last `found_hold_s`? Returns true once found.
+    pub fn on_tick_with(&mut self, t_s: f64, a: [f64; 2], grad: [f64; 2], cov: &[[f64; 2]; 2], still: bool) -> bool {
         let p = self.p;
         let State::Seeking { ok_since_s } = &mut self.state else { return true };
         let sigma = mean_variance(cov).max(0.0).sqrt();
-        let small = grad[0].hypot(grad[1]) + 2.0 * sigma < p.found_grad;
+        let mag = grad[0].hypot(grad[1]);
+        let live_within = |from_s: f64| self.changed_at_s.is_some_and(|c| c >= from_s);
+        if still && live_within(t_s - p.found_hold_s) {
+            self.state =
+                State::Found { reference: None, block_start_s: None, block_sum: 0.0, block_var_sum: 0.0, block_n: 0 };
+            return true;
+        }
+        let small = mag + 2.0 * sigma < p.found_grad;
         let died = a[0] <= p.found_amplitude && a[1] <= p.found_amplitude;
         if !(small && died) {
             *ok_since_s = None;
@@ -300,8 +314,7 @@ impl Finish {
         }
         let since = *ok_since_s.get_or_insert(t_s);
         // The value must have changed within the hold itself.
-        let alive = self.changed_at_s.is_some_and(|c| c >= since);
-        if t_s - since >= p.found_hold_s && alive {
+        if t_s - since >= p.found_hold_s && live_within(since) {
             self.state =
                 State::Found { reference: None, block_start_s: None, block_sum: 0.0, block_var_sum: 0.0, block_n: 0 };
             return true;

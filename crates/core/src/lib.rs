@@ -13,6 +13,7 @@ pub mod homing;
 pub mod kinematics;
 pub mod odometry;
 pub mod params;
+pub mod stall;
 
 pub use esc::{Esc, EscCounters, EscFault, EscOutput, MeasureOutcome, Measurement, TickFlags};
 pub use gekf::{DitherGains, Gekf, Observation, UpdateOutcome, interval_gain};

@@ -181,6 +181,16 @@ pub struct HomingParams {
     /// rule before issue 25).
     #[serde(default = "default_reference_hold_s")]
     pub reference_hold_s: f64,
+    /// The still finish (docs/derivation.md section 7): once near, two successive blocks of
+    /// `stall_hold_s` whose mean sensor points lie within this of each other stop the robot
+    /// and report found (the path itself averages the approach's gradient). 0 (the default):
+    /// off, the finish of the estimate alone. Not on in `tb3` (docs/tuning-tb3.md, "Issue 25,
+    /// the still target").
+    #[serde(default)]
+    pub stall_radius_m: f64,
+    /// The still finish's block length, s.
+    #[serde(default)]
+    pub stall_hold_s: f64,
 }
 
 fn default_noise_adapt_tau_s() -> f64 {
@@ -419,6 +429,15 @@ impl ControllerParams {
                 }
                 non_negative("esc.homing.noise_prior_s", h.noise_prior_s)?;
                 non_negative("esc.homing.reference_hold_s", h.reference_hold_s)?;
+                non_negative("esc.homing.stall_radius_m", h.stall_radius_m)?;
+                non_negative("esc.homing.stall_hold_s", h.stall_hold_s)?;
+                if h.stall_radius_m > 0.0 && h.stall_hold_s <= 0.0 {
+                    return Err(ParamError {
+                        param: "esc.homing.stall_hold_s",
+                        value: h.stall_hold_s.to_string(),
+                        rule: "the still finish (stall_radius_m > 0) needs stall_hold_s > 0".into(),
+                    });
+                }
             }
             (_, None) => {}
         }

@@ -2,6 +2,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests and benches: a panic is the failure report
 
 use lightseek_core::homing::{Finish, FinishEvent};
+use lightseek_core::stall::Stall;
 use lightseek_core::{
     ControllerParams, DitherGains, Gekf, HomingParams, MeasurementModel, Observation, StateNoise, UpdateOutcome,
 };
@@ -389,4 +390,75 @@ fn one_outlier_early_does_not_pin_the_approach() {
     eprintln!("old rule: settled {old_settle:?}, reference {old_ref:.2} /m, near {old_near:?}");
     assert!(old_ref > 0.8 && old_near.unwrap() < 0.4, "old rule: reference {old_ref:.2}, near {old_near:?}");
     assert_eq!(old_settle, None);
+}
+
+/// The still finish's evidence: a dither circling a fixed centre (12 mm, the dither of 0.02 at
+/// 3 rad/s) is still once two whole blocks of two dither periods have passed; a centre
+/// creeping at 5 mm/s (the approach 0.05 m from a 0.8 m lamp with a third of its confidence)
+/// never is.
+#[test]
+fn a_circling_point_is_still_after_two_blocks_and_a_creeping_one_never() {
+    let period_s = std::f64::consts::TAU / 3.0;
+    let h = HomingParams { stall_radius_m: 0.005, stall_hold_s: 2.0 * period_s, ..homing() };
+    let circle = |t: f64, centre_x: f64| [centre_x + 0.012 * (3.0 * t).sin(), -0.012 * (3.0 * t).cos()];
+    let mut s = Stall::default();
+    let mut still_at = None;
+    let mut t = 0.0;
+    while t < 16.0 {
+        s.update(&h, t, circle(t, 0.3));
+        if s.is_still() && still_at.is_none() {
+            still_at = Some(t);
+        }
+        t += 0.02;
+    }
+    let at = still_at.unwrap();
+    assert!(
+        (2.0 * h.stall_hold_s..2.0 * h.stall_hold_s + 0.05).contains(&at),
+        "still at {at:.2} s, expected after two blocks"
+    );
+    let mut s = Stall::default();
+    let mut t = 0.0;
+    while t < 60.0 {
+        s.update(&h, t, circle(t, 0.3 + 0.005 * t));
+        assert!(!s.is_still(), "a centre moving 15 mm per block is not still (t {t:.2})");
+        t += 0.02;
+    }
+    // A reset forgets the blocks.
+    let mut s = Stall::default();
+    let mut t = 0.0;
+    while t < 9.0 {
+        s.update(&h, t, circle(t, 0.3));
+        t += 0.02;
+    }
+    assert!(s.is_still());
+    s.reset();
+    assert!(!s.is_still());
+}
+
+/// Still (the path) finds at once with a live sensor, whatever the dither and the estimate;
+/// a sensor that has not changed within `found_hold_s` never finds that way.
+#[test]
+fn the_still_finish_needs_a_live_sensor() {
+    let h = homing();
+    let wide = [[0.25, 0.0], [0.0, 0.25]];
+    let mut f = Finish::new(h);
+    // Changing values, a large dither and an uncertain estimate: found on the first still tick.
+    for (k, v) in [1000.0, 1004.0, 1000.0].into_iter().enumerate() {
+        let t = 0.02 * k as f64;
+        f.on_measurement(t, v, f64::ln(v), 1e-4);
+        assert!(!f.on_tick_with(t, [0.05; 2], [0.2, 0.0], &wide, false));
+    }
+    assert!(f.on_tick_with(0.05, [0.05; 2], [0.2, 0.0], &wide, true));
+    assert!(f.is_found());
+    // A value frozen for longer than the hold: still is not enough.
+    let mut f = Finish::new(h);
+    let mut t = 0.0;
+    f.on_measurement(t, 1000.0, f64::ln(1000.0), 1e-4);
+    f.on_measurement(t + 0.02, 1004.0, f64::ln(1004.0), 1e-4);
+    while t < 1.5 * h.found_hold_s + 0.1 {
+        t += 0.02;
+        f.on_measurement(t, 1004.0, f64::ln(1004.0), 1e-4);
+    }
+    assert!(!f.on_tick_with(t, [0.05; 2], [0.0; 2], &wide, true));
+    assert!(!f.is_found());
 }

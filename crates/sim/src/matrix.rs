@@ -323,6 +323,12 @@ pub struct RunOutcome {
     /// Found at the end: the farthest from the lamp since it last began reporting found (how
     /// still and how close it stands once found); `None` if not found at the end.
     pub found_end_max_distance_m: Option<f64>,
+    /// Found at the end: the farthest from the lamp since it *first* reported found (a resume
+    /// and a second find in between count against it); `None` if not found at the end. What
+    /// "stands still within 0.05 m once found" judges.
+    pub found_first_end_max_distance_m: Option<f64>,
+    /// Times it stopped reporting found after it had (resumes).
+    pub found_releases: u32,
     /// Ticks that stopped the robot on stale or frozen light input (the start's first tick,
     /// before any sample, included).
     pub stale_ticks: u64,
@@ -393,6 +399,19 @@ pub fn run_one(
     } else {
         None
     };
+    let found_first_end_max_distance_m = match (found_s, found.last().copied().unwrap_or(false)) {
+        // Found within the last rows' spacing: the last row is where it stands.
+        (Some(from_s), true) => r
+            .trace
+            .rows
+            .iter()
+            .filter(|row| row.t >= from_s - 1e-9)
+            .map(TraceRow::distance)
+            .reduce(f64::max)
+            .or(Some(r.summary.final_distance_m)),
+        _ => None,
+    };
+    let found_releases = found.windows(2).filter(|w| w[0] && !w[1]).count() as u32;
     let rows = &r.trace.rows;
     let mut angles: Vec<f64> = rows
         .iter()
@@ -420,6 +439,8 @@ pub fn run_one(
         found_at_end: found.last().copied().unwrap_or(false),
         found_max_distance_m,
         found_end_max_distance_m,
+        found_first_end_max_distance_m,
+        found_releases,
         stale_ticks: r.summary.stale_ticks,
         stale_stops,
         dir_hist,
@@ -459,8 +480,10 @@ pub struct Aggregate {
     /// The farthest any run was from the lamp while reporting found.
     pub found_max_distance_m: Option<f64>,
     /// Settled runs that report found at the end and have stood within [`STILL_RADIUS_M`] of
-    /// the lamp since they last began reporting it.
+    /// the lamp since they first reported it.
     pub settled_found_still: usize,
+    /// Runs that stopped reporting found after they had, at least once.
+    pub runs_with_release: usize,
     /// Runs in which stale or frozen input stopped the robot at least once after it had
     /// started.
     pub runs_with_stale: usize,
@@ -526,8 +549,11 @@ impl Aggregate {
             found_max_distance_m: runs.iter().filter_map(|r| r.found_max_distance_m).reduce(f64::max),
             settled_found_still: runs
                 .iter()
-                .filter(|r| r.settle_s.is_some() && r.found_end_max_distance_m.is_some_and(|d| d <= STILL_RADIUS_M))
+                .filter(|r| {
+                    r.settle_s.is_some() && r.found_first_end_max_distance_m.is_some_and(|d| d <= STILL_RADIUS_M)
+                })
                 .count(),
+            runs_with_release: runs.iter().filter(|r| r.found_releases > 0).count(),
             runs_with_stale: runs.iter().filter(|r| r.stale_stops > 0).count(),
             dir_err_pooled_median_deg: hist_quantile(&hist, 0.5),
             dir_err_pooled_p90_deg: hist_quantile(&hist, 0.9),
@@ -847,6 +873,8 @@ mod tests {
             found_at_end: settle_s.is_some(),
             found_max_distance_m: settle_s.map(|_| 0.04),
             found_end_max_distance_m: settle_s.map(|_| 0.04),
+            found_first_end_max_distance_m: settle_s.map(|_| 0.04),
+            found_releases: 0,
             stale_ticks: 0,
             stale_stops: 0,
             dir_hist: [1; DIR_BINS],
