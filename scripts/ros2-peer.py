@@ -29,6 +29,8 @@ ap.add_argument("--namespace", default="")
 ap.add_argument("--node", default="lightseek")
 ap.add_argument("--listen-s", type=float, default=4.0)
 ap.add_argument("--loopback", action="store_true", help="127.0.0.1 only, unicast discovery")
+ap.add_argument("--stamped-only", action="store_true",
+                help="only send 10 geometry_msgs/TwistStamped on /cmd_vel and report how many the bridge accepted")
 args = ap.parse_args()
 
 if args.loopback:
@@ -191,6 +193,12 @@ class DiagnosticArray(IdlStruct, typename="diagnostic_msgs::msg::dds_::Diagnosti
     status: t.sequence[DiagnosticStatus] = field(default_factory=list)
 
 
+@dataclass
+class TwistStamped(IdlStruct, typename="geometry_msgs::msg::dds_::TwistStamped_"):
+    header: Header = field(default_factory=Header)
+    twist: Twist = field(default_factory=Twist)
+
+
 # rmw_cyclonedds puts a request header (the client's id, a sequence number) before the
 # request and the reply; the server echoes it.
 @dataclass
@@ -317,6 +325,22 @@ def call(service, timeout_s=3.0):
     log(f"service {service}: no reply in {timeout_s} s")
     return {"success": False, "message": "no reply", "ms": None}
 
+
+if args.stamped_only:
+    # Jazzy's teleop: TwistStamped. The bridge counts what its gate accepted on /diagnostics.
+    stamped = DataWriter(dp, Topic(dp, f"rt{ns}/cmd_vel", TwistStamped), qos=reliable)
+    wait_for(lambda: diag_values().get("cmd_vel_accepted") is not None, 20.0)
+    before = int(diag_values().get("cmd_vel_accepted", 0))
+    for i in range(10):
+        now = time.time()
+        stamped.write(TwistStamped(header=Header(stamp=Time(sec=int(now), nanosec=int(now % 1 * 1e9))),
+                                   twist=Twist(linear=Vector3(x=0.05))))
+        time.sleep(0.1)
+    got = wait_for(lambda: int(diag_values().get("cmd_vel_accepted", 0)) - before >= 10 and
+                   int(diag_values()["cmd_vel_accepted"]) - before, 4.0)
+    log(f"TwistStamped: {got} of 10 accepted")
+    print(f"CHECK stamped.accepted {got or 0}", flush=True)
+    sys.exit(0)
 
 # ---- 1. listen ----
 log(f"domain {args.domain}, namespace {ns or '/'}: waiting for the bridge's topics")

@@ -14,6 +14,7 @@ use std::collections::HashMap;
 use std::time::Duration;
 
 use lightseek_lab::stack::{MotorKind, Stack};
+use lightseek_testkit::bus::unique_names;
 use lightseek_testkit::process::{Output, Spawn};
 use lightseek_tests::{logs, remove_run_dir, stack_config};
 
@@ -118,4 +119,40 @@ fn a_cyclone_dds_peer_reads_drives_pauses_and_resumes_the_robot() {
     assert_eq!(text("pause.mode"), "paused", "{ctx}");
     assert!(num("pause.standing_after_ms") < 1000.0, "{ctx}");
     remove_run_dir(&cfg);
+}
+
+#[test]
+fn jazzy_teleops_twist_stamped_passes_the_gate() {
+    if !peer_available() {
+        assert!(std::env::var_os("CI").is_none(), "python3 with cyclonedds missing (scripts/setup.sh)");
+        eprintln!("SKIP: python3 with cyclonedds missing (scripts/setup.sh installs it)");
+        return;
+    }
+    // The bridge alone: what it accepts is counted on /diagnostics whether a daemon listens
+    // on manual_cmd or not.
+    let names = unique_names("ros2-stamped");
+    let dir = std::env::temp_dir().join(names.prefix());
+    std::fs::create_dir_all(&dir).unwrap();
+    let domain = 1 + (std::process::id() + 100) % 200;
+    let toml = dir.join("ros2.toml");
+    std::fs::write(
+        &toml,
+        format!(
+            "[bus]\nprefix = \"{}\"\n[ros]\ndomain_id = {domain}\ninterfaces = [\"127.0.0.1\"]\n\
+             [cmd_vel]\nenabled = true\nstamped = true\n",
+            names.prefix()
+        ),
+    )
+    .unwrap();
+    let mut bridge = Spawn::bin("ros2-bridge").arg("--config").arg(&toml).spawn();
+    let peer = Spawn::path("python3")
+        .arg(script())
+        .args(["--domain", &domain.to_string(), "--loopback", "--stamped-only"])
+        .run(Duration::from_secs(60));
+    let status = bridge.stop(Duration::from_secs(5));
+    eprintln!("{}", peer.stdout);
+    assert_eq!(peer.code(), Some(0), "{}\n{}", peer.stderr, bridge.stderr_text());
+    assert_eq!(status.and_then(|s| s.code()), Some(0), "{}", bridge.stderr_text());
+    assert!(peer.stdout.contains("CHECK stamped.accepted 10"), "{}\n{}", peer.stdout, bridge.stderr_text());
+    std::fs::remove_dir_all(&dir).ok();
 }
