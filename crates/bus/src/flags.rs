@@ -7,9 +7,25 @@
 /// Defines a `#[repr(C)]` `u32` flag newtype with named single-bit constants.
 ///
 /// The invoking module must have `iceoryx2::prelude::ZeroCopySend` in scope (the derive
-/// refers to the trait by its bare name).
+/// refers to the trait by its bare name). The type and its items are `pub`; `@vis pub(crate),`
+/// before the name gives them that visibility instead (a type in a private module, e.g. a test's).
 macro_rules! bus_flags {
     (
+        $(#[$meta:meta])*
+        $name:ident {
+            $( $(#[$fmeta:meta])* $flag:ident = $bit:expr; )*
+        }
+    ) => {
+        $crate::flags::bus_flags! {
+            @vis pub,
+            $(#[$meta])*
+            $name {
+                $( $(#[$fmeta])* $flag = $bit; )*
+            }
+        }
+    };
+    (
+        @vis $vis:vis,
         $(#[$meta:meta])*
         $name:ident {
             $( $(#[$fmeta:meta])* $flag:ident = $bit:expr; )*
@@ -18,64 +34,64 @@ macro_rules! bus_flags {
         $(#[$meta])*
         #[repr(C)]
         #[derive(Clone, Copy, PartialEq, Eq, Hash, Default, ZeroCopySend)]
-        pub struct $name(pub u32);
+        $vis struct $name($vis u32);
 
         impl $name {
             /// No bit set.
-            pub const NONE: Self = Self(0);
-            $( $(#[$fmeta])* pub const $flag: Self = Self(1 << $bit); )*
+            $vis const NONE: Self = Self(0);
+            $( $(#[$fmeta])* $vis const $flag: Self = Self(1 << $bit); )*
             /// Every defined bit.
-            pub const ALL: Self = Self(0 $( | (1 << $bit) )*);
+            $vis const ALL: Self = Self(0 $( | (1 << $bit) )*);
             /// `(name, mask)` of every defined bit, in bit order; used for Debug and the docs test.
-            pub const NAMES: &'static [(&'static str, u32)] = &[ $( (stringify!($flag), 1 << $bit) ),* ];
+            $vis const NAMES: &'static [(&'static str, u32)] = &[ $( (stringify!($flag), 1 << $bit) ),* ];
 
             /// Raw bits as stored on the bus.
-            pub const fn bits(self) -> u32 {
+            $vis const fn bits(self) -> u32 {
                 self.0
             }
 
             /// Wraps raw bits; unknown bits are kept.
-            pub const fn from_bits(bits: u32) -> Self {
+            $vis const fn from_bits(bits: u32) -> Self {
                 Self(bits)
             }
 
             /// True if every bit of `other` is set.
-            pub const fn contains(self, other: Self) -> bool {
+            $vis const fn contains(self, other: Self) -> bool {
                 self.0 & other.0 == other.0
             }
 
             /// True if any bit of `other` is set.
-            pub const fn intersects(self, other: Self) -> bool {
+            $vis const fn intersects(self, other: Self) -> bool {
                 self.0 & other.0 != 0
             }
 
             /// True if no bit is set.
-            pub const fn is_empty(self) -> bool {
+            $vis const fn is_empty(self) -> bool {
                 self.0 == 0
             }
 
             /// Bits of `self` or `other`.
-            pub const fn union(self, other: Self) -> Self {
+            $vis const fn union(self, other: Self) -> Self {
                 Self(self.0 | other.0)
             }
 
             /// Bits set that this version does not define (e.g. from a newer peer).
-            pub const fn unknown_bits(self) -> u32 {
+            $vis const fn unknown_bits(self) -> u32 {
                 self.0 & !Self::ALL.0
             }
 
             /// Sets the bits of `other`.
-            pub fn insert(&mut self, other: Self) {
+            $vis fn insert(&mut self, other: Self) {
                 self.0 |= other.0;
             }
 
             /// Clears the bits of `other`.
-            pub fn remove(&mut self, other: Self) {
+            $vis fn remove(&mut self, other: Self) {
                 self.0 &= !other.0;
             }
 
             /// Sets or clears the bits of `other`.
-            pub fn set(&mut self, other: Self, on: bool) {
+            $vis fn set(&mut self, other: Self, on: bool) {
                 if on {
                     self.insert(other);
                 } else {
@@ -141,6 +157,7 @@ mod tests {
     use iceoryx2::prelude::ZeroCopySend;
 
     bus_flags! {
+        @vis pub(crate),
         /// Test flags.
         DemoFlags {
             /// Bit 0.
