@@ -10,6 +10,7 @@
 //!
 //! Pure: no clock (time is a parameter), no allocation per tick, no I/O except reading a
 //! preset file at configuration time.
+#![warn(unreachable_pub)]
 
 pub mod config;
 pub mod presets;
