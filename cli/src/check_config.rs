@@ -9,7 +9,7 @@ use lightseek_runtime::config::parse_config;
 
 /// Which program reads the file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum Kind {
+pub(crate) enum Kind {
     /// lightseekd's config.
     Daemon,
     /// sensor-driver's config.
@@ -21,7 +21,7 @@ pub enum Kind {
 }
 
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// The TOML file.
     file: PathBuf,
     /// What the file configures; guessed from its name (lightseekd.toml, sensor-driver.toml,
@@ -46,7 +46,7 @@ fn guess(path: &Path, text: &str) -> Option<Kind> {
 }
 
 /// Checks `text` as a `kind` file; `origin` names it in messages.
-pub fn check(kind: Kind, origin: &str, text: &str) -> Result<String> {
+pub(crate) fn check(kind: Kind, origin: &str, text: &str) -> Result<String> {
     match kind {
         Kind::Daemon => {
             let cfg: lightseekd::config::DaemonConfig = parse_config(origin, text)?;
@@ -67,7 +67,7 @@ pub fn check(kind: Kind, origin: &str, text: &str) -> Result<String> {
     }
 }
 
-pub fn run(args: &Args) -> Result<()> {
+pub(crate) fn run(args: &Args) -> Result<()> {
     let text =
         std::fs::read_to_string(&args.file).map_err(|e| anyhow::anyhow!("cannot read {}: {e}", args.file.display()))?;
     let origin = args.file.display().to_string();

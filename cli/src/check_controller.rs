@@ -5,7 +5,7 @@
 use anyhow::{Result, anyhow};
 
 /// Checks the `[controller]` table of the preset `text`; `origin` names it in messages.
-pub fn check(origin: &str, text: &str) -> Result<String> {
+pub(crate) fn check(origin: &str, text: &str) -> Result<String> {
     // The error's message already carries its source: as text, so the chain is not repeated.
     let cfg = lightseek_control::presets::parse_controller(origin, text).map_err(|e| anyhow!("{e}"))?;
     let valid = cfg.validate().map_err(|e| anyhow!("{origin}: {e}"))?;

@@ -8,13 +8,13 @@ use anyhow::{Result, bail};
 use lightseek_record::recover::{self, Outcome, RecoverError};
 
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Recordings (.mcap), or directories of them; complete files are left as they are.
     #[arg(required = true)]
     paths: Vec<PathBuf>,
 }
 
-pub fn run(args: &Args) -> Result<()> {
+pub(crate) fn run(args: &Args) -> Result<()> {
     let mut failed = 0;
     for path in &args.paths {
         let results = if path.is_dir() {

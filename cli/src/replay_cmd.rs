@@ -8,7 +8,7 @@ use lightseek::replay;
 use lightseek_core::Design;
 
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// The recording (`lightseek record`'s or `lightseek-lab demo`'s .mcap).
     file: PathBuf,
     /// Another controller preset: re-run the recorded inputs under it (open loop).
@@ -25,7 +25,7 @@ pub struct Args {
     out: Option<PathBuf>,
 }
 
-pub fn run(args: &Args) -> Result<()> {
+pub(crate) fn run(args: &Args) -> Result<()> {
     let rec = lightseek_record::open(&args.file)?;
     if let Some(t) = &rec.truncated {
         eprintln!("note: {}: {t}", args.file.display());

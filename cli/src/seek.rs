@@ -13,7 +13,7 @@ use lightseek_bus::{
 };
 
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// What to ask the daemon.
     #[arg(value_enum)]
     action: Action,
@@ -48,7 +48,7 @@ impl Action {
 
 /// One line for a mode record: the mode, since when and why, the last request and the
 /// manual path's counters.
-pub fn mode_line(m: &ModeState, now_ns: u64) -> String {
+pub(crate) fn mode_line(m: &ModeState, now_ns: u64) -> String {
     let mode = OperatingMode::name_of(m.mode);
     let since_s = now_ns.saturating_sub(m.t_mode_ns) as f64 * 1e-9;
     let mut line = format!("{mode} for {since_s:.1} s ({})", ModeCause::name_of(m.cause));
@@ -92,7 +92,7 @@ fn wait_for(
     Ok(None)
 }
 
-pub fn run(args: &Args) -> Result<()> {
+pub(crate) fn run(args: &Args) -> Result<()> {
     anyhow::ensure!(args.timeout.is_finite() && args.timeout > 0.0, "--timeout must be > 0 s");
     let prefix = args.prefix.as_deref().unwrap_or(lightseek_bus::DEFAULT_PREFIX);
     let names = ServiceNames::new(prefix)?;

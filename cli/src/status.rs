@@ -24,10 +24,10 @@ use lightseek_bus::{
 
 /// Health silent this long means the process has failed (hung or gone): the demo stops on it
 /// and status reports it. Every process publishes health once a second.
-pub const HEALTH_SILENCE_NS: u64 = 2_000_000_000;
+pub(crate) const HEALTH_SILENCE_NS: u64 = 2_000_000_000;
 
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Bus prefix of the stack to look at [default: lightseek, or the only live stack].
     #[arg(long)]
     prefix: Option<String>,
@@ -99,7 +99,7 @@ fn live_health(config: &Config) -> Vec<(String, String)> {
     out
 }
 
-pub fn run(args: &Args) -> Result<()> {
+pub(crate) fn run(args: &Args) -> Result<()> {
     anyhow::ensure!(args.window.is_finite() && args.window > 0.0, "--window must be > 0 s");
     let node = create_node("lightseek-status", SignalHandlingMode::HandleTerminationRequests)
         .map_err(crate::bus_owner::node_error)?;
