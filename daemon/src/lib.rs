@@ -28,7 +28,7 @@ pub mod valid;
 
 pub use config::{Cli, DaemonConfig, StartMode};
 pub use daemon_loop::DaemonLoop;
-pub use mode::{Effect, ManualVerdict, ModeMachine};
+pub use mode::{Effect, ManualRefusals, ManualVerdict, ModeMachine, SenderId};
 pub use node::DaemonNode;
 pub use phase_lock::PhaseLock;
 pub use ports::DaemonPorts;

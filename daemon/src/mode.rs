@@ -4,10 +4,13 @@
 //! tick's command is chosen, so a pause zeroes that very tick.
 //!
 //! Arbitration, in one place: a valid manual command takes over from any mode (a person at a
-//! teleop outranks the controller, as with a joystick over autonomy); a second source is
-//! refused while the first holds manual; the deadman ends manual in paused, never in seeking
-//! (a robot does not drive off on its own after a person took it over). Start and resume
-//! restart the controller: its estimate belongs to where and when it stopped.
+//! teleop outranks the controller, as with a joystick over autonomy) except right after a
+//! pause: a pause latches, and manual commands are refused until the teleop side has been
+//! silent for [`MANUAL_DEADMAN_NS`] (or a start or resume); a second sender (by its bus
+//! identity, not its self-declared source code) is refused while the first holds manual; the
+//! deadman ends manual in paused, never in seeking (a robot does not drive off on its own
+//! after a person took it over). Start and resume restart the controller: its estimate
+//! belongs to where and when it stopped.
 
 use lightseek_bus::WheelCommand;
 use lightseek_bus::payload::{MANUAL_DEADMAN_NS, ManualCommand, ModeRequest};
@@ -27,6 +30,11 @@ pub enum Effect {
     RestartController,
 }
 
+/// Who sent a manual command: the bus's identity of its publisher (iceoryx2's
+/// `UniquePublisherId`, the harness's publisher number), not the command's self-declared
+/// `source` code, so two local tools that both say `cli` are two senders.
+pub type SenderId = u128;
+
 /// What became of one manual command.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ManualVerdict {
@@ -38,13 +46,41 @@ pub enum ManualVerdict {
     RefusedNonFinite,
     /// Stamped more than the deadman time before it arrived: ignored.
     RefusedStale,
-    /// Another source holds manual: ignored.
+    /// Another sender holds manual: ignored.
     RefusedOtherSource,
+    /// A pause latched manual out: refused until the teleop side has been silent for
+    /// [`MANUAL_DEADMAN_NS`] (each refused command restarts that wait), or a start or resume.
+    RefusedPaused,
+    /// The `source` code is none of [`CommandSource`]'s: ignored.
+    RefusedUnknownSource,
+}
+
+impl ManualVerdict {
+    /// True when the command drives the wheels (accepted or clamped).
+    pub fn drives(self) -> bool {
+        matches!(self, ManualVerdict::Accepted | ManualVerdict::Clamped)
+    }
+}
+
+/// Manual commands refused since start, by reason (their sum is `ModeState::manual_refused`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ManualRefusals {
+    /// A velocity was NaN or infinite.
+    pub non_finite: u64,
+    /// Stamped too long ago for the hold to reach the next tick.
+    pub stale: u64,
+    /// From a second sender while another held manual.
+    pub other_sender: u64,
+    /// After a pause, before the teleop side fell silent.
+    pub paused: u64,
+    /// An unknown source code.
+    pub unknown_source: u64,
 }
 
 /// The source holding manual and what it commands.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct ManualHold {
+    sender: SenderId,
     source: u32,
     /// The wheels get zero from the first tick that would carry the command past this.
     expires_ns: u64,
@@ -61,6 +97,11 @@ pub struct ModeMachine {
     cause: ModeCause,
     t_mode_ns: u64,
     manual: Option<ManualHold>,
+    /// After a pause: manual commands are refused before this time (each one refused
+    /// pushes it to its arrival plus [`MANUAL_DEADMAN_NS`]); `None` once a start or resume
+    /// cleared it.
+    pause_latch_until_ns: Option<u64>,
+    refusals: ManualRefusals,
     /// The record without `seq`/`t_ns`: request echo and counters.
     record: ModeState,
     changed: bool,
@@ -88,6 +129,8 @@ impl ModeMachine {
             cause: ModeCause::Boot,
             t_mode_ns: now_ns,
             manual: None,
+            pause_latch_until_ns: None,
+            refusals: ManualRefusals::default(),
             record: ModeState::zeroed(),
             changed: true,
         }
@@ -114,16 +157,24 @@ impl ModeMachine {
         let (result, effect) = match action {
             None => (RequestResult::Refused, Effect::None),
             Some(ModeAction::Start) => {
+                self.pause_latch_until_ns = None;
                 self.enter(OperatingMode::Seeking, ModeCause::Request, now_ns);
                 (RequestResult::Accepted, Effect::RestartController)
             }
-            Some(ModeAction::Pause) if self.mode == OperatingMode::Paused => (RequestResult::Unchanged, Effect::None),
             Some(ModeAction::Pause) => {
-                self.enter(OperatingMode::Paused, ModeCause::Request, now_ns);
-                (RequestResult::Accepted, Effect::None)
+                // Latched even when already paused: a teleop that keeps publishing must not
+                // take the robot back at its next command.
+                self.latch_pause(now_ns);
+                if self.mode == OperatingMode::Paused {
+                    (RequestResult::Unchanged, Effect::None)
+                } else {
+                    self.enter(OperatingMode::Paused, ModeCause::Request, now_ns);
+                    (RequestResult::Accepted, Effect::None)
+                }
             }
             Some(ModeAction::Resume) if self.seeking() => (RequestResult::Unchanged, Effect::None),
             Some(ModeAction::Resume) => {
+                self.pause_latch_until_ns = None;
                 self.enter(OperatingMode::Seeking, ModeCause::Request, now_ns);
                 (RequestResult::Accepted, Effect::RestartController)
             }
@@ -136,14 +187,22 @@ impl ModeMachine {
         effect
     }
 
-    /// Handles one manual command that arrived by `now_ns`: refused, or it takes over (from any
-    /// mode) and holds until its expiry, [`MANUAL_DEADMAN_NS`] after its stamp (or its arrival,
-    /// for a command stamped 0 or in the future).
-    pub fn manual(&mut self, now_ns: u64, cmd: &ManualCommand) -> ManualVerdict {
-        let verdict = self.judge(now_ns, cmd);
+    /// Handles one manual command from `sender` that arrived by `now_ns`: refused, or it takes
+    /// over (from any mode) and holds until its expiry, [`MANUAL_DEADMAN_NS`] after its stamp
+    /// (or its arrival, for a command stamped 0 or in the future).
+    pub fn manual(&mut self, now_ns: u64, sender: SenderId, cmd: &ManualCommand) -> ManualVerdict {
+        let verdict = self.judge(now_ns, sender, cmd);
+        let r = &mut self.refusals;
         match verdict {
             ManualVerdict::Accepted | ManualVerdict::Clamped => self.record.manual_accepted += 1,
-            _ => self.record.manual_refused += 1,
+            ManualVerdict::RefusedNonFinite => r.non_finite += 1,
+            ManualVerdict::RefusedStale => r.stale += 1,
+            ManualVerdict::RefusedOtherSource => r.other_sender += 1,
+            ManualVerdict::RefusedPaused => r.paused += 1,
+            ManualVerdict::RefusedUnknownSource => r.unknown_source += 1,
+        }
+        if !verdict.drives() {
+            self.record.manual_refused += 1;
         }
         if verdict == ManualVerdict::Clamped {
             self.record.manual_clamped += 1;
@@ -151,16 +210,40 @@ impl ModeMachine {
         verdict
     }
 
-    fn judge(&mut self, now_ns: u64, cmd: &ManualCommand) -> ManualVerdict {
+    /// Manual commands refused so far, by reason.
+    pub fn refusals(&self) -> ManualRefusals {
+        self.refusals
+    }
+
+    /// True while a pause keeps manual commands out at `now_ns`.
+    pub fn pause_latched(&self, now_ns: u64) -> bool {
+        self.pause_latch_until_ns.is_some_and(|until| now_ns < until)
+    }
+
+    fn latch_pause(&mut self, now_ns: u64) {
+        let until = now_ns.saturating_add(MANUAL_DEADMAN_NS);
+        self.pause_latch_until_ns = Some(self.pause_latch_until_ns.map_or(until, |u| u.max(until)));
+    }
+
+    fn judge(&mut self, now_ns: u64, sender: SenderId, cmd: &ManualCommand) -> ManualVerdict {
+        if CommandSource::from_code(cmd.source).is_none() {
+            return ManualVerdict::RefusedUnknownSource;
+        }
         if !(cmd.linear_mps.is_finite() && cmd.angular_radps.is_finite()) {
             return ManualVerdict::RefusedNonFinite;
         }
+        if self.pause_latched(now_ns) {
+            // The teleop is still talking: keep it out for another deadman time.
+            self.latch_pause(now_ns);
+            return ManualVerdict::RefusedPaused;
+        }
         let stamp_ns = if cmd.t_ns == 0 || cmd.t_ns > now_ns { now_ns } else { cmd.t_ns };
-        if now_ns - stamp_ns >= MANUAL_DEADMAN_NS {
+        // Stale by the deadman's own test: a hold that would not reach the next tick.
+        if now_ns.saturating_add(self.period_ns) > stamp_ns.saturating_add(MANUAL_DEADMAN_NS) {
             return ManualVerdict::RefusedStale;
         }
         if let Some(hold) = self.manual
-            && hold.source != cmd.source
+            && hold.sender != sender
             && self.mode == OperatingMode::Manual
         {
             return ManualVerdict::RefusedOtherSource;
@@ -173,7 +256,7 @@ impl ModeMachine {
         if self.mode != OperatingMode::Manual {
             self.enter(OperatingMode::Manual, ModeCause::ManualCommand, now_ns);
         }
-        self.manual = Some(ManualHold { source: cmd.source, expires_ns: stamp_ns + MANUAL_DEADMAN_NS, drive });
+        self.manual = Some(ManualHold { sender, source: cmd.source, expires_ns: stamp_ns + MANUAL_DEADMAN_NS, drive });
         self.changed = true;
         if drive.scale < 1.0 { ManualVerdict::Clamped } else { ManualVerdict::Accepted }
     }

@@ -24,7 +24,7 @@ use lightseek_runtime::{ProducerWatch, Wake};
 use tracing::{info, warn};
 
 use crate::daemon_loop::DaemonLoop;
-use crate::mode::{Effect, ManualVerdict, ModeMachine, source_name};
+use crate::mode::{Effect, ModeMachine, source_name};
 use crate::ports::DaemonPorts;
 use crate::schedule::Schedule;
 use crate::valid::ValidDaemonConfig;
@@ -37,9 +37,13 @@ pub const LIGHT_OVERDUE_SLACK_NS: u64 = 2_000_000;
 /// Health goes out at the first tick and then at the first tick at least this long after
 /// the last one.
 pub const HEALTH_PERIOD_NS: u64 = 1_000_000_000;
-/// Requests and manual commands one tick takes at most (each topic's subscriber buffer holds
-/// as many): a flood cannot stretch a tick.
+/// Manual commands one tick takes at most (the topic's subscriber buffer holds as many): a
+/// flood cannot stretch a tick.
 pub const MODE_INPUTS_PER_TICK: usize = 16;
+/// Mode requests one tick takes at most (more wait for the next tick): each is echoed in a
+/// `ModeState` of its own and the tick may publish one more, so a requester's subscriber
+/// buffer on `mode` holds every record of the tick.
+pub const REQUESTS_PER_TICK: usize = lightseek_bus::qos::MODE.data.subscriber_buffer_size - 1;
 
 /// Where the loop is between polls.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -294,13 +298,7 @@ impl DaemonNode {
         // a departure of the current driver, not of one long gone.
         self.take_light_events(now_ns, ports);
         if self.mode.take_changed() || now_ns >= self.next_mode_ns {
-            // Half a tick early, so the records stay on the grid at 10 Hz.
-            self.next_mode_ns = now_ns + MODE_PERIOD_NS - self.period_ns / 2;
-            let mut state = self.mode.state();
-            state.t_ns = ports.now_ns();
-            if let Err(e) = ports.send_mode(state) {
-                self.log_bus_error(&e);
-            }
+            self.send_mode(now_ns, ports);
         }
         if now_ns >= self.next_health_ns {
             self.next_health_ns = now_ns + HEALTH_PERIOD_NS;
@@ -312,11 +310,29 @@ impl DaemonNode {
         self.sleep()
     }
 
-    /// Every mode request, then every manual command, that arrived (at most
-    /// [`MODE_INPUTS_PER_TICK`] each) into the mode machine; a start or resume restarts the
-    /// controller with this tick one period after its t = 0, as the daemon's first tick is.
+    /// Publishes the mode record now (stamped from the ports' clock) and restarts its 10 Hz
+    /// period.
+    fn send_mode(&mut self, now_ns: u64, ports: &mut impl DaemonPorts) {
+        self.mode.take_changed();
+        // Half a tick early, so the records stay on the grid at 10 Hz.
+        self.next_mode_ns = now_ns + MODE_PERIOD_NS - self.period_ns / 2;
+        let mut state = self.mode.state();
+        state.t_ns = ports.now_ns();
+        if let Err(e) = ports.send_mode(state) {
+            self.log_bus_error(&e);
+        }
+    }
+
+    /// Every mode request (at most [`REQUESTS_PER_TICK`]), then every manual command (at most
+    /// [`MODE_INPUTS_PER_TICK`]), that arrived into the mode machine. Each request is echoed
+    /// in a record of its own, so every requester of the tick finds its id. A start or resume
+    /// restarts the controller with this tick one period after its t = 0, as the daemon's
+    /// first tick is: once per tick however many asked. The first request of a tick is logged,
+    /// the others counted in one line.
     fn take_mode_inputs(&mut self, now_ns: u64, ports: &mut impl DaemonPorts) {
-        for _ in 0..MODE_INPUTS_PER_TICK {
+        let mut restart = false;
+        let mut handled = 0_usize;
+        for _ in 0..REQUESTS_PER_TICK {
             let req = match ports.receive_request() {
                 Ok(Some(req)) => req,
                 Ok(None) => break,
@@ -326,22 +342,29 @@ impl DaemonNode {
                 }
             };
             let before = self.mode.mode();
-            let effect = self.mode.request(now_ns, &req);
-            if effect == Effect::RestartController {
-                self.state.restart(now_ns.saturating_sub(self.period_ns));
+            restart |= self.mode.request(now_ns, &req) == Effect::RestartController;
+            self.send_mode(now_ns, ports);
+            handled += 1;
+            if handled == 1 {
+                info!(
+                    action = ModeAction::name_of(req.action),
+                    source = source_name(req.source),
+                    id = req.request_id,
+                    from = before.name(),
+                    to = self.mode.mode().name(),
+                    "mode request"
+                );
             }
-            info!(
-                action = ModeAction::name_of(req.action),
-                source = source_name(req.source),
-                id = req.request_id,
-                from = before.name(),
-                to = self.mode.mode().name(),
-                "mode request"
-            );
+        }
+        if handled > 1 {
+            info!(more = handled - 1, to = self.mode.mode().name(), "more mode requests in the same tick, each echoed");
+        }
+        if restart {
+            self.state.restart(now_ns.saturating_sub(self.period_ns));
         }
         for _ in 0..MODE_INPUTS_PER_TICK {
-            let cmd = match ports.receive_manual() {
-                Ok(Some(cmd)) => cmd,
+            let (sender, cmd) = match ports.receive_manual() {
+                Ok(Some(received)) => received,
                 Ok(None) => break,
                 Err(e) => {
                     self.log_bus_error(&e);
@@ -349,15 +372,24 @@ impl DaemonNode {
                 }
             };
             let before = self.mode.mode();
-            let verdict = self.mode.manual(now_ns, &cmd);
+            let verdict = self.mode.manual(now_ns, sender, &cmd);
             if before != OperatingMode::Manual && self.mode.mode() == OperatingMode::Manual {
-                info!(source = source_name(cmd.source), from = before.name(), "manual command: taking over");
+                info!(
+                    source = source_name(cmd.source),
+                    sender = format_args!("{sender:x}"),
+                    from = before.name(),
+                    "manual command: taking over"
+                );
             }
             let refused = self.mode.state().manual_refused;
-            if !matches!(verdict, ManualVerdict::Accepted | ManualVerdict::Clamped)
-                && (refused == 1 || refused.is_multiple_of(1000))
-            {
-                warn!(source = source_name(cmd.source), ?verdict, refused, "manual command refused");
+            if !verdict.drives() && (refused == 1 || refused.is_multiple_of(1000)) {
+                warn!(
+                    source = source_name(cmd.source),
+                    sender = format_args!("{sender:x}"),
+                    ?verdict,
+                    refused,
+                    "manual command refused"
+                );
             }
         }
     }

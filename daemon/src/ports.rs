@@ -8,6 +8,8 @@ use lightseek_bus::{
     WheelState,
 };
 
+use crate::mode::SenderId;
+
 /// The daemon's non-blocking I/O.
 pub trait DaemonPorts {
     /// A bus error; the loop logs it (rate-limited) and carries on.
@@ -47,8 +49,9 @@ pub trait DaemonPorts {
     /// The oldest mode request not yet taken (`mode_request`), `None` when there is none.
     fn receive_request(&mut self) -> Result<Option<ModeRequest>, Self::Error>;
 
-    /// The oldest manual command not yet taken (`manual_cmd`), `None` when there is none.
-    fn receive_manual(&mut self) -> Result<Option<ManualCommand>, Self::Error>;
+    /// The oldest manual command not yet taken (`manual_cmd`) with its sender's bus identity
+    /// (iceoryx2's publisher id of the sample), `None` when there is none.
+    fn receive_manual(&mut self) -> Result<Option<(SenderId, ManualCommand)>, Self::Error>;
 
     /// Publishes the operating mode (`mode`).
     fn send_mode(&mut self, state: ModeState) -> Result<(), Self::Error>;

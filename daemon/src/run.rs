@@ -3,6 +3,7 @@
 //! poll says (an absolute-deadline sleep, or the light listener's events with a timeout in
 //! the late wait); systemd's READY, watchdog and STOPPING stay here.
 
+use std::sync::Arc;
 use std::time::Duration;
 
 use lightseek_bus::iceoryx2::node::Node;
@@ -15,6 +16,7 @@ use lightseek_bus::{
 use lightseek_runtime::{Exit, ExitReason, Shutdown, Systemd, Wake, rt, sleep_until_ns};
 use tracing::{info, warn};
 
+use crate::mode::SenderId;
 use crate::node::DaemonNode;
 use crate::ports::DaemonPorts;
 use crate::valid::ValidDaemonConfig;
@@ -67,6 +69,8 @@ struct Ports {
     mode: TopicPublisher<ModeState>,
     requests: TopicSubscriber<ModeRequest>,
     manual: TopicSubscriber<ManualCommand>,
+    /// The manual topic's data service, for the raw receive's errors.
+    manual_service: Arc<str>,
     /// What the late wait's `wait_events` took, for the node's next take of the light events.
     waited: Option<Result<EventSummary, ReceiveError>>,
     /// Last, so it drops after the ports (their departure events go out through it).
@@ -86,6 +90,7 @@ fn open_ports(names: &ServiceNames) -> Result<Ports, DaemonError> {
         mode: TopicPublisher::open(&node, names.mode()).map_err(opened("mode publisher"))?,
         requests: TopicSubscriber::open(&node, names.mode_request()).map_err(opened("mode-request subscriber"))?,
         manual: TopicSubscriber::open(&node, names.manual_cmd()).map_err(opened("manual-command subscriber"))?,
+        manual_service: names.manual_cmd().data_name().as_str().into(),
         waited: None,
         node,
     })
@@ -156,12 +161,21 @@ impl DaemonPorts for Ports {
         Ok(request)
     }
 
-    fn receive_manual(&mut self) -> Result<Option<ManualCommand>, BusError> {
-        let command = self.manual.receive()?;
-        if command.is_none() {
-            self.manual.take_events()?;
+    fn receive_manual(&mut self) -> Result<Option<(SenderId, ManualCommand)>, BusError> {
+        // The raw subscriber, for the sample's publisher id: the sender's identity, which a
+        // second tool cannot share by sending the same source code.
+        let sample = self
+            .manual
+            .subscriber()
+            .receive()
+            .map_err(|source| ReceiveError::Receive { service: Arc::clone(&self.manual_service), source })?;
+        match sample {
+            Some(sample) => Ok(Some((sample.header().publisher_id().value(), *sample.payload()))),
+            None => {
+                self.manual.take_events()?;
+                Ok(None)
+            }
         }
-        Ok(command)
     }
 
     fn send_mode(&mut self, state: ModeState) -> Result<(), BusError> {

@@ -48,7 +48,7 @@ struct CountingPorts {
     now_ns: u64,
     pending: Option<LightSample>,
     request: Option<ModeRequest>,
-    manual: Option<ManualCommand>,
+    manual: Option<(u128, ManualCommand)>,
     sent: u64,
     modes: u64,
 }
@@ -100,7 +100,7 @@ impl lightseekd::DaemonPorts for CountingPorts {
         Ok(self.request.take())
     }
 
-    fn receive_manual(&mut self) -> Result<Option<ManualCommand>, Self::Error> {
+    fn receive_manual(&mut self) -> Result<Option<(u128, ManualCommand)>, Self::Error> {
         Ok(self.manual.take())
     }
 
@@ -137,7 +137,7 @@ fn polling_the_daemon_node_allocates_nothing() {
             match k {
                 8000 => ports.request = Some(ModeRequest::new(ModeAction::Pause, CommandSource::Test, 1, wake.at_ns)),
                 9000..9500 if k % 10 == 0 => {
-                    ports.manual = Some(ManualCommand::new(CommandSource::Test, 0.1, 0.3, wake.at_ns));
+                    ports.manual = Some((1, ManualCommand::new(CommandSource::Test, 0.1, 0.3, wake.at_ns)));
                 }
                 11000 => ports.request = Some(ModeRequest::new(ModeAction::Resume, CommandSource::Test, 2, wake.at_ns)),
                 _ => {}

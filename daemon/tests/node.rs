@@ -37,7 +37,7 @@ struct FakePorts {
     health: Vec<Health>,
     /// Mode requests and manual commands delivered and not yet taken.
     requests: VecDeque<ModeRequest>,
-    manual: VecDeque<ManualCommand>,
+    manual: VecDeque<(u128, ManualCommand)>,
     modes: Vec<ModeState>,
     /// When each dead-node scan ran (the poll's time).
     scans_ns: Vec<u64>,
@@ -109,7 +109,7 @@ impl DaemonPorts for FakePorts {
         Ok(self.requests.pop_front())
     }
 
-    fn receive_manual(&mut self) -> Result<Option<ManualCommand>, Infallible> {
+    fn receive_manual(&mut self) -> Result<Option<(u128, ManualCommand)>, Infallible> {
         Ok(self.manual.pop_front())
     }
 
@@ -395,8 +395,10 @@ fn request(action: ModeAction, id: u64) -> ModeRequest {
     ModeRequest::new(action, CommandSource::Test, id, 0)
 }
 
-fn manual(source: CommandSource, v_mps: f64, w_radps: f64, t_ns: u64) -> ManualCommand {
-    ManualCommand::new(source, v_mps, w_radps, t_ns)
+/// A manual command from `source`, sent by the publisher whose bus identity is the source's
+/// code (one sender per source).
+fn manual(source: CommandSource, v_mps: f64, w_radps: f64, t_ns: u64) -> (u128, ManualCommand) {
+    (u128::from(source.code()), ManualCommand::new(source, v_mps, w_radps, t_ns))
 }
 
 fn command_at(sim: &Sim, t_ns: u64) -> WheelCommand {
@@ -596,4 +598,74 @@ fn manual_takes_over_from_seeking_and_resume_restarts_the_seek() {
     let m = mode_at(&sim, 460 * MS);
     assert_eq!((m.mode, m.request_result, m.manual_source), (OperatingMode::Seeking.code(), 1, 0));
     assert_eq!(sim.ports.telemetry.last().unwrap().tick, 5, "460 .. 500 ms on a fresh controller");
+}
+
+#[test]
+fn two_requests_in_one_tick_are_each_echoed_with_their_result() {
+    let mut sim = Sim::start_in(StartMode::Paused);
+    sim.run_until(300 * MS, rhythm(100, |_| 0));
+    let before = sim.ports.modes.len();
+    // Two requesters act within the same 10 ms: a start (id 7) and a resume (id 8).
+    sim.ports.requests.push_back(request(ModeAction::Start, 7));
+    sim.ports.requests.push_back(request(ModeAction::Resume, 8));
+    sim.run_steady(310 * MS);
+    let echoed: Vec<(u64, u32, u32)> =
+        sim.ports.modes[before..].iter().map(|m| (m.request_id, m.request_result, m.mode)).collect();
+    let seeking = OperatingMode::Seeking.code();
+    assert_eq!(
+        echoed,
+        [(7, RequestResult::Accepted.code(), seeking), (8, RequestResult::Unchanged.code(), seeking)],
+        "one record per request, in order"
+    );
+    assert_eq!(sim.ports.modes.last().unwrap().requests, 2);
+}
+
+#[test]
+fn a_flood_of_starts_restarts_the_controller_once_and_echoes_every_id() {
+    let mut sim = Sim::start();
+    sim.run_until(300 * MS, rhythm(100, |_| 0));
+    let before = sim.ports.modes.len();
+    // Ten starts in one tick: the tick takes seven (each echoed), the next tick the other three.
+    for id in 1..=10 {
+        sim.ports.requests.push_back(request(ModeAction::Start, id));
+    }
+    sim.run_steady(310 * MS);
+    let ids: Vec<u64> = sim.ports.modes[before..].iter().map(|m| m.request_id).collect();
+    assert_eq!(ids, [1, 2, 3, 4, 5, 6, 7]);
+    let tele = sim.ports.telemetry.last().unwrap();
+    assert_eq!((tele.t_tick_ns, tele.tick, tele.t0_ns), (310 * MS, 1, 300 * MS), "one fresh controller");
+    sim.run_steady(320 * MS);
+    let ids: Vec<u64> = sim.ports.modes[before + 7..].iter().map(|m| m.request_id).collect();
+    assert_eq!(ids, [8, 9, 10]);
+    assert_eq!(sim.ports.modes.last().unwrap().requests, 10);
+}
+
+#[test]
+fn a_pause_holds_against_a_teleop_that_keeps_publishing() {
+    let mut sim = Sim::start_in(StartMode::Paused);
+    sim.run_until(100 * MS, || None);
+    // Teleop at 10 Hz, 0.1 m/s, from 105 ms to 1.505 s; a pause in the same tick as the 505 ms command.
+    let mut t = 105 * MS;
+    while t <= 1_505 * MS {
+        sim.run_until(t, || None);
+        if t == 505 * MS {
+            sim.ports.requests.push_back(request(ModeAction::Pause, 3));
+        }
+        sim.ports.manual.push_back(manual(CommandSource::Ros2, 0.1, 0.0, t));
+        t += 100 * MS;
+    }
+    assert_eq!(command_at(&sim, 410 * MS).linear_mps, 0.1, "driving before the pause");
+    let m = mode_at(&sim, 510 * MS);
+    assert_eq!((m.request_id, m.request_result, m.mode), (3, RequestResult::Accepted.code(), 1));
+    // Silent from 1.51 s (the tick that took the last one): at 2.01 s the latch is over.
+    sim.run_until(2_000 * MS, || None);
+    for c in sim.ports.commands.iter().filter(|c| c.t_tick_ns >= 510 * MS) {
+        assert!(c.is_zero_speed() && c.flags.contains(CommandFlags::STOPPED), "{c:?}");
+    }
+    assert_eq!(sim.node.mode().refusals().paused, 11, "505 ms .. 1.505 s, all refused");
+    sim.ports.manual.push_back(manual(CommandSource::Ros2, 0.1, 0.0, 2_000 * MS));
+    sim.run_until(2_010 * MS, || None);
+    assert!(command_at(&sim, 2_000 * MS).is_zero_speed(), "2.0 s < 1.51 + 0.5 s: none sent yet");
+    assert_eq!(command_at(&sim, 2_010 * MS).linear_mps, 0.1);
+    assert_eq!(sim.ports.modes.last().unwrap().mode, OperatingMode::Manual.code());
 }

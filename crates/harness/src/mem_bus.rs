@@ -38,7 +38,8 @@ enum EventKind {
 #[derive(Debug)]
 struct Queue<T> {
     buffer_size: usize,
-    samples: VecDeque<(u64, T)>,
+    /// (visible from, publisher id, sample).
+    samples: VecDeque<(u64, u128, T)>,
     events: VecDeque<(u64, EventKind)>,
     overflowed: u64,
     connected: bool,
@@ -57,10 +58,13 @@ enum Publisher {
 #[derive(Debug)]
 pub struct MemTopic<T: Topic> {
     queues: Vec<Queue<T>>,
-    history: VecDeque<(u64, T)>,
+    history: VecDeque<(u64, u128, T)>,
     history_size: usize,
     last_seq: u64,
     publisher: Publisher,
+    /// The id of the publisher [`MemTopic::publish`] sends as: a new one at each
+    /// [`MemTopic::open_publisher`], as iceoryx2's `UniquePublisherId` is per publisher port.
+    publisher_id: u128,
     published: u64,
     /// A stalled bus: nothing becomes visible before this time ([`MemTopic::hold_until`]).
     held_until_ns: u64,
@@ -81,6 +85,7 @@ impl<T: Topic> MemTopic<T> {
             history_size: T::QOS.data.history_size,
             last_seq: 0,
             publisher: Publisher::None,
+            publisher_id: 1,
             published: 0,
             held_until_ns: 0,
         }
@@ -97,7 +102,7 @@ impl<T: Topic> MemTopic<T> {
             }
         };
         for q in &mut self.queues {
-            q.samples.iter_mut().for_each(|(t, _)| hold(t));
+            q.samples.iter_mut().for_each(|(t, _, _)| hold(t));
             q.events.iter_mut().for_each(|(t, _)| hold(t));
         }
     }
@@ -128,6 +133,7 @@ impl<T: Topic> MemTopic<T> {
     /// does for a new process.
     pub fn open_publisher(&mut self) {
         self.publisher = Publisher::Alive;
+        self.publisher_id += 1;
         self.last_seq = 0;
     }
 
@@ -138,13 +144,19 @@ impl<T: Topic> MemTopic<T> {
 
     /// Publishes `value` with the next `seq`, visible to subscribers from `visible_ns`;
     /// returns the `seq`. SAMPLE_SENT goes to every listener at the same time.
-    pub fn publish(&mut self, mut value: T, visible_ns: u64) -> u64 {
+    pub fn publish(&mut self, value: T, visible_ns: u64) -> u64 {
+        self.publish_from(self.publisher_id, value, visible_ns)
+    }
+
+    /// [`MemTopic::publish`] by the publisher `publisher_id` (a topic with several publishers,
+    /// as `manual_cmd`: [`MemTopic::receive_from`] hands the id to the subscriber).
+    pub fn publish_from(&mut self, publisher_id: u128, mut value: T, visible_ns: u64) -> u64 {
         let visible_ns = visible_ns.max(self.held_until_ns);
         self.last_seq = self.last_seq.wrapping_add(1);
         value.set_seq(self.last_seq);
         self.published += 1;
         for q in self.queues.iter_mut().filter(|q| q.connected) {
-            q.samples.push_back((visible_ns, value));
+            q.samples.push_back((visible_ns, publisher_id, value));
             if q.samples.len() > q.buffer_size {
                 // Safe overflow: the oldest sample makes room.
                 q.samples.pop_front();
@@ -153,7 +165,7 @@ impl<T: Topic> MemTopic<T> {
             q.events.push_back((visible_ns, EventKind::Sent));
         }
         if self.history_size > 0 {
-            self.history.push_back((visible_ns, value));
+            self.history.push_back((visible_ns, publisher_id, value));
             while self.history.len() > self.history_size {
                 self.history.pop_front();
             }
@@ -212,10 +224,10 @@ impl<T: Topic> MemTopic<T> {
     /// `TopicSubscriber::drain_into`: older ones that do not fit are dropped and counted).
     pub fn drain_into(&mut self, sub: MemSubscriber<T>, now_ns: u64, buf: &mut [T]) -> Drained {
         let Some(q) = self.queue(sub) else { return Drained::default() };
-        let visible = q.samples.iter().take_while(|(t, _)| *t <= now_ns).count();
+        let visible = q.samples.iter().take_while(|(t, _, _)| *t <= now_ns).count();
         let dropped = visible.saturating_sub(buf.len());
         let mut kept = 0;
-        for (i, (_, v)) in q.samples.drain(..visible).enumerate() {
+        for (i, (_, _, v)) in q.samples.drain(..visible).enumerate() {
             if i >= dropped {
                 buf[kept] = v;
                 kept += 1;
@@ -226,26 +238,32 @@ impl<T: Topic> MemTopic<T> {
 
     /// The oldest sample visible at `now_ns`, taken (as `TopicSubscriber::receive`).
     pub fn receive(&mut self, sub: MemSubscriber<T>, now_ns: u64) -> Option<T> {
+        self.receive_from(sub, now_ns).map(|(_, v)| v)
+    }
+
+    /// [`MemTopic::receive`] with the id of the sample's publisher (as iceoryx2's sample
+    /// header's `publisher_id`).
+    pub fn receive_from(&mut self, sub: MemSubscriber<T>, now_ns: u64) -> Option<(u128, T)> {
         let q = self.queue(sub)?;
-        if q.samples.front().is_none_or(|(t, _)| *t > now_ns) {
+        if q.samples.front().is_none_or(|(t, _, _)| *t > now_ns) {
             return None;
         }
-        q.samples.pop_front().map(|(_, v)| v)
+        q.samples.pop_front().map(|(_, id, v)| (id, v))
     }
 
     /// The newest sample visible at `now_ns`, taking the older ones with it (as
     /// `TopicSubscriber::receive_latest`).
     pub fn receive_latest(&mut self, sub: MemSubscriber<T>, now_ns: u64) -> Option<Latest<T>> {
         let q = self.queue(sub)?;
-        let visible = q.samples.iter().take_while(|(t, _)| *t <= now_ns).count();
-        let (_, value) = *q.samples.get(visible.checked_sub(1)?)?;
+        let visible = q.samples.iter().take_while(|(t, _, _)| *t <= now_ns).count();
+        let (_, _, value) = *q.samples.get(visible.checked_sub(1)?)?;
         q.samples.drain(..visible);
         Some(Latest { value, skipped: visible - 1 })
     }
 
     /// True if a sample is visible at `now_ns` (the bridge's poll of the shared memory).
     pub fn has_samples(&self, sub: MemSubscriber<T>, now_ns: u64) -> bool {
-        self.queues.get(sub.index).is_some_and(|q| q.samples.front().is_some_and(|(t, _)| *t <= now_ns))
+        self.queues.get(sub.index).is_some_and(|q| q.samples.front().is_some_and(|(t, _, _)| *t <= now_ns))
     }
 
     /// Drains the events visible at `now_ns`.

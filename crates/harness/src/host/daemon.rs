@@ -193,10 +193,10 @@ impl DaemonPorts for Ports<'_> {
         Ok(request)
     }
 
-    fn receive_manual(&mut self) -> Result<Option<ManualCommand>, Infallible> {
+    fn receive_manual(&mut self) -> Result<Option<(u128, ManualCommand)>, Infallible> {
         let now = self.clock.now_ns();
         let mut b = self.bus.borrow_mut();
-        let command = b.manual_cmd.receive(self.inputs.manual, now);
+        let command = b.manual_cmd.receive_from(self.inputs.manual, now);
         if command.is_none() {
             b.manual_cmd.take_events(self.inputs.manual, now);
         }

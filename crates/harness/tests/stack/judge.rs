@@ -15,6 +15,9 @@ use lightseek_tb3::MotorKind;
 use lightseekd::StartMode;
 use tb3_sim::faults::FaultPlan;
 
+/// The publisher id of the test's teleop ([`Run::manual`]); another sender uses another.
+pub const TELEOP: u128 = 0x7e1e;
+
 /// What a run is made of.
 #[derive(Debug, Clone)]
 pub struct Setup {
@@ -196,11 +199,17 @@ impl Run {
         self.requests
     }
 
-    /// A teleop command issued now (visible to the daemon at once).
+    /// A teleop command issued now (visible to the daemon at once), from the test's teleop.
     pub fn manual(&mut self, linear_mps: f64, angular_radps: f64) {
+        self.manual_from(TELEOP, linear_mps, angular_radps);
+    }
+
+    /// A teleop command issued now by the publisher `sender` (another tool: another id), all
+    /// with the same source code.
+    pub fn manual_from(&mut self, sender: u128, linear_mps: f64, angular_radps: f64) {
         let now = self.stack.now_ns();
         let cmd = ManualCommand::new(CommandSource::Test, linear_mps, angular_radps, now);
-        self.stack.bus().borrow_mut().manual_cmd.publish(cmd, now);
+        self.stack.bus().borrow_mut().manual_cmd.publish_from(sender, cmd, now);
     }
 
     /// World time now, seconds.

@@ -242,3 +242,55 @@ fn manual_takes_over_from_seeking_and_the_deadman_pauses_it() {
     assert_eq!((m.mode, m.cause), (OperatingMode::Paused.code(), ModeCause::Deadman.code()));
     assert!(run.rows(6.6, 12.0).all(stopped), "after the deadman the robot stays");
 }
+
+#[test]
+fn a_pause_holds_against_a_teleop_that_keeps_publishing() {
+    let mut run = Run::start(&paused(7.0));
+    run.until(1.0);
+    // Teleop at 0.1 m/s, 10 Hz: driving.
+    teleop(&mut run, 1.0, |_| (0.1, 0.0));
+    assert!(run.rows(1.5, 2.0).all(|r| (r.cmd_v_mps - 0.1).abs() < 1e-9), "driving before the pause");
+    // A pause in the same tick as a command, and the teleop goes on for 2 s.
+    let commands_before = run.commands.len();
+    run.request(ModeAction::Pause);
+    teleop(&mut run, 2.0, |_| (0.1, 0.0));
+    let last_cmd_s = run.t_s() - 0.1;
+    run.until(4.45);
+    let m = mode_after(&run, 2.0);
+    assert_eq!((m.mode, m.request_result), (OperatingMode::Paused.code(), RequestResult::Accepted.code()));
+    let after = &run.commands[commands_before..];
+    assert!(after.iter().all(|c| c.is_zero_speed() && c.flags.contains(CommandFlags::STOPPED)));
+    let device_s = run.stop_after_s(2.0, 4.45).unwrap();
+    let moved = moved_m(&run, 2.1, 4.45);
+    eprintln!("pause under a 10 Hz teleop: device zero {:.1} ms after, {moved:.4} m moved", device_s * 1e3);
+    assert!(device_s <= 0.05, "device zero {device_s:.3} s after the pause");
+    assert!(moved < 1e-3, "moved {moved:.4} m while paused under the teleop");
+    let m = *run.modes.last().unwrap();
+    assert_eq!((m.mode, m.manual_refused, m.manual_accepted), (OperatingMode::Paused.code(), 20, 10), "{m:?}");
+    // Silent for 0.5 s after the last refused command: the teleop takes over again.
+    run.until(last_cmd_s + 0.51);
+    teleop(&mut run, 0.3, |_| (0.1, 0.0));
+    let m = *run.modes.last().unwrap();
+    assert_eq!((m.mode, m.manual_accepted), (OperatingMode::Manual.code(), 13), "{m:?}");
+    assert!((run.commands.last().unwrap().linear_mps - 0.1).abs() < 1e-9);
+}
+
+#[test]
+fn a_second_sender_with_the_same_source_code_is_refused_while_the_first_holds() {
+    let mut run = Run::start(&paused(4.0));
+    run.until(1.0);
+    let start_cmds = run.commands.len();
+    // Two tools, both `test`, interleaved at 10 Hz each: +0.1 and -0.1 m/s.
+    for k in 0..10 {
+        run.manual(0.1, 0.0);
+        run.until(1.0 + k as f64 * 0.1 + 0.05);
+        run.manual_from(crate::judge::TELEOP + 1, -0.1, 0.0);
+        run.until(1.0 + (k + 1) as f64 * 0.1);
+    }
+    run.until(2.2);
+    let driven: Vec<f64> = run.commands[start_cmds..].iter().map(|c| c.linear_mps).filter(|v| *v != 0.0).collect();
+    assert!(driven.len() >= 95 && driven.iter().all(|v| *v == 0.1), "the first holds: no sign flip");
+    assert!(run.rows(1.1, 2.0).all(|r| (r.cmd_v_mps - 0.1).abs() < 1e-9), "the device: +0.1 throughout");
+    let m = *run.modes.last().unwrap();
+    assert_eq!((m.manual_accepted, m.manual_refused), (10, 10), "{m:?}");
+}
