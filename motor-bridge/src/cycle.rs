@@ -10,7 +10,7 @@ use tracing::{debug, info, warn};
 
 use crate::command::{CommandWatchdog, Decision};
 use crate::config::Settings;
-use crate::device::{BatteryReading, MotorDevice, Readback};
+use crate::device::{MotorDevice, Readback};
 use crate::driver::driver;
 use crate::health::{self, BridgeCounters, Status};
 use crate::link::{Link, LinkError, LinkStats};
@@ -23,6 +23,21 @@ pub const HEALTH_PERIOD_NS: u64 = 1_000_000_000;
 pub const BACKOFF_START_NS: u64 = 100_000_000;
 /// Reopen backoff: cap.
 pub const BACKOFF_MAX_NS: u64 = 2_000_000_000;
+
+/// The battery's own counters, apart from the wheel link's health (the battery is optional:
+/// none of these fails a cycle or stops the bridge). Its transactions still count in the
+/// link's statistics (`timeouts`, `crc_errors`, ...), as every transaction on the line does.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct BatteryCounters {
+    /// Readings published.
+    pub published: u64,
+    /// Reads that failed (timeout, CRC, ...).
+    pub read_errors: u64,
+    /// Readings the bus would not take.
+    pub publish_errors: u64,
+    /// Readings whose charge was outside 0..100 (the firmware does not clamp) and was clamped.
+    pub charge_clamped: u64,
+}
 
 /// The configured driver on a transport that is `None` while the port is closed.
 pub type Driver<T> = Box<dyn MotorDevice<Option<T>>>;
@@ -76,7 +91,7 @@ pub struct DeviceCycle<T: Transport> {
     next_health_ns: u64,
     next_battery_ns: u64,
     battery_wanted: bool,
-    battery: Option<BatteryReading>,
+    battery_counters: BatteryCounters,
 }
 
 impl<T: Transport + 'static> DeviceCycle<T> {
@@ -102,7 +117,7 @@ impl<T: Transport + 'static> DeviceCycle<T> {
             next_health_ns: 0,
             next_battery_ns: 0,
             battery_wanted: false,
-            battery: None,
+            battery_counters: BatteryCounters::default(),
         }
     }
 }
@@ -218,16 +233,6 @@ impl<T: Transport> DeviceCycle<T> {
                 }
             }
         }
-        // After the readback, so the command and the state it answers keep their timing; a
-        // failed battery read fails nothing else (it is retried a period later).
-        if self.battery_wanted && !device_absent && first_error.is_none() && now_ns >= self.next_battery_ns {
-            self.next_battery_ns = now_ns.saturating_add(BATTERY_PERIOD_NS);
-            match self.driver.read_battery() {
-                Some(Ok(b)) => self.battery = Some(b),
-                Some(Err(e)) => debug!("battery read failed: {e}"),
-                None => {}
-            }
-        }
         match first_error {
             None => {
                 if self.failed_cycles > 0 {
@@ -313,16 +318,8 @@ impl<T: Transport> DeviceCycle<T> {
         flags.set(WheelStateFlags::DEVICE_ERROR, !healthy);
         ports.send_state(self.state(now_ns, flags))?;
         self.counters.states_published += 1;
-        // Read by the next cycle: a host with no battery topic never costs the link a read.
+        // Read by [`Self::battery`]: a host with no battery topic never costs the link a read.
         self.battery_wanted = ports.battery_wanted();
-        if let Some(b) = self.battery.take() {
-            ports.send_battery(Battery {
-                t_ns: now_ns,
-                voltage_v: b.voltage_v,
-                charge_percent: b.charge_percent,
-                ..Battery::zeroed()
-            })?;
-        }
         let down = matches!(self.connection, Connection::Down { .. });
         let status = Status::of(down, self.device_fault, decision.stale.is_some());
         if self.status != Some(status) || now_ns >= self.next_health_ns {
@@ -331,6 +328,56 @@ impl<T: Transport> DeviceCycle<T> {
             self.next_health_ns = now_ns.saturating_add(HEALTH_PERIOD_NS);
         }
         Ok(())
+    }
+
+    /// After a healthy cycle's [`Self::publish`], once a [`BATTERY_PERIOD_NS`]: reads the
+    /// battery and publishes it, its charge clamped to 0..100. After the wheel state went out,
+    /// so a slow or failed read (up to the reply timeout) never delays a wheel command or its
+    /// state; a failed read or publish is counted ([`Self::battery_counters`]) and logged
+    /// (the first and every 100th), and fails nothing else: it is retried a period later. True
+    /// when it used the line (the node restarts the line's rest after it).
+    pub fn battery<P: BridgePorts>(&mut self, ports: &mut P, healthy: bool, now_ns: u64) -> bool {
+        if !(self.battery_wanted && healthy && now_ns >= self.next_battery_ns) {
+            return false;
+        }
+        if !matches!(self.connection, Connection::Up) {
+            return false;
+        }
+        self.next_battery_ns = now_ns.saturating_add(BATTERY_PERIOD_NS);
+        let c = &mut self.battery_counters;
+        let reading = match self.driver.read_battery() {
+            None => return false,
+            Some(Ok(b)) => b,
+            Some(Err(e)) => {
+                c.read_errors += 1;
+                if c.read_errors == 1 || c.read_errors.is_multiple_of(100) {
+                    warn!(count = c.read_errors, "battery read failed (the wheels are unaffected): {e}");
+                }
+                return true;
+            }
+        };
+        let charge_percent = reading.charge_percent.clamp(0.0, 100.0);
+        if charge_percent != reading.charge_percent {
+            c.charge_clamped += 1;
+        }
+        let battery =
+            Battery { t_ns: ports.now_ns(), voltage_v: reading.voltage_v, charge_percent, ..Battery::zeroed() };
+        let c = &mut self.battery_counters;
+        match ports.send_battery(battery) {
+            Ok(()) => c.published += 1,
+            Err(e) => {
+                c.publish_errors += 1;
+                if c.publish_errors == 1 || c.publish_errors.is_multiple_of(100) {
+                    warn!(count = c.publish_errors, "cannot publish the battery (the bridge goes on): {e}");
+                }
+            }
+        }
+        true
+    }
+
+    /// The battery's counters.
+    pub fn battery_counters(&self) -> BatteryCounters {
+        self.battery_counters
     }
 
     /// Best effort (startup and exit, where a bus failure changes nothing): a Health record

@@ -166,6 +166,16 @@ impl<T: Transport> BridgeNode<T> {
             _ => return,
         };
         let torque_off = self.device.stop_device();
+        let b = self.device.battery_counters();
+        if b != crate::cycle::BatteryCounters::default() {
+            info!(
+                published = b.published,
+                read_errors = b.read_errors,
+                publish_errors = b.publish_errors,
+                charge_clamped = b.charge_clamped,
+                "battery"
+            );
+        }
         self.device.publish_final(ports, torque_off);
         self.device.publish_health(ports, HealthState::Stopping);
         self.phase = Phase::Ended { exit, stopped: true };
@@ -289,6 +299,10 @@ impl<T: Transport> BridgeNode<T> {
             if let Err(e) = self.device.publish(ports, &decision, healthy) {
                 error!("cannot publish, stopping: {e}");
                 return self.end(Exit::Bus);
+            }
+            // Off the wheels' path, after their state went out; its failures stop nothing.
+            if self.device.battery(ports, healthy, now_ns) {
+                s.last_cycle_ns = Some(ports.now_ns());
             }
             if healthy {
                 ports.keep_alive();

@@ -10,7 +10,7 @@ use std::time::Duration;
 
 use lightseek_bus::payload::counters::motor_bridge as slot;
 use lightseek_bus::payload::fault;
-use lightseek_bus::{EventSummary, Health, WheelCommand, WheelState, WheelStateFlags};
+use lightseek_bus::{Battery, EventSummary, Health, WheelCommand, WheelState, WheelStateFlags};
 use lightseek_dxl::Instruction;
 use lightseek_dxl::table::opencr;
 use lightseek_emu::{FakeOpencr, MotorBus, MotorFaults};
@@ -125,6 +125,11 @@ struct Ports {
     health: Vec<Health>,
     ready: u32,
     keep_alives: u32,
+    /// The host publishes the battery ([`BridgePorts::battery_wanted`]).
+    battery_wanted: bool,
+    /// Every battery send fails (a broken battery topic).
+    battery_send_fails: bool,
+    batteries: Vec<Battery>,
 }
 
 impl Ports {
@@ -192,6 +197,18 @@ impl BridgePorts for Ports {
 
     fn send_health(&mut self, health: Health) -> Result<(), String> {
         self.health.push(health);
+        Ok(())
+    }
+
+    fn battery_wanted(&mut self) -> bool {
+        self.battery_wanted
+    }
+
+    fn send_battery(&mut self, battery: Battery) -> Result<(), String> {
+        if self.battery_send_fails {
+            return Err("battery topic broken".to_owned());
+        }
+        self.batteries.push(battery);
         Ok(())
     }
 
@@ -277,6 +294,9 @@ impl Sim {
             health: Vec::new(),
             ready: 0,
             keep_alives: 0,
+            battery_wanted: false,
+            battery_send_fails: false,
+            batteries: Vec::new(),
         };
         Self { node: BridgeNode::new(&settings, 0), ports, wake: None, wakes: Vec::new() }
     }
@@ -525,4 +545,70 @@ fn a_dead_daemon_is_scanned_for_once_its_command_is_overdue_and_the_wheels_zero_
     // Before that, with the rhythm learnt, the node polled for each command from 100 us
     // before it was due to 250 us after.
     assert!(sim.wakes.contains(&(1_189_900_000, Wake::spin_until(1_190_250_000))), "{:?}", &sim.wakes[..40]);
+}
+
+impl Sim {
+    /// A sim whose host publishes the battery, the board's registers set to `centivolts` and
+    /// `centipercent`.
+    fn with_battery(centivolts: u32, centipercent: u32) -> Self {
+        let mut sim = Sim::new(&[]);
+        sim.ports.battery_wanted = true;
+        {
+            let mut d = sim.ports.device.borrow_mut();
+            let table = d.bus.device_mut().table_mut();
+            assert!(table.set_u32(opencr::BATTERY_VOLTAGE.address, centivolts).is_ok());
+            assert!(table.set_u32(opencr::BATTERY_PERCENTAGE.address, centipercent).is_ok());
+        }
+        sim
+    }
+
+    /// When the device received each battery read.
+    fn battery_reads(&self) -> Vec<u64> {
+        let address = opencr::BATTERY_VOLTAGE.address.to_le_bytes();
+        self.log()
+            .iter()
+            .filter(|r| r.instruction == Instruction::READ && r.params.get(..2) == Some(&address[..]))
+            .map(|r| r.t_ns)
+            .collect()
+    }
+}
+
+#[test]
+fn a_failed_battery_publish_is_counted_and_the_bridge_goes_on() {
+    let mut sim = Sim::with_battery(1160, 6_667);
+    sim.ports.battery_send_fails = true;
+    assert_eq!(sim.run_until(3_500 * MS), None, "the bridge does not stop");
+    let b = sim.node.device.battery_counters();
+    assert_eq!((b.publish_errors, b.published, b.read_errors), (4, 0, 0), "reads at 0, 1, 2, 3 s: {b:?}");
+    assert_eq!(sim.state_times(0, 3_500 * MS).len(), 176, "a state every 20 ms throughout");
+    assert_eq!(sim.ports.keep_alives, 176, "every cycle healthy");
+}
+
+#[test]
+fn the_battery_is_read_after_the_cycles_wheel_state_is_published() {
+    let mut sim = Sim::with_battery(1160, 6_667);
+    assert_eq!(sim.run_until(2_500 * MS), None);
+    let reads = sim.battery_reads();
+    assert_eq!(reads.len(), 3, "once a second: {reads:?}");
+    for t in &reads {
+        // The cycle that made the read had published its state before.
+        let state = sim.ports.states.iter().rev().find(|s| s.t_ns <= *t).unwrap();
+        let velocity = sim.velocities(0).into_iter().rev().find(|(v, _)| v <= t).unwrap().0;
+        assert!(velocity <= state.t_ns && state.t_ns <= *t, "write {velocity}, state {}, read {t}", state.t_ns);
+        assert!(t - state.t_ns < 20 * MS);
+    }
+    let got: Vec<(f64, f64)> = sim.ports.batteries.iter().map(|b| (b.voltage_v, b.charge_percent)).collect();
+    assert_eq!(got, [(11.6, 66.67); 3]);
+    // The wheel cycle keeps its 20 ms period across the reads.
+    assert!(gaps(&sim.state_times(0, 2_500 * MS)).iter().all(|g| *g == 20 * MS));
+}
+
+#[test]
+fn a_charge_over_100_percent_is_clamped() {
+    // The firmware maps 10.5 .. 12.3 V to 0 .. 100 % without a clamp: a 12.6 V pack reads 116.67 %.
+    let mut sim = Sim::with_battery(1260, 11_667);
+    assert_eq!(sim.run_until(1_500 * MS), None);
+    let got: Vec<(f64, f64)> = sim.ports.batteries.iter().map(|b| (b.voltage_v, b.charge_percent)).collect();
+    assert_eq!(got, [(12.6, 100.0); 2]);
+    assert_eq!(sim.node.device.battery_counters().charge_clamped, 2);
 }
