@@ -22,7 +22,8 @@ pub struct Battery {
     pub t_ns: u64,
     /// Battery voltage.
     pub voltage_v: f64,
-    /// The board's charge estimate, 0..100.
+    /// The board's charge estimate, clamped to 0..100 by the motor bridge (the firmware's own
+    /// mapping of 10.5-12.3 V to 0-100 does not clamp).
     pub charge_percent: f64,
 }
 
