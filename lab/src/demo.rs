@@ -26,14 +26,14 @@ use serde::Serialize;
 /// Health silent this long means the process has failed (hung or gone): the bound
 /// `lightseek status` reports a process failed by (cli/src/status.rs), so the demo and status
 /// agree. Every process publishes health once a second.
-pub const HEALTH_SILENCE_NS: u64 = 2_000_000_000;
+pub(crate) const HEALTH_SILENCE_NS: u64 = 2_000_000_000;
 
 /// A process that has sent no health this long after the stack started has failed (debug
 /// builds on a loaded machine take a few seconds to come up).
 const STARTUP_GRACE_NS: u64 = 10_000_000_000;
 
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Mission length in seconds (real time).
     #[arg(long, default_value_t = 90.0)]
     duration: f64,
@@ -159,7 +159,7 @@ fn last_row(path: &Path) -> Option<TruthRow> {
     truth::parse(&format!("{header}{last}\n"), "truth tail").ok()?.pop()
 }
 
-pub fn run(args: &Args) -> Result<()> {
+pub(crate) fn run(args: &Args) -> Result<()> {
     if !(args.duration.is_finite() && args.duration > 0.0) {
         bail!("--duration must be > 0 s, got {}", args.duration);
     }

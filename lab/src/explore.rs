@@ -13,7 +13,7 @@ use lightseek_sim::Preset;
 use lightseek_tb3::MotorKind;
 
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// How many seeds to run.
     #[arg(long, default_value_t = 100)]
     seeds: u64,
@@ -78,7 +78,7 @@ fn rerun_command(args: &Args, v: &Verdict) -> String {
     cmd
 }
 
-pub fn run(args: &Args) -> Result<()> {
+pub(crate) fn run(args: &Args) -> Result<()> {
     if !(args.duration.is_finite() && args.duration > 0.0) {
         bail!("--duration must be > 0 s");
     }

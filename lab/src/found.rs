@@ -10,7 +10,7 @@ fn is_found(t: &EscTelemetry) -> bool {
 
 /// What the demo's run said about finding the source.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
-pub struct FoundSummary {
+pub(crate) struct FoundSummary {
     /// The last telemetry of the run reports found.
     pub found_at_end: bool,
     /// Seconds from the first telemetry to the first found report; `None`: never found.
@@ -25,7 +25,7 @@ pub struct FoundSummary {
 }
 
 /// Summarises the run's telemetry (in arrival order) against its ground truth.
-pub fn summarize(telemetry: &[EscTelemetry], truth: &[lightseek_lab::truth::TruthRow]) -> FoundSummary {
+pub(crate) fn summarize(telemetry: &[EscTelemetry], truth: &[lightseek_lab::truth::TruthRow]) -> FoundSummary {
     let Some(first) = telemetry.first() else { return FoundSummary::default() };
     let mut s = FoundSummary { found_at_end: telemetry.last().is_some_and(is_found), ..FoundSummary::default() };
     let mut was_found = false;

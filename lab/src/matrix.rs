@@ -13,7 +13,7 @@ use lightseek_tb3::MotorKind;
 use crate::stack_choice::StackArgs;
 
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Presets to judge (names or TOML paths); each runs its own controller.
     #[arg(long, value_delimiter = ',', default_value = "tb3")]
     preset: Vec<String>,
@@ -167,7 +167,7 @@ fn row(name: &str, a: &Aggregate, horizon_s: f64) -> String {
 const HEADER: &str = "design / condition             settled      frac   worst  median  final~  final^  resid~  resid^ demand  dir~  dir9 found fdist^ still stale";
 
 /// The tables for a person.
-pub fn print_tables(m: &MatrixResult, with_conditions: bool) {
+pub(crate) fn print_tables(m: &MatrixResult, with_conditions: bool) {
     let h = m.axes.horizon_s;
     println!("{HEADER}");
     for d in &m.designs {
@@ -189,7 +189,7 @@ pub fn print_tables(m: &MatrixResult, with_conditions: bool) {
     }
 }
 
-pub fn run(args: &Args) -> Result<()> {
+pub(crate) fn run(args: &Args) -> Result<()> {
     let axes = axes(args)?;
     let presets: Vec<Preset> = args.preset.iter().map(|p| Preset::load(p)).collect::<Result<_, _>>()?;
     let with_name = presets.len() > 1;

@@ -15,7 +15,7 @@ use lightseek_sim::{Trace, TraceRow};
 use lightseek_tb3::SENSOR_OFFSET_M;
 
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// The recording.
     file: PathBuf,
     /// Output directory for the figures; default `<file stem>-plots/` beside it.
@@ -94,7 +94,7 @@ fn from_odometry(rec: &Recording) -> Vec<TraceRow> {
     rows
 }
 
-pub fn run(args: &Args) -> Result<()> {
+pub(crate) fn run(args: &Args) -> Result<()> {
     let rec = lightseek_record::open(&args.file)?;
     if let Some(t) = &rec.truncated {
         eprintln!("note: {}: {t}", args.file.display());

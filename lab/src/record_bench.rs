@@ -17,7 +17,7 @@ use lightseek_tb3::MotorKind;
 use rustix::process::{Pid, Signal, kill_process};
 
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Seconds per phase.
     #[arg(long, default_value_t = 30.0)]
     phase_s: f64,
@@ -188,7 +188,7 @@ fn with_recorder(
     Ok((timing, cost))
 }
 
-pub fn run(args: &Args) -> Result<()> {
+pub(crate) fn run(args: &Args) -> Result<()> {
     if !(args.phase_s.is_finite() && args.phase_s >= 5.0) {
         bail!("--phase-s must be >= 5, got {}", args.phase_s);
     }

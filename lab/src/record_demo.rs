@@ -16,7 +16,7 @@ use lightseek_record::{LiveOptions, Started, ValidRecordConfig};
 
 /// The demo's recording flags.
 #[derive(clap::Args, Debug, Clone)]
-pub struct DemoRecordArgs {
+pub(crate) struct DemoRecordArgs {
     /// Do not record the run (by default `<out>/recording/*.mcap`).
     #[arg(long)]
     pub no_record: bool,
@@ -32,14 +32,14 @@ pub struct DemoRecordArgs {
 }
 
 /// A recorder running in the demo.
-pub struct DemoRecorder {
+pub(crate) struct DemoRecorder {
     stop: Arc<AtomicBool>,
     thread: JoinHandle<Result<Counts, String>>,
     started: Started,
 }
 
 /// The daemon's config as the demo starts it (`--preset`, `--design`), stored in the file.
-pub fn daemon_toml(preset: &str, design: Option<Design>) -> String {
+pub(crate) fn daemon_toml(preset: &str, design: Option<Design>) -> String {
     let mut s = format!("preset = {preset:?}\n");
     if let Some(d) = design {
         s.push_str(&format!("design = \"{d}\"\n"));
@@ -49,7 +49,7 @@ pub fn daemon_toml(preset: &str, design: Option<Design>) -> String {
 
 /// Starts recording `names` (unless `--no-record` without `--live`); returns once it is
 /// subscribed, so nothing the stack publishes afterwards is missed.
-pub fn start(
+pub(crate) fn start(
     args: &DemoRecordArgs,
     names: &ServiceNames,
     out: &Path,
@@ -108,7 +108,7 @@ pub fn start(
 
 impl DemoRecorder {
     /// Stops the recorder (closing its file) and says where the recording is.
-    pub fn finish(self) -> Result<Option<PathBuf>> {
+    pub(crate) fn finish(self) -> Result<Option<PathBuf>> {
         self.stop.store(true, Ordering::Relaxed);
         let counts =
             self.thread.join().map_err(|_| anyhow!("the recorder thread panicked"))?.map_err(|e| anyhow!(e))?;

@@ -11,7 +11,7 @@ use lightseek_sim::{Preset, RunOptions};
 use crate::stack_choice::StackArgs;
 
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Built-in preset name (seed-sim, seed-exp1, seed-light, seed-moving, tb3, tb3-moving) or a TOML path.
     #[arg(long, default_value = "seed-sim")]
     preset: String,
@@ -37,7 +37,7 @@ pub struct Args {
     stack: StackArgs,
 }
 
-pub fn run(args: &Args) -> Result<()> {
+pub(crate) fn run(args: &Args) -> Result<()> {
     let preset = Preset::load(&args.preset)?;
     let designs: Vec<Option<Design>> =
         if args.compare { vec![Some(Design::Classic), Some(Design::Gekf)] } else { vec![args.design] };

@@ -32,7 +32,7 @@ use rand::SeedableRng;
 use serde::Serialize;
 
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// How many kills; 0 runs the false-stop soak for --duration seconds.
     #[arg(long, default_value_t = 100)]
     kills: u32,
@@ -332,7 +332,7 @@ fn entries(dir: &Path) -> std::collections::BTreeSet<String> {
     out
 }
 
-pub fn run(args: &Args) -> Result<()> {
+pub(crate) fn run(args: &Args) -> Result<()> {
     if !(args.interval > 0.0 && args.restart_delay >= 0.0 && args.duration > 0.0) {
         bail!("--interval and --duration must be > 0 and --restart-delay >= 0");
     }

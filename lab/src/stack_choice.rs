@@ -7,7 +7,7 @@ use lightseek_sim::{Preset, Runner};
 
 /// The path a scenario runs on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
-pub enum StackArg {
+pub(crate) enum StackArg {
     /// Every process's own loop (lightseekd, motor-bridge, sensor-driver, tb3-sim) on the
     /// deterministic harness: the robot's code path, in virtual time.
     #[default]
@@ -18,7 +18,7 @@ pub enum StackArg {
 
 /// The latencies a full-stack run draws.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
-pub enum LatencyArg {
+pub(crate) enum LatencyArg {
     /// Fitted to what `lightseek-lab bench` measured on a two-core machine.
     #[default]
     Measured,
@@ -28,7 +28,7 @@ pub enum LatencyArg {
 
 /// The flags.
 #[derive(Debug, Clone, Copy, clap::Args)]
-pub struct StackArgs {
+pub(crate) struct StackArgs {
     /// Which path runs the scenarios: `full` (the processes' loops on the harness) or `bare`
     /// (the tick alone). Point-robot presets always run bare.
     #[arg(long, value_enum, default_value_t = StackArg::Full)]
@@ -40,7 +40,7 @@ pub struct StackArgs {
 
 impl StackArgs {
     /// The runner for `preset`, telling on stderr when a point robot falls back to the tick.
-    pub fn runner(&self, preset: &Preset) -> Box<dyn Runner> {
+    pub(crate) fn runner(&self, preset: &Preset) -> Box<dyn Runner> {
         let choice = match self.stack {
             StackArg::Full => StackChoice::Full,
             StackArg::Bare => StackChoice::Bare,

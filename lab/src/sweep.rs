@@ -12,7 +12,7 @@ use lightseek_sim::sweep::{Grid, Outcome, Scenarios, sweep};
 use crate::stack_choice::StackArgs;
 
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Base preset (name or TOML path); unswept parameters keep its values.
     #[arg(long, default_value = "tb3")]
     preset: String,
@@ -101,7 +101,7 @@ fn write_csv(path: &PathBuf, outcomes: &[Outcome]) -> Result<()> {
     Ok(())
 }
 
-pub fn run(args: &Args) -> Result<()> {
+pub(crate) fn run(args: &Args) -> Result<()> {
     let base = Preset::load(&args.preset)?;
     let grid = Grid {
         omega_radps: args.omega.clone(),

@@ -18,7 +18,7 @@ use rustix::net::{AddressFamily, RecvFlags, SendFlags, SocketFlags, SocketType, 
 use super::os::thread_cpu_ns;
 
 /// A payload the cost benchmark can stamp with a sequence number.
-pub trait CostPayload: Debug + Copy + ZeroCopySend + 'static {
+pub(crate) trait CostPayload: Debug + Copy + ZeroCopySend + 'static {
     /// A value whose first 8 bytes carry `seq`.
     fn stamped(seq: u64) -> Self;
     fn seq(&self) -> u64;
@@ -31,7 +31,7 @@ macro_rules! byte_payload {
         #[repr(C)]
         #[derive(Debug, Clone, Copy, ZeroCopySend)]
         #[type_name($type_name)]
-        pub struct $name {
+        pub(crate) struct $name {
             pub seq: u64,
             pub bytes: [u8; $bytes - 8],
         }
@@ -101,7 +101,7 @@ impl CostPayload for WheelCommand {
 
 /// One payload's figures.
 #[derive(Debug, Clone)]
-pub struct CostRow {
+pub(crate) struct CostRow {
     pub payload: &'static str,
     pub payload_bytes: usize,
     /// Messages per transport (all rounds).
@@ -113,7 +113,7 @@ pub struct CostRow {
 
 /// How much to measure.
 #[derive(Debug, Clone, Copy)]
-pub struct CostSettings {
+pub(crate) struct CostSettings {
     pub rounds: u32,
     pub per_round: u32,
 }
@@ -233,7 +233,7 @@ fn measure<T: CostPayload>(
 }
 
 /// Every payload, smallest first.
-pub fn run(node: &Node<Ipc>, prefix: &str, settings: CostSettings) -> Result<Vec<CostRow>> {
+pub(crate) fn run(node: &Node<Ipc>, prefix: &str, settings: CostSettings) -> Result<Vec<CostRow>> {
     Ok(vec![
         measure::<LightSample>(node, prefix, "LightSample", settings)?,
         measure::<Bytes64>(node, prefix, "Bytes64", settings)?,

@@ -15,7 +15,7 @@ use hdrhistogram::Histogram;
 use lightseek_bus::iceoryx2::node::Node;
 use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
 use lightseek_bus::{Ipc, LightSample, ServiceNames, TopicSubscriber, WheelCommand, WheelState, create_node};
-pub use lightseek_lab::latency_report::HOPS;
+pub(crate) use lightseek_lab::latency_report::HOPS;
 use lightseek_lab::latency_report::{E2e, E2eTotal, Entry, Hop, Latency, SampleAge, TickToWritten};
 use tb3_sim::timing::Timing;
 
@@ -30,7 +30,7 @@ const ARRIVAL_AFTER_NS: u64 = 10_000_000;
 const SUPERSEDED_WITHIN_NS: u64 = 50_000_000;
 
 /// Target: tick start to command bytes written, p99.
-pub const TICK_TO_WRITTEN_P99_TARGET_US: f64 = 100.0;
+pub(crate) const TICK_TO_WRITTEN_P99_TARGET_US: f64 = 100.0;
 
 #[derive(Debug, Clone, Copy)]
 struct Sample {
@@ -49,7 +49,7 @@ struct Command {
 
 /// What the bus showed during the run.
 #[derive(Debug, Default)]
-pub struct Records {
+pub(crate) struct Records {
     /// Light samples by `t_read_ns` (the key the daemon's commands carry); a later sample
     /// from the same read wins, as it does in the daemon.
     samples: HashMap<u64, Sample>,
@@ -100,7 +100,7 @@ impl Records {
 }
 
 /// One histogram per measured span.
-pub struct Joined {
+pub(crate) struct Joined {
     /// `line_to_read` .. `written_to_device`, in [`HOPS`] order.
     pub hops: [Histogram<u64>; 6],
     /// Line written -> command bytes read by the device.
@@ -116,7 +116,7 @@ pub struct Joined {
 }
 
 /// Follows every sample the daemon used from its line to its command's bytes at the device.
-pub fn join(records: &Records, timing: &Timing) -> Result<Joined> {
+pub(crate) fn join(records: &Records, timing: &Timing) -> Result<Joined> {
     let lines: HashMap<u32, u64> = timing.lines.iter().copied().collect();
     let mut arrivals = timing.commands.clone();
     arrivals.sort_unstable();
@@ -180,7 +180,7 @@ fn follow(c: &Command, records: &Records, lines: &HashMap<u32, u64>, arrivals: &
 
 impl Joined {
     /// The `e2e*` entries of latency.json; `loop_period_ns + sensor_period_ns` bounds the age.
-    pub fn entries(&self, what: &str, age_bound_ns: u64, missed_commands: u64) -> E2e {
+    pub(crate) fn entries(&self, what: &str, age_bound_ns: u64, missed_commands: u64) -> E2e {
         let tick = Summary::of(&self.tick_to_written);
         let age = Summary::of(&self.sample_age);
         let bound_us = age_bound_ns as f64 / 1e3;
@@ -226,7 +226,7 @@ impl Joined {
 }
 
 /// Bus observer of one stack run.
-pub struct Probe {
+pub(crate) struct Probe {
     light: TopicSubscriber<LightSample>,
     commands: TopicSubscriber<WheelCommand>,
     states: TopicSubscriber<WheelState>,
@@ -237,7 +237,7 @@ pub struct Probe {
 
 impl Probe {
     /// Opens before the stack starts, so no early command is missed.
-    pub fn open(names: &ServiceNames) -> Result<Self> {
+    pub(crate) fn open(names: &ServiceNames) -> Result<Self> {
         let node = create_node("lightseek-bench-e2e", SignalHandlingMode::Disabled)?;
         Ok(Self {
             light: TopicSubscriber::open(&node, names.light())?,
@@ -251,7 +251,7 @@ impl Probe {
     /// Sleeps `pause`, then drains every topic. It does not wait on the command event: a
     /// probe woken with the bridge would compete with it for the CPU at the moment measured.
     /// The command buffer is only 2 deep (20 ms at 100 Hz), so `pause` must be well below.
-    pub fn pump(&mut self, pause: Duration) -> Result<()> {
+    pub(crate) fn pump(&mut self, pause: Duration) -> Result<()> {
         std::thread::sleep(pause);
         self.commands.take_events()?;
         while let Some(s) = self.light.receive()? {
@@ -266,7 +266,7 @@ impl Probe {
         Ok(())
     }
 
-    pub fn records(&self) -> &Records {
+    pub(crate) fn records(&self) -> &Records {
         &self.records
     }
 }
@@ -275,7 +275,7 @@ impl Records {
     /// `t_sample_ns,t_tick_ns,t_publish_ns,t_written_ns` of every command that used a fresh
     /// sample, in order (written empty if the bridge never wrote it): the raw material of
     /// `e2e.sample_age` and `e2e.tick_to_written`, for looking at single ticks and commands.
-    pub fn ages_csv(&self) -> String {
+    pub(crate) fn ages_csv(&self) -> String {
         let mut out = String::from("t_sample_ns,t_tick_ns,t_publish_ns,t_written_ns\n");
         for c in &self.commands {
             let written = self.written.get(&c.seq).map_or(String::new(), u64::to_string);
@@ -285,7 +285,7 @@ impl Records {
     }
 
     /// Commands seen that used a fresh sample.
-    pub fn commands_with_samples(&self) -> usize {
+    pub(crate) fn commands_with_samples(&self) -> usize {
         self.commands.len()
     }
 }

@@ -21,7 +21,7 @@ const POLL: Duration = Duration::from_millis(5);
 
 /// Tick cost: ESC + HPF + adaptation + a GEKF update on every call.
 #[derive(Debug, Clone, Copy)]
-pub struct TickCost {
+pub(crate) struct TickCost {
     pub n: u64,
     /// Thread CPU ns per tick.
     pub ns_per_tick: f64,
@@ -29,7 +29,7 @@ pub struct TickCost {
     pub wall_ns_per_tick: f64,
 }
 
-pub fn tick_cost(n: u32) -> Result<TickCost> {
+pub(crate) fn tick_cost(n: u32) -> Result<TickCost> {
     let mut esc = Esc::new(ControllerParams::seed_sim()).map_err(|e| anyhow!("controller parameters: {e}"))?;
     let mut t = 0.0;
     let mut x = 2.0_f64;
@@ -57,7 +57,7 @@ pub fn tick_cost(n: u32) -> Result<TickCost> {
 }
 
 /// `utime + stime` of a process in clock ticks, from `/proc/<pid>/stat`.
-pub fn cpu_ticks(stat: &str) -> Option<u64> {
+pub(crate) fn cpu_ticks(stat: &str) -> Option<u64> {
     // The command name may hold spaces and parentheses: fields start after the last ')'.
     let rest = &stat[stat.rfind(')')? + 1..];
     let fields: Vec<&str> = rest.split_whitespace().collect();
@@ -68,7 +68,7 @@ pub fn cpu_ticks(stat: &str) -> Option<u64> {
 }
 
 /// `VmHWM` (peak resident set) in KiB, from `/proc/<pid>/status`.
-pub fn peak_rss_kib(status: &str) -> Option<u64> {
+pub(crate) fn peak_rss_kib(status: &str) -> Option<u64> {
     let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
     line.split_whitespace().nth(1)?.parse().ok()
 }
@@ -86,7 +86,7 @@ fn read_proc(pid: u32, file: &str) -> Option<String> {
 
 /// What one stack run measured.
 #[derive(Debug)]
-pub struct StackRun {
+pub(crate) struct StackRun {
     /// Per-process CPU and peak RSS.
     pub processes: Processes,
     /// The `e2e*` entries, or why they could not be measured.
@@ -95,7 +95,7 @@ pub struct StackRun {
 
 /// Runs the whole stack for `duration` and reports each process and the sensor-to-wheel
 /// latency; `Err` holds the reason the measurement was skipped.
-pub fn stack_run(
+pub(crate) fn stack_run(
     bin_dir: &Path,
     run_dir: PathBuf,
     duration: Duration,
@@ -228,7 +228,7 @@ fn e2e_entries(cfg: &StackConfig, probe: &Probe, sched: &str) -> std::result::Re
 }
 
 /// What the `e2e` entry measures, for the report.
-pub const WHAT: &str = "a $LUX line written into tb3-sim's light pty -> the wheel command computed from it read by \
+pub(crate) const WHAT: &str = "a $LUX line written into tb3-sim's light pty -> the wheel command computed from it read by \
                         tb3-sim from the motor pty (OpenCR), through sensor-driver, lightseekd (tb3 preset, 100 Hz) \
                         and motor-bridge";
 

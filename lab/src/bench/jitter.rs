@@ -27,7 +27,7 @@ const FEED_PERIOD_NS: u64 = 10_000_000;
 
 /// What runs beside the loop.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Variant {
+pub(crate) enum Variant {
     /// Normal scheduler, nothing added.
     Plain,
     /// SCHED_FIFO.
@@ -37,10 +37,10 @@ pub enum Variant {
 }
 
 impl Variant {
-    pub const ALL: [Variant; 3] = [Variant::Plain, Variant::Fifo, Variant::Loaded];
+    pub(crate) const ALL: [Variant; 3] = [Variant::Plain, Variant::Fifo, Variant::Loaded];
 
     /// Key suffix (`""`, `".fifo"`, `".loaded"`).
-    pub fn suffix(self) -> &'static str {
+    pub(crate) fn suffix(self) -> &'static str {
         match self {
             Variant::Plain => "",
             Variant::Fifo => ".fifo",
@@ -51,7 +51,7 @@ impl Variant {
 
 /// How much to measure.
 #[derive(Debug, Clone, Copy)]
-pub struct JitterSettings {
+pub(crate) struct JitterSettings {
     /// Recorded ticks per loop kind.
     pub ticks: u32,
     /// Ticks per round before switching kind.
@@ -60,13 +60,18 @@ pub struct JitterSettings {
 
 /// Both loops' lateness, or why the variant could not run.
 #[derive(Debug, Clone)]
-pub enum JitterOutcome {
+pub(crate) enum JitterOutcome {
     Measured { daemon: Summary, reference: Summary },
     Skipped(String),
 }
 
 /// Runs one rate and variant on its own thread (so scheduler settings stay there).
-pub fn run(rate_hz: u32, variant: Variant, settings: JitterSettings, names: &ServiceNames) -> Result<JitterOutcome> {
+pub(crate) fn run(
+    rate_hz: u32,
+    variant: Variant,
+    settings: JitterSettings,
+    names: &ServiceNames,
+) -> Result<JitterOutcome> {
     if variant == Variant::Loaded && super::os::cpu_count() < 2 {
         return Ok(JitterOutcome::Skipped("needs 2 CPUs: the hog runs on the other one".into()));
     }

@@ -40,7 +40,7 @@ const COST_RATIO_TARGET: f64 = 5.0;
     about = "Measure IPC wake-up latency and cost, loop jitter, tick cost and process footprint on this machine",
     args_conflicts_with_subcommands = true
 )]
-pub struct Args {
+pub(crate) struct Args {
     /// Short run (about 25 s) with a tenth of the samples per figure.
     #[arg(long)]
     quick: bool,
@@ -140,7 +140,7 @@ impl Drop for RunDir {
     }
 }
 
-pub fn run(args: &Args) -> Result<()> {
+pub(crate) fn run(args: &Args) -> Result<()> {
     if let Some(Hidden::Peer(cmd)) = &args.peer {
         return peer::run(cmd);
     }

@@ -9,7 +9,7 @@ use rustix::time::{ClockId, DynamicClockId, clock_gettime_dynamic};
 
 /// CPU time (user + system) consumed by the calling thread, in ns. Unlike wall time it does
 /// not grow while the thread is preempted by other work on this shared machine.
-pub fn thread_cpu_ns() -> u64 {
+pub(crate) fn thread_cpu_ns() -> u64 {
     let Ok(ts) = clock_gettime_dynamic(DynamicClockId::Known(ClockId::ThreadCPUTime)) else { return 0 };
     let sec = u64::try_from(ts.tv_sec).unwrap_or(0);
     let nsec = u64::try_from(ts.tv_nsec).unwrap_or(0);
@@ -17,12 +17,12 @@ pub fn thread_cpu_ns() -> u64 {
 }
 
 /// CPUs this process may run on.
-pub fn cpu_count() -> usize {
+pub(crate) fn cpu_count() -> usize {
     std::thread::available_parallelism().map_or(1, usize::from)
 }
 
 /// A thread spinning on one CPU until dropped: the "other work" of the `.loaded` variants.
-pub struct CpuHog {
+pub(crate) struct CpuHog {
     stop: Arc<AtomicBool>,
     thread: Option<JoinHandle<bool>>,
 }
@@ -30,7 +30,7 @@ pub struct CpuHog {
 impl CpuHog {
     /// Starts spinning, pinned to `cpu` (unpinned if the OS refuses; the returned flag of
     /// [`CpuHog::stop`] says whether the pin held).
-    pub fn start(cpu: usize) -> Self {
+    pub(crate) fn start(cpu: usize) -> Self {
         let stop = Arc::new(AtomicBool::new(false));
         let flag = Arc::clone(&stop);
         let thread = std::thread::spawn(move || {
@@ -45,7 +45,7 @@ impl CpuHog {
     }
 
     /// Stops the hog; true if it was pinned as asked.
-    pub fn stop(mut self) -> bool {
+    pub(crate) fn stop(mut self) -> bool {
         self.halt()
     }
 

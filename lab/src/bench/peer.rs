@@ -18,13 +18,13 @@ use super::stats;
 use super::wire::{self, MESSAGE_BYTES, Mark};
 
 /// Line a peer prints once it is ready to receive.
-pub const READY: &str = "ready";
+pub(crate) const READY: &str = "ready";
 /// A peer that hears nothing for this long assumes the bench is gone and exits.
 const IDLE_LIMIT: Duration = Duration::from_secs(20);
 
 /// Hidden peer roles.
 #[derive(clap::Subcommand, Debug)]
-pub enum PeerCommand {
+pub(crate) enum PeerCommand {
     /// iceoryx2 subscriber blocked on its listener.
     WakeIceoryx2 {
         /// Bus prefix the bench publishes under.
@@ -39,7 +39,7 @@ pub enum PeerCommand {
     },
 }
 
-pub fn run(cmd: &PeerCommand) -> Result<()> {
+pub(crate) fn run(cmd: &PeerCommand) -> Result<()> {
     let h = match cmd {
         PeerCommand::WakeIceoryx2 { prefix } => iceoryx2_peer(prefix)?,
         PeerCommand::WakeUds { socket } => uds_peer(socket)?,

@@ -8,7 +8,7 @@ use lightseek_lab::latency_report::{
 };
 
 /// Civil UTC date and time from Unix seconds (Howard Hinnant's days-to-civil algorithm).
-pub fn utc_string(unix_s: u64) -> String {
+pub(crate) fn utc_string(unix_s: u64) -> String {
     let days = (unix_s / 86_400) as i64;
     let secs = unix_s % 86_400;
     let z = days + 719_468;
@@ -36,7 +36,7 @@ fn cpu_model() -> String {
 }
 
 /// The `meta` entry (`elapsed_s` is set at the end of the run).
-pub fn meta(quick: bool, prefix: &str) -> Meta {
+pub(crate) fn meta(quick: bool, prefix: &str) -> Meta {
     let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
     Meta {
         date: utc_string(now),
@@ -102,7 +102,7 @@ fn summary<I>(e: &Entry<Latency<I>>) -> Result<&Summary, &str> {
 }
 
 /// latency.md: one table per section. (Writing to a String does not fail.)
-pub fn markdown(doc: &LatencyReport) -> Result<String, std::fmt::Error> {
+pub(crate) fn markdown(doc: &LatencyReport) -> Result<String, std::fmt::Error> {
     let mut out = String::new();
     let m = &doc.meta;
     writeln!(out, "# lightseek-lab bench\n")?;

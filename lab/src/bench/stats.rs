@@ -1,18 +1,18 @@
 //! Latency summaries from an HDR histogram of nanosecond samples, in the report's units (us).
 
 use hdrhistogram::Histogram;
-pub use lightseek_lab::latency_report::Summary;
+pub(crate) use lightseek_lab::latency_report::Summary;
 
 /// Highest latency a histogram tracks (10 s); larger samples saturate at it.
 const MAX_TRACKED_NS: u64 = 10_000_000_000;
 
 /// A fresh histogram of nanosecond latencies at 3 significant figures.
-pub fn new_histogram() -> anyhow::Result<Histogram<u64>> {
+pub(crate) fn new_histogram() -> anyhow::Result<Histogram<u64>> {
     Ok(Histogram::new_with_bounds(1, MAX_TRACKED_NS, 3)?)
 }
 
 /// `a / b`, or `None` when `b` is not a positive number (no meaningful ratio).
-pub fn ratio(a: f64, b: f64) -> Option<f64> {
+pub(crate) fn ratio(a: f64, b: f64) -> Option<f64> {
     (b > 0.0 && a.is_finite() && b.is_finite()).then(|| a / b)
 }
 

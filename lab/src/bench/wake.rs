@@ -23,7 +23,7 @@ use super::wire::{self, Mark};
 
 /// How much to measure.
 #[derive(Debug, Clone, Copy)]
-pub struct WakeSettings {
+pub(crate) struct WakeSettings {
     /// Recorded messages per transport.
     pub messages: u32,
     /// Messages per round before switching transport.
@@ -36,7 +36,7 @@ pub struct WakeSettings {
 
 /// Both transports' latencies.
 #[derive(Debug, Clone, Copy)]
-pub struct WakeResult {
+pub(crate) struct WakeResult {
     pub iceoryx2: Summary,
     pub uds: Summary,
 }
@@ -161,7 +161,7 @@ fn connect(path: &Path) -> Result<UnixStream> {
 
 /// Runs both peers and the interleaved rounds. `run_dir` holds the socket (removed by the
 /// peer once connected).
-pub fn run(settings: WakeSettings, names: &ServiceNames, run_dir: &Path) -> Result<WakeResult> {
+pub(crate) fn run(settings: WakeSettings, names: &ServiceNames, run_dir: &Path) -> Result<WakeResult> {
     let exe = std::env::current_exe()?;
     let ice_peer = Peer::spawn(&exe, "iceoryx2", ["wake-iceoryx2", "--prefix", names.prefix()])?;
     ice_peer.wait_ready()?;

@@ -4,11 +4,11 @@
 use lightseek_bus::{LightFlags, LightSample};
 
 /// Bytes of one message: exactly a `LightSample`.
-pub const MESSAGE_BYTES: usize = core::mem::size_of::<LightSample>();
+pub(crate) const MESSAGE_BYTES: usize = core::mem::size_of::<LightSample>();
 
 /// What a message asks of the peer, carried in `LightSample::value`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Mark {
+pub(crate) enum Mark {
     /// Warm-up: connect, fault pages in, do not record.
     Warmup,
     /// Record this message's latency.
@@ -18,7 +18,7 @@ pub enum Mark {
 }
 
 impl Mark {
-    pub fn value(self) -> f64 {
+    pub(crate) fn value(self) -> f64 {
         match self {
             Mark::Warmup => 0.0,
             Mark::Measure => 1.0,
@@ -26,7 +26,7 @@ impl Mark {
         }
     }
 
-    pub fn from_value(v: f64) -> Mark {
+    pub(crate) fn from_value(v: f64) -> Mark {
         if v == 1.0 {
             Mark::Measure
         } else if v == 2.0 {
@@ -38,12 +38,12 @@ impl Mark {
 }
 
 /// A sample stamped now (`t_read_ns`) with its mark.
-pub fn stamped(mark: Mark, device_seq: u32, now_ns: u64) -> LightSample {
+pub(crate) fn stamped(mark: Mark, device_seq: u32, now_ns: u64) -> LightSample {
     LightSample { t_read_ns: now_ns, device_seq, value: mark.value(), ..LightSample::zeroed() }
 }
 
 /// The sample's fields, little-endian in layout order (docs/bus.md).
-pub fn encode(s: &LightSample) -> [u8; MESSAGE_BYTES] {
+pub(crate) fn encode(s: &LightSample) -> [u8; MESSAGE_BYTES] {
     let mut b = [0u8; MESSAGE_BYTES];
     b[0..8].copy_from_slice(&s.seq.to_le_bytes());
     b[8..16].copy_from_slice(&s.t_read_ns.to_le_bytes());
@@ -57,7 +57,7 @@ pub fn encode(s: &LightSample) -> [u8; MESSAGE_BYTES] {
 }
 
 /// Inverse of [`encode`].
-pub fn decode(b: &[u8; MESSAGE_BYTES]) -> LightSample {
+pub(crate) fn decode(b: &[u8; MESSAGE_BYTES]) -> LightSample {
     let u64_at = |i: usize| {
         let mut a = [0u8; 8];
         a.copy_from_slice(&b[i..i + 8]);
