@@ -9,7 +9,8 @@ use crate::layout::{FieldLayout, PayloadLayout};
 pub const MANUAL_DEADMAN_NS: u64 = 500_000_000;
 
 /// A teleop velocity for the base, on `<prefix>/manual_cmd`. The daemon takes over from the
-/// controller on the first valid one (mode manual), passes it through the same drive limits
+/// controller on the first valid one (mode manual; not after a pause until the teleop side
+/// was silent for [`MANUAL_DEADMAN_NS`]; one sender, by its publisher id, at a time), passes it through the same drive limits
 /// and safety chain as the controller's commands (non-finite: refused; outside the limits:
 /// clamped; both counted in [`ModeState`](crate::payload::ModeState)), and commands zero
 /// and pauses when `ModeState`'s source sends nothing for [`MANUAL_DEADMAN_NS`] (0.5 s), so a

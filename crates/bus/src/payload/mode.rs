@@ -53,8 +53,8 @@ bus_code! {
 /// The period of the daemon's [`ModeState`] records while nothing changes (10 Hz, at its ticks).
 pub const MODE_PERIOD_NS: u64 = 100_000_000;
 
-/// The daemon's operating mode, published on `<prefix>/mode` on every change, after every
-/// request it handles and every [`MODE_PERIOD_NS`] (100 ms, at its ticks); the topic keeps the
+/// The daemon's operating mode, published on `<prefix>/mode` on every change, after each
+/// request it handles (one record per request, echoing its id) and every [`MODE_PERIOD_NS`] (100 ms, at its ticks); the topic keeps the
 /// last one (history 1), so a tool that connects late sees the mode at once.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
@@ -86,7 +86,8 @@ pub struct ModeState {
     pub manual_angular_radps: f64,
     /// Manual commands accepted since the daemon started (clamped ones included).
     pub manual_accepted: u64,
-    /// Manual commands refused: non-finite, stale, or from a second source while one holds manual.
+    /// Manual commands refused: unknown source code, non-finite, stale, after a pause until the
+    /// teleop side is silent 0.5 s, or from a second sender while one holds manual.
     pub manual_refused: u64,
     /// Accepted manual commands that were outside the limits and clamped.
     pub manual_clamped: u64,

@@ -10,7 +10,7 @@ bus_code! {
     ModeAction {
         /// Seek with a fresh estimator, from any mode (while seeking: restart the seek).
         Start = 1, "start";
-        /// Wheels zero and hold, from any mode.
+        /// Wheels zero and hold, from any mode; manual commands refused until the teleop is silent 0.5 s.
         Pause = 2, "pause";
         /// Seek again after a pause or manual drive (a fresh estimator); unchanged while seeking or found.
         Resume = 3, "resume";
@@ -31,8 +31,9 @@ bus_code! {
 
 /// A request to the daemon, on `<prefix>/mode_request`. Several local processes may publish
 /// (the topic allows [`crate::qos::MODE_REQUEST`]'s publishers); the daemon handles each in
-/// arrival order at its next tick and echoes `request_id` with its result in the next
-/// [`ModeState`](crate::payload::ModeState), which is how a requester learns the outcome.
+/// arrival order at its next tick and echoes each `request_id` with its result in a
+/// [`ModeState`](crate::payload::ModeState) of its own, published right after it handled
+/// that request, which is how a requester learns the outcome.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[type_name("lightseek::ModeRequest")]
