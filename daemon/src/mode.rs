@@ -101,6 +101,9 @@ pub struct ModeMachine {
     /// pushes it to its arrival plus [`MANUAL_DEADMAN_NS`]); `None` once a start or resume
     /// cleared it.
     pause_latch_until_ns: Option<u64>,
+    /// The tick that took the last manual command of a known source (any verdict): the
+    /// teleop side's silence counts from it.
+    last_manual_ns: Option<u64>,
     refusals: ManualRefusals,
     /// The record without `seq`/`t_ns`: request echo and counters.
     record: ModeState,
@@ -130,6 +133,7 @@ impl ModeMachine {
             t_mode_ns: now_ns,
             manual: None,
             pause_latch_until_ns: None,
+            last_manual_ns: None,
             refusals: ManualRefusals::default(),
             record: ModeState::zeroed(),
             changed: true,
@@ -164,7 +168,7 @@ impl ModeMachine {
             Some(ModeAction::Pause) => {
                 // Latched even when already paused: a teleop that keeps publishing must not
                 // take the robot back at its next command.
-                self.latch_pause(now_ns);
+                self.latch_pause();
                 if self.mode == OperatingMode::Paused {
                     (RequestResult::Unchanged, Effect::None)
                 } else {
@@ -220,8 +224,16 @@ impl ModeMachine {
         self.pause_latch_until_ns.is_some_and(|until| now_ns < until)
     }
 
-    fn latch_pause(&mut self, now_ns: u64) {
-        let until = now_ns.saturating_add(MANUAL_DEADMAN_NS);
+    /// Manual commands are refused until the teleop side has been silent for
+    /// [`MANUAL_DEADMAN_NS`]: from the last one taken (none within that time: no latch).
+    fn latch_pause(&mut self) {
+        if let Some(last_ns) = self.last_manual_ns {
+            self.push_latch(last_ns);
+        }
+    }
+
+    fn push_latch(&mut self, heard_ns: u64) {
+        let until = heard_ns.saturating_add(MANUAL_DEADMAN_NS);
         self.pause_latch_until_ns = Some(self.pause_latch_until_ns.map_or(until, |u| u.max(until)));
     }
 
@@ -229,12 +241,13 @@ impl ModeMachine {
         if CommandSource::from_code(cmd.source).is_none() {
             return ManualVerdict::RefusedUnknownSource;
         }
+        self.last_manual_ns = Some(now_ns);
         if !(cmd.linear_mps.is_finite() && cmd.angular_radps.is_finite()) {
             return ManualVerdict::RefusedNonFinite;
         }
         if self.pause_latched(now_ns) {
             // The teleop is still talking: keep it out for another deadman time.
-            self.latch_pause(now_ns);
+            self.push_latch(now_ns);
             return ManualVerdict::RefusedPaused;
         }
         let stamp_ns = if cmd.t_ns == 0 || cmd.t_ns > now_ns { now_ns } else { cmd.t_ns };

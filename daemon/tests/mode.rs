@@ -119,7 +119,8 @@ fn each_manual_verdict_and_the_command_it_gives() {
 fn a_pause_latches_manual_out_until_the_teleop_is_silent_for_the_deadman_time() {
     let mut m = in_mode(OperatingMode::Manual);
     let cmd = |t| ManualCommand::new(CommandSource::Ros2, 0.1, 0.0, t);
-    // A pause while the teleop streams at 10 Hz: every command after it is refused.
+    // A pause while the teleop streams at 10 Hz (heard last at 100 ms): every command after
+    // it is refused.
     assert_eq!(m.request(150 * MS, &ModeRequest::new(ModeAction::Pause, CommandSource::Cli, 2, 0)), Effect::None);
     for k in 2..=10 {
         assert_eq!(m.manual(k * 100 * MS, ROS2, &cmd(k * 100 * MS)), ManualVerdict::RefusedPaused, "at {k}00 ms");
@@ -141,13 +142,27 @@ fn a_pause_latches_even_when_already_paused_and_start_or_resume_clears_it() {
     let cmd = |t| ManualCommand::new(CommandSource::Ros2, 0.1, 0.0, t);
     let mut m = machine(StartMode::Paused);
     let pause = ModeRequest::new(ModeAction::Pause, CommandSource::Cli, 1, 0);
+    // A teleop silent for 0.5 s before the pause is not latched out: it takes over at once.
     assert_eq!(m.request(100 * MS, &pause), Effect::None);
     assert_eq!(m.state().request_result, RequestResult::Unchanged.code());
-    assert_eq!(m.manual(300 * MS, ROS2, &cmd(300 * MS)), ManualVerdict::RefusedPaused);
+    assert_eq!(m.manual(110 * MS, ROS2, &cmd(110 * MS)), ManualVerdict::Accepted);
+    // Paused again by the deadman; a pause then (heard last 0.59 s ago) latches nothing.
+    assert!(m.deadman(605 * MS));
+    assert_eq!(m.request(700 * MS, &pause), Effect::None);
+    assert_eq!(m.state().request_result, RequestResult::Unchanged.code());
+    assert!(!m.pause_latched(700 * MS), "heard last at 110 ms: silent 0.59 s");
+    // One heard 0.1 s before the pause is kept out.
+    assert_eq!(m.manual(800 * MS, ROS2, &cmd(800 * MS)), ManualVerdict::Accepted);
+    assert_eq!(m.request(900 * MS, &pause), Effect::None);
+    assert!(m.pause_latched(1_299 * MS) && !m.pause_latched(1_300 * MS), "0.5 s after 800 ms");
+    assert_eq!(m.manual(1_000 * MS, ROS2, &cmd(1_000 * MS)), ManualVerdict::RefusedPaused);
     for action in [ModeAction::Start, ModeAction::Resume] {
-        assert_eq!(m.request(400 * MS, &pause), Effect::None);
-        assert_eq!(m.request(410 * MS, &ModeRequest::new(action, CommandSource::Cli, 2, 0)), Effect::RestartController);
-        assert_eq!(m.manual(420 * MS, ROS2, &cmd(420 * MS)), ManualVerdict::Accepted, "{action:?} clears the latch");
+        assert_eq!(m.request(1_100 * MS, &pause), Effect::None);
+        assert!(m.pause_latched(1_100 * MS));
+        let restart = m.request(1_110 * MS, &ModeRequest::new(action, CommandSource::Cli, 2, 0));
+        assert_eq!(restart, Effect::RestartController);
+        let got = m.manual(1_120 * MS, ROS2, &cmd(1_120 * MS));
+        assert_eq!(got, ManualVerdict::Accepted, "{action:?} clears the latch");
     }
 }
 
