@@ -16,11 +16,11 @@ use lightseekd::StartMode;
 use tb3_sim::faults::FaultPlan;
 
 /// The publisher id of the test's teleop ([`Run::manual`]); another sender uses another.
-pub const TELEOP: u128 = 0x7e1e;
+pub(crate) const TELEOP: u128 = 0x7e1e;
 
 /// What a run is made of.
 #[derive(Debug, Clone)]
-pub struct Setup {
+pub(crate) struct Setup {
     /// The preset (`tb3`, `tb3-moving`).
     pub preset: &'static str,
     /// The motor device.
@@ -42,7 +42,7 @@ pub struct Setup {
 impl Setup {
     /// The tb3 preset through the OpenCR for `duration_s`, seeds 1, start heading 0.7 rad (the
     /// real-time loopback tests' start).
-    pub fn tb3(duration_s: f64) -> Self {
+    pub(crate) fn tb3(duration_s: f64) -> Self {
         Setup {
             preset: "tb3",
             motor: MotorKind::Opencr,
@@ -57,7 +57,7 @@ impl Setup {
 }
 
 /// A stack and what its bus carried so far.
-pub struct Run {
+pub(crate) struct Run {
     /// The stack (kill, restart, look at a node).
     pub stack: Stack,
     /// Every ground-truth row (100 Hz: what the motor device was commanded, where the robot is).
@@ -96,7 +96,7 @@ fn drain<T: Topic + Copy + Zeroed>(topic: &mut MemTopic<T>, sub: MemSubscriber<T
 }
 
 /// The payloads' all-zero value.
-pub trait Zeroed {
+pub(crate) trait Zeroed {
     /// All zero.
     fn zeroed() -> Self;
 }
@@ -112,7 +112,7 @@ zeroed!(GroundTruth, WheelCommand, EscTelemetry, Health, ModeState);
 
 impl Run {
     /// The stack of `setup`, started at virtual time 0.
-    pub fn start(setup: &Setup) -> Run {
+    pub(crate) fn start(setup: &Setup) -> Run {
         let opts = RunOptions {
             duration_s: Some(setup.duration_s),
             seed: Some(setup.seed),
@@ -154,7 +154,7 @@ impl Run {
     }
 
     /// Runs the stack up to `t_s` seconds of world time (or the world's end), recording the bus.
-    pub fn until(&mut self, t_s: f64) {
+    pub(crate) fn until(&mut self, t_s: f64) {
         let end_ns = START_NS + (t_s * 1e9).round() as u64;
         while self.stack.next_ns().is_some_and(|n| n <= end_ns) {
             let p = self.stack.step().unwrap();
@@ -168,7 +168,7 @@ impl Run {
     }
 
     /// Runs the stack to the world's end.
-    pub fn finish(&mut self) {
+    pub(crate) fn finish(&mut self) {
         while self.stack.step().unwrap().is_some() {
             self.record();
         }
@@ -191,7 +191,7 @@ impl Run {
     }
 
     /// A test's `lightseek seek ACTION` now (visible to the daemon at once); its request id.
-    pub fn request(&mut self, action: ModeAction) -> u64 {
+    pub(crate) fn request(&mut self, action: ModeAction) -> u64 {
         self.requests += 1;
         let now = self.stack.now_ns();
         let req = ModeRequest::new(action, CommandSource::Test, self.requests, now);
@@ -200,41 +200,41 @@ impl Run {
     }
 
     /// A teleop command issued now (visible to the daemon at once), from the test's teleop.
-    pub fn manual(&mut self, linear_mps: f64, angular_radps: f64) {
+    pub(crate) fn manual(&mut self, linear_mps: f64, angular_radps: f64) {
         self.manual_from(TELEOP, linear_mps, angular_radps);
     }
 
     /// A teleop command issued now by the publisher `sender` (another tool: another id), all
     /// with the same source code.
-    pub fn manual_from(&mut self, sender: u128, linear_mps: f64, angular_radps: f64) {
+    pub(crate) fn manual_from(&mut self, sender: u128, linear_mps: f64, angular_radps: f64) {
         let now = self.stack.now_ns();
         let cmd = ManualCommand::new(CommandSource::Test, linear_mps, angular_radps, now);
         self.stack.bus().borrow_mut().manual_cmd.publish_from(sender, cmd, now);
     }
 
     /// World time now, seconds.
-    pub fn t_s(&self) -> f64 {
+    pub(crate) fn t_s(&self) -> f64 {
         self.stack.t_s()
     }
 
     /// Counter `slot` of `p`'s newest Health record (0 before the first).
-    pub fn counter(&self, p: Proc, slot: usize) -> u64 {
+    pub(crate) fn counter(&self, p: Proc, slot: usize) -> u64 {
         self.health[p as usize].map_or(0, |h| h.counters[slot])
     }
 
     /// The newest ground-truth row.
-    pub fn last(&self) -> &GroundTruth {
+    pub(crate) fn last(&self) -> &GroundTruth {
         self.truth.last().unwrap()
     }
 
     /// Rows with `from_s <= t_s < to_s`.
-    pub fn rows(&self, from_s: f64, to_s: f64) -> impl Iterator<Item = &GroundTruth> {
+    pub(crate) fn rows(&self, from_s: f64, to_s: f64) -> impl Iterator<Item = &GroundTruth> {
         self.truth.iter().filter(move |r| r.t_s >= from_s && r.t_s < to_s)
     }
 
     /// Seconds from `from_s` to the first row from which the motor device is commanded zero up to
     /// `until_s`; `None` if it was still moving at the end of that window.
-    pub fn stop_after_s(&self, from_s: f64, until_s: f64) -> Option<f64> {
+    pub(crate) fn stop_after_s(&self, from_s: f64, until_s: f64) -> Option<f64> {
         let window: Vec<&GroundTruth> = self.rows(from_s, until_s).collect();
         let first = match window.iter().rposition(|r| !stopped(r)) {
             None => window.first(),
@@ -244,20 +244,20 @@ impl Run {
     }
 
     /// Seconds from `from_s` to the first row that moves again.
-    pub fn resume_after_s(&self, from_s: f64) -> Option<f64> {
+    pub(crate) fn resume_after_s(&self, from_s: f64) -> Option<f64> {
         self.truth.iter().find(|r| r.t_s >= from_s && !stopped(r)).map(|r| r.t_s - from_s)
     }
 
     /// First time the daemon reported SOURCE_FOUND, and the distance to the lamp then (the
     /// truth row nearest that tick).
-    pub fn first_found(&self) -> Option<(f64, f64)> {
+    pub(crate) fn first_found(&self) -> Option<(f64, f64)> {
         let t = self.telemetry.iter().find(|t| t.flags.contains(TelemetryFlags::SOURCE_FOUND))?;
         let s = world_s(t.t_tick_ns);
         Some((s, self.distance_at(s)))
     }
 
     /// Largest distance to the lamp at any tick reporting SOURCE_FOUND (0 if none did).
-    pub fn worst_found_distance_m(&self) -> f64 {
+    pub(crate) fn worst_found_distance_m(&self) -> f64 {
         self.telemetry
             .iter()
             .filter(|t| t.flags.contains(TelemetryFlags::SOURCE_FOUND))
@@ -266,30 +266,30 @@ impl Run {
     }
 
     /// Distance from the sensor to the lamp at the truth row nearest `t_s`.
-    pub fn distance_at(&self, t_s: f64) -> f64 {
+    pub(crate) fn distance_at(&self, t_s: f64) -> f64 {
         let i = self.truth.partition_point(|r| r.t_s < t_s).min(self.truth.len() - 1);
         distance(&self.truth[i])
     }
 }
 
 /// World seconds of a virtual-clock stamp.
-pub fn world_s(t_ns: u64) -> f64 {
+pub(crate) fn world_s(t_ns: u64) -> f64 {
     t_ns.saturating_sub(START_NS) as f64 * 1e-9
 }
 
 /// Sensor-to-lamp distance of a row.
-pub fn distance(r: &GroundTruth) -> f64 {
+pub(crate) fn distance(r: &GroundTruth) -> f64 {
     (r.x_m - r.src_x_m).hypot(r.y_m - r.src_y_m)
 }
 
 /// The motor device was commanded to stand still in this row.
-pub fn stopped(r: &GroundTruth) -> bool {
+pub(crate) fn stopped(r: &GroundTruth) -> bool {
     r.cmd_v_mps == 0.0 && r.cmd_w_radps == 0.0
 }
 
 /// When the robot settled: the first row from which it stays within `radius_m` of the lamp to
 /// the end of `rows`.
-pub fn settled_s<'a>(rows: impl IntoIterator<Item = &'a GroundTruth>, radius_m: f64) -> Option<f64> {
+pub(crate) fn settled_s<'a>(rows: impl IntoIterator<Item = &'a GroundTruth>, radius_m: f64) -> Option<f64> {
     let mut settled = None;
     for r in rows {
         if distance(r) > radius_m {
