@@ -28,7 +28,7 @@ pub const BACKOFF_MAX_NS: u64 = 2_000_000_000;
 /// none of these fails a cycle or stops the bridge). Its transactions still count in the
 /// link's statistics (`timeouts`, `crc_errors`, ...), as every transaction on the line does.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct BatteryCounters {
+pub(crate) struct BatteryCounters {
     /// Readings published.
     pub published: u64,
     /// Reads that failed (timeout, CRC, ...).
@@ -40,11 +40,11 @@ pub struct BatteryCounters {
 }
 
 /// The configured driver on a transport that is `None` while the port is closed.
-pub type Driver<T> = Box<dyn MotorDevice<Option<T>>>;
+pub(crate) type Driver<T> = Box<dyn MotorDevice<Option<T>>>;
 
 /// What one [`DeviceCycle::take_commands`] found.
 #[derive(Debug, Clone, Copy, Default)]
-pub struct Taken {
+pub(crate) struct Taken {
     /// Something new to write: a new command, or the publisher left.
     pub fresh: bool,
     /// A command with a new `seq` arrived: its publish stamp.
@@ -57,7 +57,7 @@ pub struct Taken {
 
 /// Whether the port is open.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Connection {
+pub(crate) enum Connection {
     /// Open and set up.
     Up,
     /// Closed; next reopen attempt at `retry_ns`, then wait `backoff_ns` more.
@@ -72,7 +72,7 @@ pub enum Connection {
 }
 
 /// Loop state across cycles.
-pub struct DeviceCycle<T: Transport> {
+pub(crate) struct DeviceCycle<T: Transport> {
     mode: MotorKind,
     port: String,
     reconnect_after_failed_cycles: u32,
@@ -96,7 +96,7 @@ pub struct DeviceCycle<T: Transport> {
 
 impl<T: Transport + 'static> DeviceCycle<T> {
     /// The configured driver with its port still closed.
-    pub fn new(settings: &Settings) -> Self {
+    pub(crate) fn new(settings: &Settings) -> Self {
         let link = Link::new(None, std::time::Duration::from_nanos(settings.reply_timeout_ns));
         Self {
             mode: settings.mode,
@@ -124,27 +124,27 @@ impl<T: Transport + 'static> DeviceCycle<T> {
 
 impl<T: Transport> DeviceCycle<T> {
     /// The port as configured, for the log.
-    pub fn port(&self) -> &str {
+    pub(crate) fn port(&self) -> &str {
         &self.port
     }
 
     /// The driver (its link, counters, transport).
-    pub fn driver(&self) -> &dyn MotorDevice<Option<T>> {
+    pub(crate) fn driver(&self) -> &dyn MotorDevice<Option<T>> {
         &*self.driver
     }
 
     /// The driver, to connect it or hand it a transport.
-    pub fn driver_mut(&mut self) -> &mut Driver<T> {
+    pub(crate) fn driver_mut(&mut self) -> &mut Driver<T> {
         &mut self.driver
     }
 
     /// Whether the port is open.
-    pub fn connection(&self) -> Connection {
+    pub(crate) fn connection(&self) -> Connection {
         self.connection
     }
 
     /// The eight Health counters.
-    pub fn counters(&self) -> [u64; 8] {
+    pub(crate) fn counters(&self) -> [u64; 8] {
         health::counters(&self.counters, &self.link_stats())
     }
 
@@ -156,7 +156,7 @@ impl<T: Transport> DeviceCycle<T> {
     ///
     /// # Errors
     /// The command subscription failed.
-    pub fn take_commands<P: BridgePorts>(&mut self, ports: &mut P, now_ns: u64) -> Result<Taken, P::Error> {
+    pub(crate) fn take_commands<P: BridgePorts>(&mut self, ports: &mut P, now_ns: u64) -> Result<Taken, P::Error> {
         // Events first, so a command published after this drain still wakes the next wait;
         // then receive, then honour a departure, so a last command sent just before the
         // publisher left does not keep the wheels turning.
@@ -178,7 +178,7 @@ impl<T: Transport> DeviceCycle<T> {
     }
 
     /// The command for the cycle at `now_ns`, with its transitions logged and counted.
-    pub fn decide(&mut self, now_ns: u64) -> Decision {
+    pub(crate) fn decide(&mut self, now_ns: u64) -> Decision {
         let d = self.watchdog.decide(now_ns);
         if d.became_stale {
             self.counters.watchdog_zeroings += 1;
@@ -201,7 +201,7 @@ impl<T: Transport> DeviceCycle<T> {
 
     /// One device cycle at `now_ns`; true if every transaction succeeded. Enough failures
     /// in a row (or a hung-up port) close the port: [`Connection::Down`], first retry at once.
-    pub fn cycle(&mut self, decision: &Decision, now_ns: u64) -> bool {
+    pub(crate) fn cycle(&mut self, decision: &Decision, now_ns: u64) -> bool {
         let mut first_error: Option<LinkError> = None;
         let write = self.driver.write_command(&decision.drive);
         // The command is each driver's last instruction sent in write_command.
@@ -266,7 +266,7 @@ impl<T: Transport> DeviceCycle<T> {
 
     /// Reopens and sets up the device if the backoff allows it at `now_ns`; on failure the
     /// next attempt waits twice as long as this one did (100 ms, 200 ms, ... 2 s).
-    pub fn try_reconnect<P: BridgePorts<Transport = T>>(&mut self, now_ns: u64, ports: &mut P) {
+    pub(crate) fn try_reconnect<P: BridgePorts<Transport = T>>(&mut self, now_ns: u64, ports: &mut P) {
         let Connection::Down { retry_ns, backoff_ns, attempts } = self.connection else { return };
         if now_ns < retry_ns {
             return;
@@ -306,7 +306,7 @@ impl<T: Transport> DeviceCycle<T> {
     ///
     /// # Errors
     /// Publishing failed.
-    pub fn publish<P: BridgePorts>(
+    pub(crate) fn publish<P: BridgePorts>(
         &mut self,
         ports: &mut P,
         decision: &Decision,
@@ -336,7 +336,7 @@ impl<T: Transport> DeviceCycle<T> {
     /// state; a failed read or publish is counted ([`Self::battery_counters`]) and logged
     /// (the first and every 100th), and fails nothing else: it is retried a period later. True
     /// when it used the line (the node restarts the line's rest after it).
-    pub fn battery<P: BridgePorts>(&mut self, ports: &mut P, healthy: bool, now_ns: u64) -> bool {
+    pub(crate) fn battery<P: BridgePorts>(&mut self, ports: &mut P, healthy: bool, now_ns: u64) -> bool {
         if !(self.battery_wanted && healthy && now_ns >= self.next_battery_ns) {
             return false;
         }
@@ -376,13 +376,13 @@ impl<T: Transport> DeviceCycle<T> {
     }
 
     /// The battery's counters.
-    pub fn battery_counters(&self) -> BatteryCounters {
+    pub(crate) fn battery_counters(&self) -> BatteryCounters {
         self.battery_counters
     }
 
     /// Best effort (startup and exit, where a bus failure changes nothing): a Health record
     /// in `state`, stamped with the host's clock.
-    pub fn publish_health<P: BridgePorts>(&self, ports: &mut P, state: HealthState) {
+    pub(crate) fn publish_health<P: BridgePorts>(&self, ports: &mut P, state: HealthState) {
         let now_ns = ports.now_ns();
         if let Err(e) = ports.send_health(health::record(Status { state, fault: 0 }, self.counters(), now_ns)) {
             tracing::error!("cannot publish health: {e}");
@@ -390,7 +390,7 @@ impl<T: Transport> DeviceCycle<T> {
     }
 
     /// Zero, then torque off, if the port is open; true if the device took both.
-    pub fn stop_device(&mut self) -> bool {
+    pub(crate) fn stop_device(&mut self) -> bool {
         if matches!(self.connection, Connection::Down { .. }) {
             warn!("port closed at shutdown; cannot send the final zero and torque off");
             return false;
@@ -408,7 +408,7 @@ impl<T: Transport> DeviceCycle<T> {
     }
 
     /// The last WheelState, after [`Self::stop_device`]: TORQUE_OFF if the device took it.
-    pub fn publish_final<P: BridgePorts>(&self, ports: &mut P, torque_off: bool) {
+    pub(crate) fn publish_final<P: BridgePorts>(&self, ports: &mut P, torque_off: bool) {
         let mut flags = WheelStateFlags::NONE;
         flags.set(WheelStateFlags::TORQUE_OFF, torque_off);
         flags.set(WheelStateFlags::DEVICE_ERROR, !torque_off);
@@ -419,7 +419,7 @@ impl<T: Transport> DeviceCycle<T> {
     }
 
     /// The motor path, for the log.
-    pub fn mode(&self) -> MotorKind {
+    pub(crate) fn mode(&self) -> MotorKind {
         self.mode
     }
 

@@ -24,18 +24,18 @@ use lightseek_testkit::process::{Output, Spawn, TestProcess};
 use lightseek_testkit::pty::{PortLink, Pty};
 
 /// How long a stop (SIGTERM, then SIGKILL) may take.
-pub const STOP: Duration = Duration::from_secs(5);
+pub(crate) const STOP: Duration = Duration::from_secs(5);
 /// How often the tests' waits look at the device's records.
-pub const POLL: Duration = Duration::from_millis(5);
+pub(crate) const POLL: Duration = Duration::from_millis(5);
 
 /// Waits until `cond` holds, checking every [`POLL`], for at most `timeout`.
-pub fn wait_until(timeout: Duration, cond: impl FnMut() -> bool) -> bool {
+pub(crate) fn wait_until(timeout: Duration, cond: impl FnMut() -> bool) -> bool {
     lightseek_testkit::try_wait_until(timeout, POLL, cond).is_some()
 }
 
 /// One instruction packet the fake device received.
 #[derive(Debug, Clone)]
-pub struct Rx {
+pub(crate) struct Rx {
     /// CLOCK_MONOTONIC when it was read.
     pub t_ns: u64,
     /// Addressed id.
@@ -50,7 +50,7 @@ pub struct Rx {
 
 impl Rx {
     /// `(address, data)` of a Write.
-    pub fn write(&self) -> Option<(u16, &[u8])> {
+    pub(crate) fn write(&self) -> Option<(u16, &[u8])> {
         if self.instruction != Instruction::WRITE {
             return None;
         }
@@ -58,12 +58,12 @@ impl Rx {
     }
 
     /// A Write of `data.len()` bytes at `address` with these bytes.
-    pub fn is_write(&self, address: u16, data: &[u8]) -> bool {
+    pub(crate) fn is_write(&self, address: u16, data: &[u8]) -> bool {
         self.write() == Some((address, data))
     }
 
     /// `(address, [(id, data)])` of a Sync Write.
-    pub fn sync_write(&self) -> Option<(u16, SyncEntries)> {
+    pub(crate) fn sync_write(&self) -> Option<(u16, SyncEntries)> {
         if self.instruction != Instruction::SYNC_WRITE {
             return None;
         }
@@ -72,7 +72,7 @@ impl Rx {
     }
 
     /// (linear x, angular z) raw of a velocity Write at 150, checking the 4 middle fields are 0.
-    pub fn opencr_velocity(&self) -> Option<(i32, i32)> {
+    pub(crate) fn opencr_velocity(&self) -> Option<(i32, i32)> {
         let (address, data) = self.write()?;
         if address != opencr::CMD_VELOCITY_ADDRESS || data.len() != 24 {
             return None;
@@ -82,7 +82,7 @@ impl Rx {
     }
 
     /// (left, right) raw goal velocities of a Sync Write at 104.
-    pub fn xl430_goals(&self) -> Option<(i32, i32)> {
+    pub(crate) fn xl430_goals(&self) -> Option<(i32, i32)> {
         let (address, entries) = self.sync_write()?;
         if address != xl430::GOAL_VELOCITY.address {
             return None;
@@ -99,7 +99,7 @@ impl Rx {
 }
 
 /// `(id, data)` entries of a Sync Write.
-pub type SyncEntries = Vec<(u8, Vec<u8>)>;
+pub(crate) type SyncEntries = Vec<(u8, Vec<u8>)>;
 
 /// State shared between a test and its device thread.
 struct Shared<D> {
@@ -112,7 +112,7 @@ struct Shared<D> {
 }
 
 /// An emulated Dynamixel device on a pty; the bridge opens `path()`.
-pub struct FakeDevice<D: MotorDevice + Send + 'static> {
+pub(crate) struct FakeDevice<D: MotorDevice + Send + 'static> {
     link: PortLink,
     shared: Arc<Shared<D>>,
     thread: Option<JoinHandle<()>>,
@@ -128,7 +128,7 @@ fn device_pty() -> Pty {
 
 impl FakeDevice<FakeOpencr> {
     /// An OpenCR (id 200) reporting `model`.
-    pub fn opencr(model: u16) -> Self {
+    pub(crate) fn opencr(model: u16) -> Self {
         let mut board = FakeOpencr::new(monotonic_ns()).or_panic("fake OpenCR");
         board.table_mut().set_u16(opencr::MODEL_NUMBER.address, model).or_panic("model number");
         Self::start(board)
@@ -137,7 +137,7 @@ impl FakeDevice<FakeOpencr> {
 
 impl FakeDevice<FakeXl430Pair> {
     /// XL430 wheels 1 and 2 (drive mode with an unrelated bit set, which the bridge must keep).
-    pub fn xl430_pair() -> Self {
+    pub(crate) fn xl430_pair() -> Self {
         let mut pair = FakeXl430Pair::new(monotonic_ns()).or_panic("fake XL430 pair");
         for wheel in pair.wheels_mut() {
             wheel.table_mut().set_u8(xl430::DRIVE_MODE.address, 0x04).or_panic("drive mode");
@@ -164,45 +164,45 @@ impl<D: MotorDevice + Send + 'static> FakeDevice<D> {
     }
 
     /// The port path to give the bridge (a symlink to the pty slave).
-    pub fn path(&self) -> std::path::PathBuf {
+    pub(crate) fn path(&self) -> std::path::PathBuf {
         self.link.path()
     }
 
     /// The temp dir (for config files, logs and sockets).
-    pub fn dir(&self) -> &Path {
+    pub(crate) fn dir(&self) -> &Path {
         self.link.dir()
     }
 
     /// Sets the reply faults from now on.
-    pub fn set_fault(&self, faults: MotorFaults) {
+    pub(crate) fn set_fault(&self, faults: MotorFaults) {
         *self.shared.faults.lock().or_panic("faults lock") = faults;
     }
 
     /// Everything received so far.
-    pub fn records(&self) -> Vec<Rx> {
+    pub(crate) fn records(&self) -> Vec<Rx> {
         self.shared.records.lock().map(|r| r.clone()).unwrap_or_default()
     }
 
     /// How many instructions were received so far.
-    pub fn record_count(&self) -> usize {
+    pub(crate) fn record_count(&self) -> usize {
         self.shared.records.lock().map(|r| r.len()).unwrap_or(0)
     }
 
     /// Runs `f` on the emulated device.
-    pub fn with_device<R>(&self, f: impl FnOnce(&mut D) -> R) -> R {
+    pub(crate) fn with_device<R>(&self, f: impl FnOnce(&mut D) -> R) -> R {
         let mut bus = self.shared.bus.lock().or_panic("device lock");
         f(bus.device_mut())
     }
 
     /// Pulls the plug: the pty goes away (the bridge's port hangs up) and the port path
     /// disappears.
-    pub fn unplug(&self) {
+    pub(crate) fn unplug(&self) {
         *self.shared.pty.lock().or_panic("pty lock") = None;
         self.link.remove();
     }
 
     /// Plugs a new pty in under the same path.
-    pub fn replug(&self) {
+    pub(crate) fn replug(&self) {
         let pty = device_pty();
         self.link.point_to(&pty);
         *self.shared.pty.lock().or_panic("pty lock") = Some(pty);
@@ -273,12 +273,16 @@ fn serve<D: MotorDevice>(shared: &Shared<D>) {
 
 /// Starts `motor-bridge` with `args`, logging at debug to `<dir>/bridge.log` (read it with
 /// `stderr_text`: a file is complete once the process exited, a pipe's reader may lag).
-pub fn spawn_bridge<S: AsRef<std::ffi::OsStr>>(dir: &Path, args: &[S]) -> TestProcess {
+pub(crate) fn spawn_bridge<S: AsRef<std::ffi::OsStr>>(dir: &Path, args: &[S]) -> TestProcess {
     spawn_bridge_with_env(dir, args, &[])
 }
 
 /// As [`spawn_bridge`], with extra environment variables.
-pub fn spawn_bridge_with_env<S: AsRef<std::ffi::OsStr>>(dir: &Path, args: &[S], env: &[(&str, &str)]) -> TestProcess {
+pub(crate) fn spawn_bridge_with_env<S: AsRef<std::ffi::OsStr>>(
+    dir: &Path,
+    args: &[S],
+    env: &[(&str, &str)],
+) -> TestProcess {
     Spawn::path(env!("CARGO_BIN_EXE_motor-bridge"))
         .args(args)
         .envs(env.iter().copied())
@@ -289,7 +293,7 @@ pub fn spawn_bridge_with_env<S: AsRef<std::ffi::OsStr>>(dir: &Path, args: &[S], 
 }
 
 /// The test's side of the bus.
-pub struct Bus {
+pub(crate) struct Bus {
     commands: Option<TopicPublisher<WheelCommand>>,
     /// The bridge's Health records.
     pub health: TopicSubscriber<Health>,
@@ -300,7 +304,7 @@ pub struct Bus {
 
 impl Bus {
     /// Fresh services under a unique prefix, subscribed before the bridge starts.
-    pub fn new() -> Self {
+    pub(crate) fn new() -> Self {
         let bus = TestBus::new("lightseek-test-bridge");
         let names = bus.names().clone();
         Self {
@@ -312,13 +316,13 @@ impl Bus {
     }
 
     /// The prefix, for `--prefix`.
-    pub fn prefix(&self) -> &str {
+    pub(crate) fn prefix(&self) -> &str {
         self.bus.prefix()
     }
 
     /// Publishes wheel speeds (now-stamped) and, as the daemon does, the same motion as a
     /// twist (Burger geometry); returns the seq.
-    pub fn send(&self, left_radps: f64, right_radps: f64) -> u64 {
+    pub(crate) fn send(&self, left_radps: f64, right_radps: f64) -> u64 {
         let twist = wheels_to_twist(WheelSpeeds { left_radps, right_radps }, &DiffDriveGeometry::TB3_BURGER);
         let c = WheelCommand {
             t_ns: monotonic_ns(),
@@ -332,12 +336,18 @@ impl Bus {
     }
 
     /// Drops the command publisher (as a daemon exiting does): PUBLISHER_DISCONNECTED.
-    pub fn drop_publisher(&mut self) {
+    pub(crate) fn drop_publisher(&mut self) {
         self.commands = None;
     }
 
     /// Publishes `(left, right)` every 20 ms until `done()` or `timeout`; true if done.
-    pub fn pump(&self, left_radps: f64, right_radps: f64, timeout: Duration, mut done: impl FnMut() -> bool) -> bool {
+    pub(crate) fn pump(
+        &self,
+        left_radps: f64,
+        right_radps: f64,
+        timeout: Duration,
+        mut done: impl FnMut() -> bool,
+    ) -> bool {
         let deadline = lightseek_testkit::Deadline::after(timeout);
         loop {
             self.send(left_radps, right_radps);
@@ -352,18 +362,18 @@ impl Bus {
     }
 
     /// The newest Health record satisfying `pred`, waiting up to `timeout` for one.
-    pub fn health_where(&self, timeout: Duration, pred: impl FnMut(&Health) -> bool) -> Option<Health> {
+    pub(crate) fn health_where(&self, timeout: Duration, pred: impl FnMut(&Health) -> bool) -> Option<Health> {
         self.health.latest_where(timeout, pred)
     }
 
     /// Drains WheelState samples received so far.
-    pub fn drain_states(&self) -> Vec<WheelState> {
+    pub(crate) fn drain_states(&self) -> Vec<WheelState> {
         self.states.drain()
     }
 }
 
 /// The standard arguments for a bridge on `device` under `bus`'s prefix.
-pub fn args<D: MotorDevice + Send + 'static>(device: &FakeDevice<D>, bus: &Bus, mode: &str) -> Vec<String> {
+pub(crate) fn args<D: MotorDevice + Send + 'static>(device: &FakeDevice<D>, bus: &Bus, mode: &str) -> Vec<String> {
     let port = device.path().to_str().or_panic("utf-8 path").to_owned();
     ["--port", &port, "--prefix", bus.prefix(), "--mode", mode].map(str::to_owned).to_vec()
 }
