@@ -38,6 +38,9 @@ case "$motor" in opencr|xl430) ;; *) echo "--motor must be opencr or xl430, got 
 
 bins="lightseekd sensor-driver motor-bridge lightseek"
 units="lightseek.target lightseekd.service lightseek-sensor-driver.service lightseek-motor-bridge.service lightseek-record.service"
+# The ROS 2 bridge (docs/ros2.md): installed when built, never enabled here (off by default:
+# `systemctl enable --now lightseek-ros2-bridge`).
+ros2_unit="lightseek-ros2-bridge.service"
 p() { printf '%s%s' "${root%/}" "$1"; }
 unitdir="$(p /etc/systemd/system)"
 dropin="$unitdir/lightseek-motor-bridge.service.d/u2d2.conf"
@@ -46,9 +49,10 @@ if [ "$uninstall" -eq 1 ]; then
   if [ "$systemctl_on" -eq 1 ]; then
     systemctl disable --now lightseek.target $units 2>/dev/null || true
   fi
-  for u in $units; do rm -f "$unitdir/$u"; done
+  if [ "$systemctl_on" -eq 1 ]; then systemctl disable --now $ros2_unit 2>/dev/null || true; fi
+  for u in $units $ros2_unit; do rm -f "$unitdir/$u"; done
   rm -f "$dropin"; rmdir "$(dirname "$dropin")" 2>/dev/null || true
-  for b in $bins; do rm -f "$(p /usr/local/bin/$b)"; done
+  for b in $bins ros2-bridge; do rm -f "$(p /usr/local/bin/$b)"; done
   rm -f "$(p /etc/udev/rules.d/99-lightseek.rules)"
   rm -rf "$(p /etc/lightseek)" "$(p /usr/local/share/doc/lightseek)"
   if [ "$systemctl_on" -eq 1 ]; then
@@ -88,6 +92,12 @@ for c in lightseekd sensor-driver motor-bridge record; do
   dst="$(p /etc/lightseek/$c.toml)"
   [ -e "$dst" ] || install -m 0644 "$src" "$dst"
 done
+if [ -x "$bin_dir/ros2-bridge" ]; then
+  install -m 0755 "$bin_dir/ros2-bridge" "$(p /usr/local/bin/ros2-bridge)"
+  install -m 0644 "$here/systemd/$ros2_unit" "$unitdir/$ros2_unit"
+  install -m 0644 "$repo/docs/ros2.md" "$(p /usr/local/share/doc/lightseek/ros2.md)"
+  [ -e "$(p /etc/lightseek/ros2.toml)" ] || install -m 0644 "$here/config/ros2.toml" "$(p /etc/lightseek/ros2.toml)"
+fi
 if [ "$motor" = xl430 ]; then
   install -d -m 0755 "$(dirname "$dropin")"
   printf '[Unit]\n# U2D2 mode: bind to the U2D2 instead of the OpenCR.\nBindsTo=\nAfter=\nBindsTo=dev-u2d2.device\nAfter=dev-u2d2.device\n' > "$dropin"

@@ -7,18 +7,21 @@ here="$(cd "$(dirname "$0")" && pwd)"
 t="$(mktemp -d)"
 trap 'rm -rf "$t"' EXIT
 mkdir -p "$t/bin" "$t/root"
-for b in lightseekd sensor-driver motor-bridge lightseek; do printf '#!/bin/sh\n' > "$t/bin/$b"; chmod +x "$t/bin/$b"; done
+for b in lightseekd sensor-driver motor-bridge lightseek ros2-bridge; do printf '#!/bin/sh\n' > "$t/bin/$b"; chmod +x "$t/bin/$b"; done
 fail() { echo "install test: $*"; exit 1; }
 "$here/install.sh" --root "$t/root" --bin-dir "$t/bin" >/dev/null
 for f in usr/local/bin/lightseekd usr/local/bin/motor-bridge etc/lightseek/lightseekd.toml \
          etc/lightseek/motor-bridge.toml etc/systemd/system/lightseek.target \
          etc/systemd/system/lightseekd.service etc/udev/rules.d/99-lightseek.rules \
-         etc/systemd/system/lightseek-record.service etc/lightseek/record.toml; do
+         etc/systemd/system/lightseek-record.service etc/lightseek/record.toml \
+         usr/local/bin/ros2-bridge etc/systemd/system/lightseek-ros2-bridge.service etc/lightseek/ros2.toml; do
   [ -e "$t/root/$f" ] || fail "missing $f"
 done
 [ "$(stat -c %a "$t/root/usr/local/bin/lightseekd")" = 755 ] || fail "binary mode"
 [ "$(stat -c %a "$t/root/etc/lightseek/lightseekd.toml")" = 644 ] || fail "config mode"
 grep -q 'mode = "opencr"' "$t/root/etc/lightseek/motor-bridge.toml" || fail "opencr config"
+# The ROS 2 bridge ships off: network control disabled in its config.
+grep -A2 '^\[cmd_vel\]' "$t/root/etc/lightseek/ros2.toml" | grep -q 'enabled = false' || fail "ros2 cmd_vel on"
 # Nothing world-writable.
 [ -z "$(find "$t/root" -perm -o+w ! -type l)" ] || fail "world-writable files: $(find "$t/root" -perm -o+w ! -type l)"
 echo 'rate_hz = 200.0' >> "$t/root/etc/lightseek/lightseekd.toml"

@@ -36,5 +36,5 @@ if [ "${1:-}" = "--test" ]; then
 fi
 # The lab (lightseek-lab: simulate, demo, bench, ...) is a laptop's and is not built here.
 cargo build --profile deploy --target "$target" --bins \
-  -p lightseekd -p sensor-driver -p motor-bridge -p lightseek -p tb3-sim "$@"
-echo "aarch64 binaries: target/$target/deploy/{lightseekd,sensor-driver,motor-bridge,lightseek,tb3-sim}"
+  -p lightseekd -p sensor-driver -p motor-bridge -p lightseek -p ros2-bridge -p tb3-sim "$@"
+echo "aarch64 binaries: target/$target/deploy/{lightseekd,sensor-driver,motor-bridge,lightseek,ros2-bridge,tb3-sim}"
