@@ -7,7 +7,7 @@
 
 use std::time::{SystemTime, UNIX_EPOCH};
 
-use lightseek_bus::payload::{ModeAction, ModeCause, ModeState, OperatingMode};
+use lightseek_bus::payload::{ModeAction, ModeState};
 use lightseek_bus::{Battery, EscTelemetry, monotonic_ns};
 use lightseek_ros2::battery::battery_state;
 use lightseek_ros2::config::Valid;
@@ -279,14 +279,9 @@ impl Loop {
 
     fn publish_status(&mut self, v: &Valid, dds: &DdsPorts, now: u64) {
         let stamp = self.offset.stamp(now);
-        let (mode, cause) = match &self.mode {
-            Some(m) => (OperatingMode::name_of(m.mode), ModeCause::name_of(m.cause)),
-            None => ("unknown", "unset"),
-        };
         let gate = self.gate.as_ref().map_or(GateCounters::default(), CmdVelGate::counters);
         let inputs = StateInputs {
-            mode,
-            cause,
+            mode: self.mode.as_ref(),
             telemetry: self.telemetry.as_ref(),
             now_ns: now,
             gate,
