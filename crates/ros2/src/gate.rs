@@ -1,8 +1,9 @@
 //! The `/cmd_vel` gate: what a network message must pass before it becomes a manual command
 //! on the bus. Anyone on the DDS domain can publish `/cmd_vel`, so the gate refuses what no
 //! teleop sends (non-finite numbers; a second publisher while the first is active; more
-//! messages than a teleop sends, the flood) and clamps what a teleop may overshoot (each
-//! axis to the drive limits, then both together to the wheel limit, direction kept). The
+//! messages than a teleop sends, the flood) and scales down what a teleop may overshoot
+//! (both axes by one factor, so that each is within its drive limit and the wheels within
+//! theirs: the ratio v/w, the turn radius, is kept). The
 //! daemon applies its own limits and deadman again: the gate is the first check, not the
 //! only one. Every refusal and clamp is counted for the process's health.
 
@@ -148,11 +149,15 @@ impl CmdVelGate {
         self.refill_t_ns = Some(now_ns);
     }
 
+    /// Scales (v, w) by one factor, never up: the axis furthest over its limit lands on it,
+    /// then both again if the wheels are over theirs. Clamping each axis on its own would
+    /// change the curvature (1.0 m/s at 0.5 rad/s, a 2 m radius, would become 0.22 m/s at
+    /// 0.5 rad/s, 0.44 m).
     fn clamp(&self, linear_x: f64, angular_z: f64) -> (Twist, bool) {
         let l = &self.rules.limits;
-        let v = linear_x.clamp(-l.max_linear_mps, l.max_linear_mps);
-        let w = angular_z.clamp(-l.max_angular_radps, l.max_angular_radps);
-        let mut clamped = v != linear_x || w != angular_z;
+        let over = (linear_x.abs() / l.max_linear_mps).max(angular_z.abs() / l.max_angular_radps);
+        let (v, w) = if over > 1.0 { (linear_x / over, angular_z / over) } else { (linear_x, angular_z) };
+        let mut clamped = over > 1.0;
         let wheels = twist_to_wheels(Twist { linear_mps: v, angular_radps: w }, &self.rules.geometry);
         let peak = wheels.left_radps.abs().max(wheels.right_radps.abs());
         let scale = if peak > l.max_wheel_radps { l.max_wheel_radps / peak } else { 1.0 };
@@ -199,7 +204,7 @@ mod tests {
     }
 
     #[test]
-    fn out_of_range_is_clamped_per_axis_then_to_the_wheels() {
+    fn out_of_range_is_scaled_to_the_axis_limits_then_to_the_wheels() {
         let mut g = gate();
         // 5 m/s forward: 0.22 m/s, then the wheels' 6.355 rad/s x 0.033 m = 0.2097 m/s.
         match g.offer(0, A, 5.0, 0.0, [0.0; 4]) {
@@ -224,6 +229,38 @@ mod tests {
             v => panic!("{v:?}"),
         }
         assert_eq!(g.counters().clamped, 2);
+    }
+
+    #[test]
+    fn clamping_keeps_the_turn_radius() {
+        let mut g = gate();
+        // 1.0 m/s at 0.5 rad/s: a 2 m radius. Per-axis clamping gave 0.22 m/s at 0.5 rad/s,
+        // a 0.44 m radius. Now: linear is 4.545x over, angular 0.176x, so both / 4.545:
+        // 0.22 m/s at 0.11 rad/s; wheels (0.22 +- 0.11 x 0.08) / 0.033 = 6.933 rad/s, over
+        // 6.355: both x 0.9166 -> 0.2017 m/s at 0.1008 rad/s, still 2 m.
+        match g.offer(0, A, 1.0, 0.5, [0.0; 4]) {
+            Verdict::Accept { twist, clamped } => {
+                assert!(clamped);
+                let radius_m = twist.linear_mps / twist.angular_radps;
+                assert!((radius_m - 2.0).abs() < 1e-12, "{twist:?}: radius {radius_m}");
+                assert!((twist.linear_mps - 0.2017).abs() < 1e-4, "{twist:?}");
+                assert!((twist.angular_radps - 0.1008).abs() < 1e-4, "{twist:?}");
+                let wheels = twist_to_wheels(twist, &DiffDriveGeometry::TB3_BURGER);
+                assert!((wheels.right_radps - DriveLimits::TB3_BURGER.max_wheel_radps).abs() < 1e-9, "{wheels:?}");
+            }
+            v => panic!("{v:?}"),
+        }
+        // Angular the one over: -0.1 m/s at 5.68 rad/s (2x the 2.84): -0.05 m/s at 2.84 rad/s
+        // before the wheels; the sign of each axis is kept.
+        match g.offer(100 * MS, A, -0.1, 5.68, [0.0; 4]) {
+            Verdict::Accept { twist, clamped } => {
+                assert!(clamped);
+                assert!(twist.linear_mps < 0.0 && twist.angular_radps > 0.0);
+                assert!((twist.linear_mps / twist.angular_radps - (-0.1 / 5.68)).abs() < 1e-12, "{twist:?}");
+                assert!(twist.angular_radps <= 2.84);
+            }
+            v => panic!("{v:?}"),
+        }
     }
 
     #[test]
