@@ -40,6 +40,7 @@ pub struct OdomTracker {
     t_ns: u64,
     updates: u64,
     bad_speeds: u64,
+    device_errors: u64,
 }
 
 impl OdomTracker {
@@ -55,16 +56,21 @@ impl OdomTracker {
             t_ns: 0,
             updates: 0,
             bad_speeds: 0,
+            device_errors: 0,
         }
     }
 
-    /// Takes one wheel state. A state whose device transaction failed repeats old ticks, so
-    /// only its stamp is kept; a non-finite speed is read as 0 and counted.
+    /// Takes one wheel state. A state whose device transaction failed repeats old ticks and
+    /// speeds, so it is counted and nothing else: the time stays the last good reading's, so
+    /// `/odom` is stamped with when its twist was measured and ages while the device fails
+    /// (the bridge stops publishing it at 1 s), rather than a fresh stamp on the last twist.
+    /// A non-finite speed is read as 0 and counted.
     pub fn update(&mut self, ws: &WheelState) {
-        self.t_ns = ws.t_ns;
         if ws.flags.contains(WheelStateFlags::DEVICE_ERROR) {
+            self.device_errors += 1;
             return;
         }
+        self.t_ns = ws.t_ns;
         self.reckoning.update(ws.left_ticks, ws.right_ticks);
         if let Some((l0, r0)) = self.last_ticks {
             self.joint_rad[0] += f64::from(ws.left_ticks.wrapping_sub(l0)) * self.rad_per_tick;
@@ -96,7 +102,12 @@ impl OdomTracker {
         self.bad_speeds
     }
 
-    /// Monotonic time of the newest wheel state, 0 before the first.
+    /// Wheel states from a failed device transaction (ignored).
+    pub fn device_errors(&self) -> u64 {
+        self.device_errors
+    }
+
+    /// Monotonic time of the newest good wheel state, 0 before the first.
     pub fn t_ns(&self) -> u64 {
         self.t_ns
     }
@@ -233,5 +244,36 @@ mod tests {
         assert_eq!(odom.twist.twist.linear.x, 0.0);
         // Only the 20 ticks: 20 / 4096 x 2 pi x 0.033 m = 1.012 mm.
         assert!((odom.pose.pose.position.x - 20.0 / 4096.0 * std::f64::consts::TAU * 0.033).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_failing_device_does_not_refresh_the_last_twist() {
+        let names = Names::new("");
+        let mut o = OdomTracker::new(DiffDriveGeometry::TB3_BURGER);
+        let mut good = state(0, 0, 5.0, 5.0);
+        good.t_ns = 1_000_000_000;
+        o.update(&good);
+        // The OpenCR dies at 1 s: the motor bridge goes on at 50 Hz with DEVICE_ERROR, old
+        // ticks and the last speeds (5 rad/s, 0.165 m/s) for 2 s.
+        for k in 1..=100u64 {
+            let mut failed = state(0, 0, 5.0, 5.0);
+            failed.t_ns = 1_000_000_000 + k * 20_000_000;
+            failed.flags = WheelStateFlags::DEVICE_ERROR;
+            o.update(&failed);
+        }
+        assert_eq!((o.updates(), o.device_errors()), (1, 100));
+        // Before: t_ns 3.0 s, so /odom went on fresh-stamped at 0.165 m/s. Now the time stays
+        // the good reading's, 1.0 s: at 3.0 s that is 2 s old, past the bridge's 1 s, so no
+        // /odom; inside the first second it is stamped 1.0 s, when 0.165 m/s was measured.
+        assert_eq!(o.t_ns(), 1_000_000_000);
+        let odom = o.odometry(&names, Time::from_unix_ns(o.t_ns() as i64));
+        assert_eq!(odom.header.stamp, Time { sec: 1, nanosec: 0 });
+        assert!((odom.twist.twist.linear.x - 0.165).abs() < 1e-12);
+        // The device comes back at 3.02 s, standing: fresh again, twist 0.
+        let mut back = state(0, 0, 0.0, 0.0);
+        back.t_ns = 3_020_000_000;
+        o.update(&back);
+        assert_eq!(o.t_ns(), 3_020_000_000);
+        assert_eq!(o.odometry(&names, Time::default()).twist.twist.linear.x, 0.0);
     }
 }
