@@ -6,6 +6,7 @@
 
 use lightseek_ros2::config::{ServiceMappingConfig, Valid};
 use lightseek_ros2::msg::RosType;
+use lightseek_ros2::msg::builtin::Time;
 use lightseek_ros2::msg::diagnostic::DiagnosticArray;
 use lightseek_ros2::msg::geometry::{Twist, TwistStamped};
 use lightseek_ros2::msg::nav::Odometry;
@@ -48,6 +49,16 @@ pub enum CmdVel {
     Plain(Subscription<Wire<Twist>>),
     /// `geometry_msgs/TwistStamped`.
     Stamped(Subscription<Wire<TwistStamped>>),
+}
+
+/// One `/cmd_vel` message as it arrived.
+pub struct Received {
+    /// The twist.
+    pub twist: Twist,
+    /// The header's stamp, `TwistStamped` only.
+    pub stamp: Option<Time>,
+    /// The sender (the DDS writer's GUID).
+    pub from: [u8; 16],
 }
 
 /// The DDS ports. Publishers drop before the node and the context.
@@ -182,9 +193,9 @@ impl DdsPorts {
         self.diagnostics.publish(Wire(m)).is_ok()
     }
 
-    /// The next `/cmd_vel` message: (linear.x, angular.z, the four other axes, sender).
-    /// `Err` is a message that did not decode (counted by the caller).
-    pub fn cmd_vel(&self) -> Option<Result<(Twist, [u8; 16]), ()>> {
+    /// The next `/cmd_vel` message: the twist, the header's stamp (`TwistStamped` only) and
+    /// the sender. `Err` is a message that did not decode (counted by the caller).
+    pub fn cmd_vel(&self) -> Option<Result<Received, ()>> {
         fn split<T>(r: ros2_client::ReadResult<Option<(Wire<T>, MessageInfo)>>) -> Option<Result<(T, [u8; 16]), ()>> {
             match r {
                 Ok(Some((Wire(m), info))) => Some(Ok((m, info.publisher_gid().to_bytes16()))),
@@ -193,8 +204,9 @@ impl DdsPorts {
             }
         }
         match self.cmd_vel.as_ref()? {
-            CmdVel::Plain(s) => split(s.take()),
-            CmdVel::Stamped(s) => split(s.take()).map(|r| r.map(|(m, id)| (m.twist, id))),
+            CmdVel::Plain(s) => split(s.take()).map(|r| r.map(|(twist, from)| Received { twist, stamp: None, from })),
+            CmdVel::Stamped(s) => split(s.take())
+                .map(|r| r.map(|(m, from)| Received { twist: m.twist, stamp: Some(m.header.stamp), from })),
         }
     }
 

@@ -11,7 +11,7 @@ use lightseek_bus::payload::{ModeAction, ModeState};
 use lightseek_bus::{Battery, EscTelemetry, monotonic_ns};
 use lightseek_ros2::battery::battery_state;
 use lightseek_ros2::config::Valid;
-use lightseek_ros2::gate::{CmdVelGate, GateCounters, Verdict};
+use lightseek_ros2::gate::{CmdVelGate, CmdVelMsg, GateCounters, Verdict};
 use lightseek_ros2::odom::OdomTracker;
 use lightseek_ros2::stamp::ClockOffset;
 use lightseek_ros2::state::{StateInputs, diagnostics};
@@ -21,7 +21,7 @@ use ros2_client::RmwRequestId;
 use tracing::{info, warn};
 
 use crate::bus::BusPorts;
-use crate::dds::{DdsPorts, SERVICES};
+use crate::dds::{DdsPorts, Received, SERVICES};
 use crate::requests::{Requests, Submitted};
 
 /// Longest sleep between passes.
@@ -225,16 +225,23 @@ impl Loop {
     fn take_cmd_vel(&mut self, bus: &BusPorts, dds: &DdsPorts, now: u64) {
         let Some(gate) = &mut self.gate else { return };
         while let Some(msg) = dds.cmd_vel() {
-            let Ok((t, from)) = msg else {
+            let Ok(Received { twist: t, stamp, from }) = msg else {
                 self.counters.bad_messages += 1;
                 continue;
             };
-            let others = [t.linear.y, t.linear.z, t.angular.x, t.angular.y];
-            match gate.offer(now, from, t.linear.x, t.angular.z, others) {
-                Verdict::Accept { twist, .. } => {
-                    if bus.manual(twist.linear_mps, twist.angular_radps, now).is_ok() {
+            let msg = CmdVelMsg {
+                from,
+                stamp,
+                linear_x: t.linear.x,
+                angular_z: t.angular.z,
+                others: [t.linear.y, t.linear.z, t.angular.x, t.angular.y],
+            };
+            // A stamp is judged against the same clock the bridge's own stamps use.
+            match gate.offer(now, self.offset, &msg) {
+                Verdict::Accept { twist, t_ns, .. } => {
+                    if bus.manual(twist.linear_mps, twist.angular_radps, t_ns).is_ok() {
                         self.counters.manual_sent += 1;
-                        self.last_manual_ns = Some(now);
+                        self.last_manual_ns = Some(t_ns);
                     } else {
                         self.counters.bus_errors += 1;
                     }

@@ -89,6 +89,8 @@ pub fn diagnostics(i: &StateInputs<'_>, stamp: Time) -> DiagnosticArray {
         kv("cmd_vel_refused_non_finite", i.gate.non_finite),
         kv("cmd_vel_refused_second_publisher", i.gate.second_publisher),
         kv("cmd_vel_refused_flood", i.gate.flood),
+        kv("cmd_vel_refused_old_stamp", i.gate.old_stamp),
+        kv("cmd_vel_refused_future_stamp", i.gate.future_stamp),
     ]);
     DiagnosticArray {
         header: Header { stamp, frame_id: String::new() },
