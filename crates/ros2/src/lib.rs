@@ -11,6 +11,7 @@
 //! - [`gate`]: the checks `/cmd_vel` passes before it is a manual command;
 //! - [`names`]: namespaced topics and frames; [`stamp`]: bus stamps to ROS time;
 //! - [`config`]: `ros2.toml`, validated.
+#![warn(unreachable_pub)]
 
 pub mod battery;
 pub mod config;
