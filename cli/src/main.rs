@@ -1,7 +1,6 @@
 //! `lightseek`: the ops tool, the robot's command and the same on a laptop. It has the operations
 //! commands only, by construction: the laptop's tools (simulate, matrix, the demo, bench, ...)
 //! are `lightseek-lab` (lab/), a crate this one does not link.
-#![warn(unreachable_pub)]
 
 use std::process::ExitCode;
 

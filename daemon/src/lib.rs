@@ -14,7 +14,6 @@
 //! - [`ports`]: [`DaemonPorts`], the non-blocking I/O the node asks of its host;
 //! - [`mod@run`]: the real host: iceoryx2 ports, CLOCK_MONOTONIC, the waits;
 //! - [`process`]: [`Lightseekd`], the daemon on the runtime's process skeleton.
-#![warn(unreachable_pub)]
 
 pub mod config;
 pub mod daemon_loop;

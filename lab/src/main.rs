@@ -2,7 +2,6 @@
 //! tool in cli/ does not link this crate). Offline simulation and tuning on the deterministic
 //! harness, the loopback demo of the real processes, and the measurements (bench, soak,
 //! record-bench).
-#![warn(unreachable_pub)]
 
 use std::process::ExitCode;
 

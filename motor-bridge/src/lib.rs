@@ -13,7 +13,6 @@
 //!   non-blocking I/O), with the device side of a cycle in `cycle`;
 //! - [`bridge`]: the real host: iceoryx2, the serial port and CLOCK_MONOTONIC around the node;
 //! - [`process`]: the command line and the runtime's process skeleton around the loop.
-#![warn(unreachable_pub)]
 
 pub mod bridge;
 pub mod command;

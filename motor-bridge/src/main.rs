@@ -1,5 +1,4 @@
 //! `motor-bridge`: see the library crate ([`motor_bridge::process`]) and README.md.
-#![warn(unreachable_pub)]
 
 fn main() -> std::process::ExitCode {
     lightseek_runtime::main::<motor_bridge::process::MotorBridge>()

@@ -6,7 +6,6 @@
 //! - [`bus`]: the iceoryx2 ports; [`dds`]: the ROS 2 ports; [`wire`]: serde types as ROS messages;
 //! - [`requests`]: service calls waiting for the daemon's answer;
 //! - [`run`]: the loop.
-#![warn(unreachable_pub)]
 
 pub mod bus;
 pub mod dds;

@@ -1,5 +1,4 @@
 //! `ros2-bridge`: see the library crate ([`ros2_bridge::process`]) and docs/ros2.md.
-#![warn(unreachable_pub)]
 
 fn main() -> std::process::ExitCode {
     lightseek_runtime::main::<ros2_bridge::process::Ros2Bridge>()

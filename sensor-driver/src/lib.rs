@@ -4,7 +4,6 @@
 //! sample mapping can be tested without a serial port. The loop is [`node::DriverNode`], a
 //! sans-IO state machine over [`ports::DriverPorts`]: `app.rs` hosts it on the real clock,
 //! a tty and iceoryx2 (`host::HostPorts`, private: only `app` uses it), the deterministic harness on virtual time.
-#![warn(unreachable_pub)]
 
 pub mod app;
 pub mod backoff;

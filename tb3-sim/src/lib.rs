@@ -16,7 +16,6 @@
 //! - [`node`]: the 1 kHz loop tying it together, sans-IO (time handed in, I/O through `ports`);
 //! - `world_loop`: its real host on ptys, iceoryx2 and CLOCK_MONOTONIC;
 //! - [`process`]: the runtime's process skeleton around the loop.
-#![warn(unreachable_pub)]
 
 pub mod config;
 pub mod faults;

@@ -1,5 +1,4 @@
 //! `tb3-sim`: see the library crate ([`tb3_sim::process`]) and README.md.
-#![warn(unreachable_pub)]
 
 fn main() -> std::process::ExitCode {
     lightseek_runtime::main::<tb3_sim::process::Tb3Sim>()

@@ -1,7 +1,6 @@
 //! Shared helpers for the end-to-end tests: a stack per test, and its logs for a failure
 //! message. Where the binaries are, and the process, bus and wait helpers, come from
 //! lightseek-testkit.
-#![warn(unreachable_pub)]
 
 use lightseek_lab::stack::{MotorKind, Scheduling, Stack, StackConfig, StackError, StackOptions};
 use lightseek_testkit::bus::unique_names;

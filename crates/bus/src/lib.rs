@@ -14,7 +14,6 @@
 //! `/tmp/iceoryx2` (service and node metadata). Services disappear when the last node using
 //! them is dropped; a crashed process' leftovers are removed by the next process that opens
 //! the service (dead-node cleanup).
-#![warn(unreachable_pub)]
 
 pub mod clock;
 mod codes;

@@ -10,7 +10,6 @@
 //!
 //! Pure: no clock (time is a parameter), no allocation per tick, no I/O except reading a
 //! preset file at configuration time.
-#![warn(unreachable_pub)]
 
 pub mod config;
 pub mod presets;

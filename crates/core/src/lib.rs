@@ -5,7 +5,6 @@
 //!
 //! Pure: no I/O, no clocks, no allocation per step, static-size matrices. The binaries wire
 //! time and devices to it.
-#![warn(unreachable_pub)]
 
 pub mod esc;
 pub mod filters;

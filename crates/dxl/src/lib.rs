@@ -36,7 +36,6 @@
 //! assert_eq!(reads, 1);
 //! # Ok::<(), lightseek_dxl::EncodeError>(())
 //! ```
-#![warn(unreachable_pub)]
 #![no_std]
 
 pub mod command;

@@ -15,7 +15,6 @@
 //! `faults` sit on the trait. No I/O, no clock (time is a parameter), no allocation per
 //! packet or reading. The emulators play a Burger: geometry, units and limits come from
 //! `lightseek-tb3`, and the plant's state comes in as plain values ([`PresentWheels`]).
-#![warn(unreachable_pub)]
 
 pub mod boot;
 pub mod device;

@@ -17,7 +17,6 @@
 //! - [`stack`]: one robot's whole stack, stepped poll by poll;
 //! - [`stack_bus`]: one robot's topics;
 //! - [`agenda`]: which loop runs next.
-#![warn(unreachable_pub)]
 
 pub mod agenda;
 pub mod clock;

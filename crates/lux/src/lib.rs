@@ -28,7 +28,6 @@
 //! assert_eq!(parser.stats().samples, 1);
 //! # Ok::<(), lightseek_lux::FormatError>(())
 //! ```
-#![warn(unreachable_pub)]
 #![no_std]
 
 pub mod checksum;

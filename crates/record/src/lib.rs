@@ -16,7 +16,6 @@
 //! - [`process`]: the process (config, flags, the bus loop);
 //! - [`recover`]: repairing a file whose recorder died (no summary, no footer);
 //! - [`read`]: reading a recording back for replay and plot.
-#![warn(unreachable_pub)]
 
 pub mod clock;
 pub mod derive;

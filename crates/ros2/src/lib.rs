@@ -11,7 +11,6 @@
 //! - [`gate`]: the checks `/cmd_vel` passes before it is a manual command;
 //! - [`names`]: namespaced topics and frames; [`stamp`]: bus stamps to ROS time;
 //! - [`config`]: `ros2.toml`, validated.
-#![warn(unreachable_pub)]
 
 pub mod battery;
 pub mod config;

@@ -2,7 +2,6 @@
 //! parts that touch the OS and are the same in every process, so each binary only wires its
 //! own I/O. [`Process`] is the one process skeleton; a binary's `main` is
 //! `lightseek_runtime::main::<MyProcess>()`.
-#![warn(unreachable_pub)]
 
 pub mod clock;
 pub mod config;

@@ -1,7 +1,6 @@
 //! Offline closed-loop simulation of the lightseek controller: presets (a controller config
 //! plus a world), single runs of the robot's own control tick around the simulated world,
 //! metrics, traces, plots, parallel parameter sweeps and the evaluation matrix. No processes, no real time.
-#![warn(unreachable_pub)]
 
 #[cfg(all(feature = "plot", feature = "sweep"))]
 pub mod direction_plot;

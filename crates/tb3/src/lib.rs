@@ -4,7 +4,6 @@
 //!
 //! `no_std`, no allocation, no floating-point functions beyond arithmetic, so the protocol
 //! codecs can use it too.
-#![warn(unreachable_pub)]
 #![no_std]
 
 pub mod constants;

@@ -12,7 +12,6 @@
 //! - [`lock`]: a cross-process lock for tests that must not overlap;
 //! - [`temp`]: [`temp_dir`], a named temp dir removed on drop;
 //! - [`alloc_count`]: a counting allocator, to assert "no allocation per tick".
-#![warn(unreachable_pub)]
 
 pub mod alloc_count;
 #[cfg(feature = "bus")]

@@ -3,7 +3,6 @@
 //! Pure and deterministic: no I/O, threads or wall clock; the only randomness is the
 //! sensor's seeded noise stream. Used by the offline simulator (hundreds of thousands of
 //! steps per run, so a step allocates nothing) and by the fake-device emulators.
-#![warn(unreachable_pub)]
 
 pub mod drift;
 pub mod field;
