@@ -7,6 +7,8 @@ use std::os::fd::OwnedFd;
 use std::os::unix::ffi::OsStringExt;
 use std::path::PathBuf;
 
+use rustix::fs::{Mode, OFlags, open};
+use rustix::io::Errno;
 use rustix::pty::{OpenptFlags, grantpt, ioctl_tiocgptpeer, openpt, ptsname, unlockpt};
 
 /// Both ends of a new pseudo-terminal, close-on-exec and neither the controlling terminal:
@@ -33,7 +35,15 @@ pub fn open_pty() -> io::Result<PtyPair> {
     unlockpt(&master)?;
     let slave_path = PathBuf::from(OsString::from_vec(ptsname(&master, Vec::new())?.into_bytes()));
     // The peer by its master (TIOCGPTPEER), not by path: no other process can slip in between.
-    let slave = ioctl_tiocgptpeer(&master, flags)?;
+    // Kernels before 4.13 and qemu-user (the aarch64 loopback in CI) lack that ioctl: there the
+    // slave is opened by the path the kernel just named.
+    let slave = match ioctl_tiocgptpeer(&master, flags) {
+        Ok(fd) => fd,
+        Err(e) if [Errno::NOSYS, Errno::NOTTY, Errno::INVAL].contains(&e) => {
+            open(&slave_path, OFlags::RDWR | OFlags::NOCTTY | OFlags::CLOEXEC, Mode::empty())?
+        }
+        Err(e) => return Err(e.into()),
+    };
     Ok(PtyPair { master, slave, slave_path })
 }
 
