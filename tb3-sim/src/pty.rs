@@ -13,11 +13,11 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use lightseek_runtime::monotonic_ns;
-use lightseek_runtime::pty::open_pty;
+use lightseek_runtime::pty::{open_pty, set_raw};
 use lightseek_runtime::tty::{Input, InputWait, set_nonblocking};
 use rustix::event::{PollFd, PollFlags, poll};
 use rustix::io::Errno;
-use rustix::termios::{OptionalActions, QueueSelector, tcflush, tcgetattr, tcsetattr};
+use rustix::termios::{QueueSelector, tcflush};
 use rustix::time::Timespec;
 
 pub use crate::link::ReaderChange;
@@ -73,9 +73,7 @@ impl Pty {
     pub fn open(for_path: &Path) -> Result<Self, PtyError> {
         let create = || -> io::Result<Self> {
             let pair = open_pty()?;
-            let mut termios = tcgetattr(&pair.master)?;
-            termios.make_raw();
-            tcsetattr(&pair.master, OptionalActions::Now, &termios)?;
+            set_raw(pair.master.as_fd())?;
             set_nonblocking(&pair.master)?;
             let input = InputWait::new(pair.master.as_fd())?;
             // The slave closes here; see the module comment.
