@@ -11,6 +11,7 @@ use std::path::PathBuf;
 
 use lightseek_control::ControllerConfig;
 use lightseek_core::Design;
+use lightseek_runtime::config::BusSection;
 use lightseek_runtime::rt::RtSettings;
 use serde::{Deserialize, Serialize};
 
@@ -55,26 +56,12 @@ pub struct DaemonConfig {
     /// Tracing filter (`RUST_LOG` wins).
     pub log_level: String,
     /// The bus.
-    pub bus: BusConfig,
+    pub bus: BusSection,
     /// Real-time settings (SCHED_FIFO, mlockall, CPU pinning).
     pub rt: RtSettings,
     /// The controller's keys in this file, instead of a preset.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub controller: Option<ControllerConfig>,
-}
-
-/// `[bus]`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct BusConfig {
-    /// Service-name prefix; processes talk only within the same prefix.
-    pub prefix: String,
-}
-
-impl Default for BusConfig {
-    fn default() -> Self {
-        BusConfig { prefix: lightseek_bus::DEFAULT_PREFIX.to_owned() }
-    }
 }
 
 impl Default for DaemonConfig {
@@ -87,7 +74,7 @@ impl Default for DaemonConfig {
             sample_timeout_ms: None,
             frozen_timeout_ms: None,
             log_level: "info".to_owned(),
-            bus: BusConfig::default(),
+            bus: BusSection::default(),
             rt: RtSettings::default(),
             controller: None,
         }

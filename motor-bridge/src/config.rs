@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use lightseek_bus::ServiceNames;
 use lightseek_runtime::ConfigError;
+use lightseek_runtime::config::BusSection;
 use lightseek_tb3::{DriveLimits, MotorKind};
 use serde::Deserialize;
 
@@ -21,20 +22,6 @@ pub struct SerialConfig {
 impl Default for SerialConfig {
     fn default() -> Self {
         Self { port: PathBuf::from("/dev/opencr"), baud: 1_000_000 }
-    }
-}
-
-/// `[bus]`.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct BusConfig {
-    /// Service name prefix.
-    pub prefix: String,
-}
-
-impl Default for BusConfig {
-    fn default() -> Self {
-        Self { prefix: lightseek_bus::DEFAULT_PREFIX.to_owned() }
     }
 }
 
@@ -84,7 +71,7 @@ pub struct Config {
     /// cross-process wake-up; `false` waits for the command's event instead.
     pub poll_before_command: bool,
     /// `[bus]`.
-    pub bus: BusConfig,
+    pub bus: BusSection,
     /// `[limits]`.
     pub limits: LimitsConfig,
     /// tracing filter (`info`, `debug`, `motor_bridge=trace`, ...); `RUST_LOG` wins.
@@ -101,7 +88,7 @@ impl Default for Config {
             reply_timeout_ms: 20,
             reconnect_after_failed_cycles: 25,
             poll_before_command: true,
-            bus: BusConfig::default(),
+            bus: BusSection::default(),
             limits: LimitsConfig::default(),
             log_level: "info".to_owned(),
         }

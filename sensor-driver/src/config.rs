@@ -7,6 +7,7 @@ use lightseek_runtime::ConfigError;
 use serde::Deserialize;
 
 use crate::cli::Cli;
+use lightseek_runtime::config::BusSection;
 
 /// Log levels accepted by `log_level` (RUST_LOG accepts full filter directives).
 pub const LOG_LEVELS: [&str; 6] = ["off", "error", "warn", "info", "debug", "trace"];
@@ -42,20 +43,6 @@ impl Default for SerialSection {
             reconnect_min_ms: 100,
             reconnect_max_ms: 500,
         }
-    }
-}
-
-/// `[bus]`.
-#[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct BusSection {
-    /// Service name prefix.
-    pub prefix: String,
-}
-
-impl Default for BusSection {
-    fn default() -> Self {
-        Self { prefix: lightseek_bus::DEFAULT_PREFIX.to_owned() }
     }
 }
 

@@ -25,6 +25,7 @@ use tracing::{info, warn};
 use crate::live::LiveOptions;
 use crate::recorder::{ChannelError, Counts, Recorder};
 use crate::sinks::{SinkError, SinkOptions, Sinks};
+use lightseek_runtime::config::BusSection;
 
 /// The robot's state directory for recordings (systemd's `StateDirectory=lightseek`).
 pub const DEFAULT_DIR: &str = "/var/lib/lightseek/recordings";
@@ -64,20 +65,6 @@ pub struct RecordCli {
     /// Sets `live.enabled = false`: no WebSocket server.
     #[arg(long)]
     pub no_live: bool,
-}
-
-/// `[bus]`.
-#[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct BusSection {
-    /// Service-name prefix of the stack to record.
-    pub prefix: String,
-}
-
-impl Default for BusSection {
-    fn default() -> Self {
-        BusSection { prefix: lightseek_bus::DEFAULT_PREFIX.to_owned() }
-    }
 }
 
 /// `[live]`.

@@ -13,23 +13,10 @@ use serde::Deserialize;
 use crate::gate::GateRules;
 use crate::light::LightModel;
 use crate::names::Names;
+use lightseek_runtime::config::BusSection;
 
 /// The largest ROS_DOMAIN_ID ROS 2 accepts (its port arithmetic leaves none above).
 pub const MAX_DOMAIN_ID: u16 = 232;
-
-/// `[bus]`.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct BusConfig {
-    /// The iceoryx2 service prefix of the stack to bridge.
-    pub prefix: String,
-}
-
-impl Default for BusConfig {
-    fn default() -> Self {
-        BusConfig { prefix: lightseek_bus::DEFAULT_PREFIX.to_owned() }
-    }
-}
 
 /// How services are laid out on DDS: each RMW does it its own way.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -167,7 +154,7 @@ impl Default for ServicesConfig {
 #[serde(default, deny_unknown_fields)]
 pub struct Config {
     /// `[bus]`.
-    pub bus: BusConfig,
+    pub bus: BusSection,
     /// `[ros]`.
     pub ros: RosConfig,
     /// `[publish]`.
@@ -185,7 +172,7 @@ pub struct Config {
 impl Default for Config {
     fn default() -> Self {
         Config {
-            bus: BusConfig::default(),
+            bus: BusSection::default(),
             ros: RosConfig::default(),
             publish: PublishConfig::default(),
             illuminance: IlluminanceConfig::default(),

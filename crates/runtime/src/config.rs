@@ -3,6 +3,7 @@
 use std::path::Path;
 
 use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
 
 /// Why a configuration could not be loaded or validated; each one ends the process with
 /// [`Exit::Config`](crate::Exit::Config), since restarting will not fix it.
@@ -73,5 +74,20 @@ pub fn positive(key: &str, value: f64) -> Result<f64, ConfigError> {
         Ok(value)
     } else {
         Err(ConfigError::invalid(key, value, "must be finite and > 0"))
+    }
+}
+
+/// `[bus]`, the same section in every process's config: the stack's iceoryx2 service-name
+/// prefix (processes talk only within one prefix; docs/bus.md).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BusSection {
+    /// Service-name prefix.
+    pub prefix: String,
+}
+
+impl Default for BusSection {
+    fn default() -> Self {
+        BusSection { prefix: lightseek_bus::DEFAULT_PREFIX.to_owned() }
     }
 }
