@@ -6,23 +6,12 @@
 use lightseek_bus::iceoryx2::prelude::{Node, SignalHandlingMode};
 use lightseek_bus::payload::{CommandSource, ManualCommand, ModeAction, ModeRequest, ModeState};
 use lightseek_bus::{
-    Battery, EscTelemetry, Ipc, LightSample, NodeError, OpenError, ReceiveError, SendError, ServiceNames,
-    TopicPublisher, TopicSubscriber, WheelState, create_node,
+    Battery, BusOpenError, EscTelemetry, Ipc, LightSample, ReceiveError, SendError, ServiceNames, TopicPublisher,
+    TopicSubscriber, WheelState, create_node,
 };
 
 /// Name of the bridge's iceoryx2 node.
 pub const NODE_NAME: &str = "ros2-bridge";
-
-/// Why the bus could not be opened.
-#[derive(Debug, thiserror::Error)]
-pub enum BusOpenError {
-    /// Node creation failed.
-    #[error(transparent)]
-    Node(#[from] NodeError),
-    /// A service or port could not be opened.
-    #[error(transparent)]
-    Open(#[from] OpenError),
-}
 
 /// The bridge's bus ports. Fields drop in order: ports before their node.
 pub struct BusPorts {

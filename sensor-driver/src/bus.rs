@@ -2,24 +2,13 @@
 
 use lightseek_bus::iceoryx2::prelude::{Node, SignalHandlingMode};
 use lightseek_bus::{
-    Health, Ipc, LightSample, NodeError, OpenError, ProcessKind, SendError, ServiceNames, TopicPublisher, create_node,
+    BusOpenError, Health, Ipc, LightSample, ProcessKind, SendError, ServiceNames, TopicPublisher, create_node,
 };
 
 use crate::sink::Sink;
 
 /// Name of the driver's iceoryx2 node (shows in `iox2 node list`).
 pub const NODE_NAME: &str = "sensor-driver";
-
-/// Why the bus could not be opened.
-#[derive(Debug, thiserror::Error)]
-pub enum BusOpenError {
-    /// Node creation failed.
-    #[error(transparent)]
-    Node(#[from] NodeError),
-    /// A service or port could not be opened.
-    #[error(transparent)]
-    Open(#[from] OpenError),
-}
 
 /// The driver's publishers. Fields drop in order: publishers before their node.
 pub struct BusPorts {

@@ -2,8 +2,8 @@
 
 use lightseek_runtime::{Exit, ExitReason};
 
-use crate::bus::BusOpenError;
 use crate::link::OpenPortError;
+use lightseek_bus::BusOpenError;
 
 /// A failure that ends the driver. Config errors end it earlier, in the runtime's skeleton.
 #[derive(Debug, thiserror::Error)]

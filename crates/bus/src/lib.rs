@@ -38,7 +38,7 @@ pub use clock::monotonic_ns;
 pub use events::EventSummary;
 pub use names::{DEFAULT_PREFIX, Endpoint, PrefixError, ServiceNames};
 pub use node::{Ipc, NodeError, create_node, create_waitset};
-pub use open::OpenError;
+pub use open::{BusOpenError, OpenError};
 pub use payload::{
     Battery, CommandFlags, CommandSource, EscTelemetry, GroundTruth, Health, HealthState, LightFlags, LightSample,
     ManualCommand, ModeAction, ModeCause, ModeRequest, ModeState, OperatingMode, ProcessKind, RequestResult,

@@ -76,6 +76,17 @@ pub enum OpenError {
     },
 }
 
+/// Why a process's bus side could not be set up: its node, or one of its services or ports.
+#[derive(Debug, thiserror::Error)]
+pub enum BusOpenError {
+    /// Node creation failed.
+    #[error(transparent)]
+    Node(#[from] crate::node::NodeError),
+    /// A service or port could not be opened.
+    #[error(transparent)]
+    Open(#[from] OpenError),
+}
+
 /// Opens or creates the topic's publish-subscribe service with its QoS.
 pub fn open_data_service<T: Topic>(
     node: &Node<Ipc>,
