@@ -3,16 +3,12 @@
 //! with the daemon's first tick (what replay needs); `--live` also serves the Foxglove view.
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::thread::JoinHandle;
 use std::time::Duration;
 
 use anyhow::{Context, Result, anyhow};
 use lightseek_bus::ServiceNames;
 use lightseek_core::Design;
-use lightseek_record::recorder::Counts;
-use lightseek_record::{LiveOptions, Started, ValidRecordConfig};
+use lightseek_record::{InProcess, LiveOptions, ValidRecordConfig};
 
 /// The demo's recording flags.
 #[derive(clap::Args, Debug, Clone)]
@@ -32,11 +28,7 @@ pub(crate) struct DemoRecordArgs {
 }
 
 /// A recorder running in the demo.
-pub(crate) struct DemoRecorder {
-    stop: Arc<AtomicBool>,
-    thread: JoinHandle<Result<Counts, String>>,
-    started: Started,
-}
+pub(crate) struct DemoRecorder(InProcess);
 
 /// The daemon's config as the demo starts it (`--preset`, `--design`), stored in the file.
 pub(crate) fn daemon_toml(preset: &str, design: Option<Design>) -> String {
@@ -65,54 +57,28 @@ pub(crate) fn start(
     }
     let live = args.live.then(|| LiveOptions { host: args.live_bind.clone(), port: args.live_port });
     let cfg = ValidRecordConfig::in_process(names.clone(), dir, live, Some(daemon_config));
-    let stop = Arc::new(AtomicBool::new(false));
-    let (tx, rx) = std::sync::mpsc::channel();
-    let thread = {
-        let stop = Arc::clone(&stop);
-        std::thread::Builder::new()
-            .name("recorder".into())
-            .spawn(move || {
-                let mut started = |s: Started| {
-                    // The demo waits for this; a demo that gave up waiting is fine.
-                    tx.send(s).ok();
-                };
-                lightseek_record::record(&cfg, &|| stop.load(Ordering::Relaxed), &mut || {}, &mut started)
-                    .map_err(|e| e.to_string())
-            })
-            .context("starting the recorder thread")?
-    };
-    match rx.recv_timeout(Duration::from_secs(20)) {
-        Ok(started) => {
-            if let Some(f) = &started.file {
-                println!("  recording: {}", f.display());
-            }
-            if let Some(port) = started.live_port {
-                println!(
-                    "  live view: ws://{}:{port} (Foxglove: Open connection, Foxglove WebSocket; layout \
-                     deploy/foxglove/lightseek-layout.json)",
-                    args.live_bind
-                );
-            }
-            Ok(Some(DemoRecorder { stop, thread, started }))
-        }
-        Err(_) => {
-            stop.store(true, Ordering::Relaxed);
-            let why = match thread.join() {
-                Ok(Err(e)) => e,
-                _ => "it did not start within 20 s".into(),
-            };
-            Err(anyhow!("the demo's recorder: {why} (--no-record runs without it)"))
-        }
+    let rec = InProcess::start(cfg, Duration::from_secs(20))
+        .map_err(|e| anyhow!("the demo's recorder: {e} (--no-record runs without it)"))?;
+    if let Some(f) = &rec.started.file {
+        println!("  recording: {}", f.display());
     }
+    if let Some(port) = rec.started.live_port {
+        println!(
+            "  live view: ws://{}:{port} (Foxglove: Open connection, Foxglove WebSocket; layout \
+             deploy/foxglove/lightseek-layout.json)",
+            args.live_bind
+        );
+    }
+    Ok(Some(DemoRecorder(rec)))
 }
 
 impl DemoRecorder {
     /// Stops the recorder (closing its file) and says where the recording is.
     pub(crate) fn finish(self) -> Result<Option<PathBuf>> {
-        self.stop.store(true, Ordering::Relaxed);
-        let counts =
-            self.thread.join().map_err(|_| anyhow!("the recorder thread panicked"))?.map_err(|e| anyhow!(e))?;
-        if let Some(f) = &self.started.file {
+        let DemoRecorder(rec) = self;
+        let file = rec.started.file.clone();
+        let counts = rec.finish()?;
+        if let Some(f) = &file {
             let lost = [
                 ("light", counts.light.lost),
                 ("wheel_cmd", counts.wheel_cmd.lost),
@@ -131,6 +97,6 @@ impl DemoRecorder {
                 if lost.is_empty() { "none".to_owned() } else { lost.join(", ") },
             );
         }
-        Ok(self.started.file)
+        Ok(file)
     }
 }

@@ -20,6 +20,7 @@
 pub mod clock;
 pub mod derive;
 pub mod files;
+pub mod in_process;
 pub mod json;
 pub mod live;
 pub mod process;
@@ -29,6 +30,7 @@ pub mod recover;
 pub mod sinks;
 pub mod topics;
 
+pub use in_process::{InProcess, InProcessError};
 pub use live::LiveOptions;
 pub use process::{RecordCli, RecordConfig, RecordProcess, Started, ValidRecordConfig, record};
 pub use read::{ReadError, Recording, open};

@@ -4,13 +4,11 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use lightseek_bus::{CommandSource, ManualCommand, ModeAction, ModeRequest, ModeState, OperatingMode};
 use lightseek_record::json::Recorded;
-use lightseek_record::{Started, ValidRecordConfig, topics};
+use lightseek_record::{InProcess, ValidRecordConfig, topics};
 use lightseek_testkit::bus::TestBus;
 
 #[test]
@@ -19,18 +17,7 @@ fn the_mode_topics_are_recorded_and_decode() {
     let dir = lightseek_testkit::temp_dir("lightseek-record-modes");
     let rec_dir = dir.path().join("rec");
     let cfg = ValidRecordConfig::in_process(bus.names().clone(), Some(rec_dir.clone()), None, None);
-    let stop = Arc::new(AtomicBool::new(false));
-    let (tx, rx) = std::sync::mpsc::channel::<Started>();
-    let thread = {
-        let stop = Arc::clone(&stop);
-        std::thread::spawn(move || {
-            lightseek_record::record(&cfg, &|| stop.load(Ordering::Relaxed), &mut || {}, &mut |s| {
-                tx.send(s).ok();
-            })
-            .map_err(|e| e.to_string())
-        })
-    };
-    rx.recv_timeout(Duration::from_secs(20)).unwrap();
+    let rec = InProcess::start(cfg, Duration::from_secs(20)).unwrap();
     let modes = bus.publish(bus.names().mode());
     let requests = bus.publish(bus.names().mode_request());
     let manual = bus.publish(bus.names().manual_cmd());
@@ -42,8 +29,7 @@ fn the_mode_topics_are_recorded_and_decode() {
     manual.send(ManualCommand::new(CommandSource::Ros2, f64::NAN, 0.5, t)).unwrap();
     manual.send(ManualCommand::new(CommandSource::Ros2, 0.1, 0.5, t + 1)).unwrap();
     std::thread::sleep(Duration::from_millis(300));
-    stop.store(true, Ordering::Relaxed);
-    let counts = thread.join().unwrap().unwrap();
+    let counts = rec.finish().unwrap();
     assert_eq!((counts.modes.recorded, counts.mode_requests, counts.manual_commands), (5, 1, 2), "{counts:?}");
 
     let files = lightseek_record::files::recordings(&rec_dir);

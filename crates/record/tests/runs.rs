@@ -6,12 +6,10 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::path::PathBuf;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use lightseek_bus::{EscTelemetry, LightSample, WheelState};
-use lightseek_record::{Started, ValidRecordConfig};
+use lightseek_record::{InProcess, ValidRecordConfig};
 use lightseek_testkit::bus::TestBus;
 
 #[test]
@@ -26,18 +24,7 @@ fn a_restart_starts_a_run_and_the_size_cap_starts_parts() {
         Some("preset = \"tb3\"\n".into()),
     )
     .with_caps(100_000, 10_000_000);
-    let stop = Arc::new(AtomicBool::new(false));
-    let (tx, rx) = std::sync::mpsc::channel::<Started>();
-    let thread = {
-        let stop = Arc::clone(&stop);
-        std::thread::spawn(move || {
-            lightseek_record::record(&cfg, &|| stop.load(Ordering::Relaxed), &mut || {}, &mut |s| {
-                tx.send(s).ok();
-            })
-            .map_err(|e| e.to_string())
-        })
-    };
-    rx.recv_timeout(Duration::from_secs(20)).unwrap();
+    let rec = InProcess::start(cfg, Duration::from_secs(20)).unwrap();
     let light = bus.publish(bus.names().light());
     let wheels = bus.publish(bus.names().wheel_state());
     let telemetry = bus.publish(bus.names().telemetry());
@@ -72,8 +59,7 @@ fn a_restart_starts_a_run_and_the_size_cap_starts_parts() {
         std::thread::sleep(Duration::from_millis(300));
     }
     std::thread::sleep(Duration::from_millis(300)); // the recorder drains what is left
-    stop.store(true, Ordering::Relaxed);
-    let counts = thread.join().unwrap().unwrap();
+    let counts = rec.finish().unwrap();
     assert_eq!(counts.telemetry.recorded, 2 * n, "{counts:?}");
 
     let files: Vec<PathBuf> = lightseek_record::files::recordings(&rec_dir).into_iter().map(|(p, _)| p).collect();
