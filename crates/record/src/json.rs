@@ -5,8 +5,8 @@
 
 use lightseek_bus::layout::PayloadLayout;
 use lightseek_bus::{
-    CommandFlags, EscTelemetry, GroundTruth, Health, LightFlags, LightSample, ManualCommand, ModeRequest, ModeState,
-    TelemetryFlags, Topic, WheelCommand, WheelState, WheelStateFlags,
+    Battery, CommandFlags, EscTelemetry, GroundTruth, Health, LightFlags, LightSample, ManualCommand, ModeRequest,
+    ModeState, TelemetryFlags, Topic, WheelCommand, WheelState, WheelStateFlags,
 };
 use serde_json::{Map, Value};
 
@@ -294,6 +294,7 @@ recorded!(ModeState {
 });
 recorded!(ModeRequest { seq, t_ns, request_id, action, source });
 recorded!(ManualCommand { seq, t_ns, linear_mps, angular_radps, source, _pad });
+recorded!(Battery { seq, t_ns, voltage_v, charge_percent });
 recorded!(LightSample { seq, t_read_ns, device_seq, device_ms, value, flags, _pad, t_publish_ns });
 recorded!(WheelCommand {
     seq,
@@ -395,7 +396,7 @@ pub fn schema(layout: &PayloadLayout) -> Value {
 
 /// Every payload the recorder knows, for the layout fingerprint (docs/bus.md's order, ground
 /// truth last). The operating modes' payloads (`ModeState`, `ModeRequest`, `ManualCommand`)
-/// are recorded but left out: replay reads none of them, and files from before the modes keep
+/// and `Battery` are recorded but left out: replay reads none of them, and files from before the modes keep
 /// their fingerprint, so they stay readable.
 pub const RECORDED_LAYOUTS: [&PayloadLayout; 6] = [
     &LightSample::LAYOUT,

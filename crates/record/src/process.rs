@@ -15,8 +15,8 @@ use std::time::{Duration, Instant};
 use lightseek_bus::iceoryx2::port::subscriber::Subscriber;
 use lightseek_bus::iceoryx2::prelude::{Config, Node, NodeBuilder, NodeName, SignalHandlingMode};
 use lightseek_bus::{
-    Endpoint, EscTelemetry, GroundTruth, Health, Ipc, LightSample, ManualCommand, ModeRequest, ModeState, NodeError,
-    OpenError, ProcessKind, ReceiveError, ServiceNames, Topic, WheelCommand, WheelState, open,
+    Battery, Endpoint, EscTelemetry, GroundTruth, Health, Ipc, LightSample, ManualCommand, ModeRequest, ModeState,
+    NodeError, OpenError, ProcessKind, ReceiveError, ServiceNames, Topic, WheelCommand, WheelState, open,
 };
 use lightseek_runtime::{ConfigError, Exit, ExitReason, Process, Shutdown, Systemd};
 use serde::Deserialize;
@@ -339,6 +339,7 @@ struct Subs {
     mode: Poll<ModeState>,
     mode_request: Poll<ModeRequest>,
     manual_cmd: Poll<ManualCommand>,
+    battery: Poll<Battery>,
 }
 
 impl Subs {
@@ -372,6 +373,9 @@ impl Subs {
         }
         while let Some(m) = self.mode.receive()? {
             rec.mode(&m);
+        }
+        while let Some(b) = self.battery.receive()? {
+            rec.battery(&b);
         }
         Ok(())
     }
@@ -435,6 +439,7 @@ pub fn record(
         mode: Poll::open(&node, n.mode(), max_buffer::<ModeState>())?,
         mode_request: Poll::open(&node, n.mode_request(), max_buffer::<ModeRequest>())?,
         manual_cmd: Poll::open(&node, n.manual_cmd(), max_buffer::<ManualCommand>())?,
+        battery: Poll::open(&node, n.battery(), max_buffer::<Battery>())?,
     };
     let ctx = foxglove::Context::new();
     let mut rec = Recorder::new(&ctx)?;

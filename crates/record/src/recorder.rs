@@ -10,8 +10,8 @@ use foxglove::messages::{FrameTransforms, PoseInFrame, PosesInFrame, SceneUpdate
 use foxglove::{Channel, Context, PartialMetadata, RawChannel, Schema};
 use lightseek_bus::payload::{counters, fault};
 use lightseek_bus::{
-    CommandFlags, EscTelemetry, GroundTruth, Health, HealthState, LightSample, ManualCommand, ModeRequest, ModeState,
-    ProcessKind, TelemetryFlags, WheelCommand, WheelState,
+    Battery, CommandFlags, EscTelemetry, GroundTruth, Health, HealthState, LightSample, ManualCommand, ModeRequest,
+    ModeState, ProcessKind, TelemetryFlags, WheelCommand, WheelState,
 };
 use serde_json::{Value, json};
 
@@ -68,12 +68,14 @@ pub struct Counts {
     pub mode_requests: u64,
     /// `manual_cmd` messages (several publishers: no gap count).
     pub manual_commands: u64,
+    /// `battery` (the motor bridge, about 1 Hz with an OpenCR).
+    pub battery: TopicCount,
 }
 
 impl Counts {
     /// Messages lost on all topics.
     pub fn lost(&self) -> u64 {
-        [self.light, self.wheel_cmd, self.wheel_state, self.telemetry, self.ground_truth, self.modes]
+        [self.light, self.wheel_cmd, self.wheel_state, self.telemetry, self.ground_truth, self.modes, self.battery]
             .iter()
             .map(|c| c.lost)
             .sum()
@@ -142,6 +144,7 @@ pub struct Recorder {
     mode: Arc<RawChannel>,
     mode_request: Arc<RawChannel>,
     manual_cmd: Arc<RawChannel>,
+    battery: Arc<RawChannel>,
     odom_pose: Channel<PoseInFrame>,
     odom_path: Channel<PosesInFrame>,
     truth_pose: Channel<PoseInFrame>,
@@ -195,6 +198,7 @@ impl Recorder {
             mode: raw_channel::<ModeState>(ctx, topics::MODE)?,
             mode_request: raw_channel::<ModeRequest>(ctx, topics::MODE_REQUEST)?,
             manual_cmd: raw_channel::<ManualCommand>(ctx, topics::MANUAL_CMD)?,
+            battery: raw_channel::<Battery>(ctx, topics::BATTERY)?,
             odom_pose: ctx.channel_builder(topics::ODOM_POSE).build(),
             odom_path: ctx.channel_builder(topics::ODOM_PATH).build(),
             truth_pose: ctx.channel_builder(topics::TRUTH_POSE).build(),
@@ -386,6 +390,12 @@ impl Recorder {
     pub fn manual_cmd(&mut self, c: &ManualCommand) {
         self.counts.manual_commands += 1;
         log_payload(&self.manual_cmd, &mut self.buf, c, self.clock.log_time(c.t_ns));
+    }
+
+    /// One `Battery` reading.
+    pub fn battery(&mut self, b: &Battery) {
+        self.counts.battery.saw(b.seq);
+        log_payload(&self.battery, &mut self.buf, b, self.clock.log_time(b.t_ns));
     }
 
     /// One `Health` record of any process.

@@ -20,6 +20,8 @@ pub const MODE: &str = "/bus/mode";
 pub const MODE_REQUEST: &str = "/bus/mode_request";
 /// Raw bus topic: every `ManualCommand` (teleop), as sent: refused ones too.
 pub const MANUAL_CMD: &str = "/bus/manual_cmd";
+/// Raw bus topic: the motor bridge's `Battery` (an OpenCR only).
+pub const BATTERY: &str = "/bus/battery";
 
 /// Raw bus topic: one process's `Health`.
 pub fn health(kind: ProcessKind) -> String {
