@@ -5,6 +5,7 @@
 
 use lightseek_bus::payload::BATTERY_PERIOD_NS;
 use lightseek_bus::{Battery, HealthState, WheelState, WheelStateFlags};
+use lightseek_device::Backoff;
 use lightseek_tb3::MotorKind;
 use tracing::{debug, info, warn};
 
@@ -60,12 +61,8 @@ pub(crate) struct Taken {
 pub(crate) enum Connection {
     /// Open and set up.
     Up,
-    /// Closed; next reopen attempt at `retry_ns`, then wait `backoff_ns` more.
+    /// Closed; reopened when the cycle's [`Backoff`] says.
     Down {
-        /// When the next reopen is due.
-        retry_ns: u64,
-        /// The wait after that attempt, if it fails.
-        backoff_ns: u64,
         /// Failed attempts so far.
         attempts: u32,
     },
@@ -79,6 +76,9 @@ pub(crate) struct DeviceCycle<T: Transport> {
     driver: Driver<T>,
     watchdog: CommandWatchdog,
     connection: Connection,
+    /// When to reopen a closed port: at once after the close, then 100 ms, 200 ms, ... 2 s
+    /// after each failed attempt.
+    reopen: Backoff,
     counters: BridgeCounters,
     failed_cycles: u32,
     device_fault: Option<u32>,
@@ -105,6 +105,7 @@ impl<T: Transport + 'static> DeviceCycle<T> {
             driver: driver(settings.mode, link, settings.limits),
             watchdog: CommandWatchdog::new(settings.cmd_timeout_ns, settings.mode, settings.limits),
             connection: Connection::Up,
+            reopen: Backoff::new(BACKOFF_START_NS, BACKOFF_MAX_NS),
             counters: BridgeCounters::default(),
             failed_cycles: 0,
             device_fault: None,
@@ -257,7 +258,9 @@ impl<T: Transport> DeviceCycle<T> {
                         self.port, self.failed_cycles
                     );
                     self.driver.link_mut().replace_transport(None);
-                    self.connection = Connection::Down { retry_ns: now_ns, backoff_ns: BACKOFF_START_NS, attempts: 0 };
+                    self.connection = Connection::Down { attempts: 0 };
+                    // A hung-up or dead port is retried at once, then with backoff.
+                    self.reopen.reset();
                 }
                 false
             }
@@ -267,8 +270,8 @@ impl<T: Transport> DeviceCycle<T> {
     /// Reopens and sets up the device if the backoff allows it at `now_ns`; on failure the
     /// next attempt waits twice as long as this one did (100 ms, 200 ms, ... 2 s).
     pub(crate) fn try_reconnect<P: BridgePorts<Transport = T>>(&mut self, now_ns: u64, ports: &mut P) {
-        let Connection::Down { retry_ns, backoff_ns, attempts } = self.connection else { return };
-        if now_ns < retry_ns {
+        let Connection::Down { attempts } = self.connection else { return };
+        if !self.reopen.is_due(now_ns) {
             return;
         }
         let port = &self.port;
@@ -292,11 +295,8 @@ impl<T: Transport> DeviceCycle<T> {
                     debug!("reconnect attempt {} failed: {e}", attempts + 1);
                 }
                 self.driver.link_mut().replace_transport(None);
-                self.connection = Connection::Down {
-                    retry_ns: now_ns.saturating_add(backoff_ns),
-                    backoff_ns: (backoff_ns * 2).min(BACKOFF_MAX_NS),
-                    attempts: attempts.saturating_add(1),
-                };
+                self.reopen.failed(now_ns);
+                self.connection = Connection::Down { attempts: attempts.saturating_add(1) };
             }
         }
     }

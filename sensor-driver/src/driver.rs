@@ -4,10 +4,10 @@
 //! the `now_ns` it is given, time stamps come from [`DriverPorts::now_ns`].
 
 use lightseek_bus::LightFlags;
+use lightseek_device::Backoff;
 use lightseek_lux::{Event, LineParser, ParserConfig, ParserStats, Record};
 use tracing::{debug, info, warn};
 
-use crate::backoff::Backoff;
 use crate::health::{DriverCounters, LinkState};
 use crate::link::{LinkLost, OpenPortError, ReadOutcome, classify_read};
 use crate::ports::DriverPorts;
@@ -43,8 +43,9 @@ pub enum Step {
 #[derive(Debug)]
 pub struct Driver {
     connected: bool,
+    /// When to reopen after a loss or a failed open (its next attempt is only consulted
+    /// while disconnected).
     backoff: Backoff,
-    next_attempt_ns: u64,
     /// True once bytes arrived on the current connection (then the backoff resets).
     got_data: bool,
     /// True while a disconnect is being reported, so it is logged once.
@@ -69,7 +70,6 @@ impl Driver {
         Self {
             connected: false,
             backoff,
-            next_attempt_ns: 0,
             got_data: false,
             outage_logged: false,
             parser: LineParser::new(parser),
@@ -109,8 +109,7 @@ impl Driver {
     }
 
     fn schedule_attempt(&mut self, now_ns: u64) {
-        let delay_ms = self.backoff.next_delay_ms();
-        self.next_attempt_ns = now_ns.saturating_add(delay_ms.saturating_mul(1_000_000));
+        self.backoff.failed(now_ns);
     }
 
     /// Logs a failed reopen: the first of an outage at warn, the rest at debug.
@@ -118,7 +117,11 @@ impl Driver {
         if self.outage_logged {
             debug!("{e}; retrying");
         } else {
-            warn!("{e}; retrying every {}..{} ms", self.backoff.min_ms(), self.backoff.max_ms());
+            warn!(
+                "{e}; retrying every {}..{} ms",
+                self.backoff.first_ns() / 1_000_000,
+                self.backoff.max_ns() / 1_000_000
+            );
             self.outage_logged = true;
         }
     }
@@ -127,8 +130,8 @@ impl Driver {
     /// reconnect attempt when it is due.
     pub fn step<P: DriverPorts>(&mut self, now_ns: u64, ports: &mut P) -> Step {
         if !self.connected {
-            if now_ns < self.next_attempt_ns {
-                return Step::Waiting { until_ns: self.next_attempt_ns };
+            if !self.backoff.is_due(now_ns) {
+                return Step::Waiting { until_ns: self.backoff.next_attempt_ns() };
             }
             return match self.try_connect(now_ns, ports) {
                 Ok(()) => Step::Connected,
@@ -206,7 +209,7 @@ impl Driver {
 
     /// When the next reopen attempt is due, while disconnected.
     pub fn next_attempt_ns(&self) -> Option<u64> {
-        (!self.connected).then_some(self.next_attempt_ns)
+        (!self.connected).then_some(self.backoff.next_attempt_ns())
     }
 
     /// While connected: the open port turns silent once `now_ns` passes this.

@@ -6,7 +6,6 @@
 //! a tty and iceoryx2 (`host::HostPorts`, private: only `app` uses it), the deterministic harness on virtual time.
 
 pub mod app;
-pub mod backoff;
 pub mod bus;
 pub mod cli;
 pub mod config;

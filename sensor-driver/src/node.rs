@@ -4,10 +4,10 @@
 //! how long the host may wait), so the real host (`app.rs`, CLOCK_MONOTONIC and a tty) and
 //! the deterministic harness (virtual time, an in-memory port) run the same code.
 
+use lightseek_device::Backoff;
 use lightseek_runtime::Wake;
 use tracing::{info, warn};
 
-use crate::backoff::Backoff;
 use crate::config::Settings;
 use crate::driver::Driver;
 use crate::health::{LinkState, health_record};
@@ -73,7 +73,7 @@ impl DriverNode {
     /// A node that has opened nothing; `now_ns` is the host's time now. The first
     /// [`poll`](Self::poll) starts it.
     pub fn new(settings: &Settings, now_ns: u64) -> Self {
-        let backoff = Backoff::new(settings.reconnect_min_ms(), settings.reconnect_max_ms());
+        let backoff = Backoff::from_ms(settings.reconnect_min_ms(), settings.reconnect_max_ms());
         let health_period_ns = settings.health_period_ms().saturating_mul(1_000_000);
         Self {
             driver: Driver::new(settings.parser(), backoff),

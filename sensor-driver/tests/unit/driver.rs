@@ -6,8 +6,8 @@ use std::collections::VecDeque;
 use std::io;
 
 use lightseek_bus::{Health, LightFlags, LightSample};
+use lightseek_device::Backoff;
 use lightseek_lux::{MAX_FORMATTED_LEN, ParserConfig, format_sample};
-use sensor_driver::backoff::Backoff;
 use sensor_driver::driver::{Driver, Step};
 use sensor_driver::health::LinkState;
 use sensor_driver::link::{LinkLost, OpenPortError};
@@ -117,7 +117,7 @@ fn line(seq: u32, device_ms: u32, value: f64) -> Vec<u8> {
 }
 
 fn driver() -> Driver {
-    Driver::new(ParserConfig::default(), Backoff::new(100, 1_000))
+    Driver::new(ParserConfig::default(), Backoff::from_ms(100, 1_000))
 }
 
 fn connected(p: &mut Fake) -> Driver {

@@ -1,6 +1,5 @@
 //! Unit tests of the library modules, one file per source module; no serial port, no bus.
 
-mod backoff;
 mod bus;
 mod config;
 mod driver;
