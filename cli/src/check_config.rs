@@ -51,7 +51,11 @@ pub(crate) fn check(kind: Kind, origin: &str, text: &str) -> Result<String> {
         Kind::Daemon => {
             let cfg: lightseekd::config::DaemonConfig = parse_config(origin, text)?;
             let valid = cfg.validate().map_err(|e| anyhow::anyhow!("{origin}: {e}"))?;
-            Ok(format!("lightseekd config, {} at {} Hz", valid.source(), valid.rate_hz()))
+            let period = match valid.tuned_dt_s() {
+                Some(dt_s) => format!(" (rate_hz; the controller's dt_s {dt_s} s is replaced)"),
+                None => String::new(),
+            };
+            Ok(format!("lightseekd config, {} at {} Hz{period}", valid.source(), valid.rate_hz()))
         }
         Kind::SensorDriver => {
             let cfg: sensor_driver::config::FileConfig = parse_config(origin, text)?;

@@ -66,6 +66,20 @@ fn every_bad_value_names_its_key() {
 }
 
 #[test]
+fn the_loop_period_is_said_and_a_conflict_names_both_keys() {
+    let (code, out) = check("lightseekd.toml", "preset = \"tb3\"\nrate_hz = 200.0\n");
+    assert_eq!(code, Some(0), "{out}");
+    assert!(out.contains("at 200 Hz (rate_hz; the controller's dt_s 0.01 s is replaced)"), "{out}");
+    let (code, out) = check("lightseekd.toml", "preset = \"tb3\"\n");
+    assert!(code == Some(0) && out.contains("preset `tb3` at 100 Hz\n"), "{out}");
+    let inline = shipped("presets/tb3.toml");
+    let inline = &inline[inline.find("[controller]").unwrap()..inline.find("[world]").unwrap()];
+    let (code, out) = check("lightseekd.toml", &format!("rate_hz = 50.0\n{inline}"));
+    assert_eq!(code, Some(2), "{out}");
+    assert!(out.contains("`rate_hz` = 50 and `controller.dt_s` = 0.01 both set the loop period"), "{out}");
+}
+
+#[test]
 fn unknown_kind_is_an_error_that_says_what_to_do() {
     let (code, out) = check("something.toml", "x = 1");
     assert_eq!(code, Some(2));

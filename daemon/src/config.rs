@@ -3,9 +3,11 @@
 //! [`ValidDaemonConfig`](crate::valid::ValidDaemonConfig) the loop runs on.
 //!
 //! The controller comes either from a preset (`preset = "tb3"`, the default) or from a
-//! `[controller]` table in this file, never both. The daemon-level keys `design`, `rate_hz`,
-//! `sample_timeout_ms` and `frozen_timeout_ms` override the controller's values when given
-//! (`rate_hz` always: the controller's `dt_s` is the loop period).
+//! `[controller]` table in this file, never both. The daemon-level keys `design`,
+//! `sample_timeout_ms` and `frozen_timeout_ms` override the controller's values when given.
+//! The loop period has one source: `rate_hz` when given, else the controller's `dt_s`; an
+//! inline `[controller]` whose `dt_s` disagrees with `rate_hz` is an error naming both
+//! ([`crate::valid`]).
 
 use std::path::PathBuf;
 
@@ -17,9 +19,6 @@ use serde::{Deserialize, Serialize};
 
 /// The preset used when the file names neither a preset nor a `[controller]`.
 pub const DEFAULT_PRESET: &str = "tb3";
-
-/// The loop rate when `rate_hz` is not given.
-pub const DEFAULT_RATE_HZ: f64 = 100.0;
 
 /// The operating mode the daemon starts in (`start_mode`; docs/operating.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
@@ -42,8 +41,10 @@ pub struct DaemonConfig {
     pub preset: Option<String>,
     /// Overrides the controller's `esc.design`.
     pub design: Option<Design>,
-    /// Tick rate, 1..=1000 Hz; the controller's `dt_s` becomes `1 / rate_hz`.
-    pub rate_hz: f64,
+    /// Tick rate, 1..=1000 Hz. Absent (the default), the loop runs at the controller's `dt_s`
+    /// (the tb3 preset's 0.01 s: 100 Hz). Given, it runs a preset at this rate instead of the
+    /// one it was tuned at; with an inline `[controller]`, its `dt_s` must agree.
+    pub rate_hz: Option<f64>,
     /// The mode at start: `paused` (the default: wheels zero until `lightseek seek start`) or
     /// `seeking`.
     pub start_mode: StartMode,
@@ -69,7 +70,7 @@ impl Default for DaemonConfig {
         DaemonConfig {
             preset: None,
             design: None,
-            rate_hz: DEFAULT_RATE_HZ,
+            rate_hz: None,
             start_mode: StartMode::Paused,
             sample_timeout_ms: None,
             frozen_timeout_ms: None,
@@ -94,7 +95,7 @@ pub struct Cli {
     /// Controller design: gekf, classic or decay (overrides `design`).
     #[arg(long)]
     pub design: Option<Design>,
-    /// Tick rate in Hz, 1..=1000 (overrides `rate_hz`).
+    /// Tick rate in Hz, 1..=1000 (overrides `rate_hz`; an inline `[controller]`'s `dt_s` must agree).
     #[arg(long)]
     pub rate_hz: Option<f64>,
     /// The mode at start: paused or seeking (overrides `start_mode`).
@@ -131,8 +132,8 @@ impl DaemonConfig {
         if cli.design.is_some() {
             self.design = cli.design;
         }
-        if let Some(r) = cli.rate_hz {
-            self.rate_hz = r;
+        if cli.rate_hz.is_some() {
+            self.rate_hz = cli.rate_hz;
         }
         if let Some(m) = cli.start_mode {
             self.start_mode = m;

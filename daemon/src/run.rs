@@ -203,7 +203,8 @@ pub fn run(cfg: &ValidDaemonConfig, shutdown: &Shutdown, systemd: &mut Systemd) 
         warn!("the kernel refused a tight timer slack: ticks may wake up to 50 us late");
     }
     info!(
-        controller = %cfg.source(), rate_hz = cfg.rate_hz(), prefix = %cfg.names().prefix(),
+        controller = %cfg.source(), rate_hz = cfg.rate_hz(), preset_dt_s = ?cfg.tuned_dt_s(),
+        prefix = %cfg.names().prefix(),
         start_mode = ?cfg.start_mode(),
         fifo = report.fifo, mlocked = report.mlocked, pinned = report.pinned,
         "lightseekd running"

@@ -3,8 +3,13 @@
 //! [`ValidDaemonConfig`], is what [`crate::run()`] takes; nothing else builds one.
 //!
 //! Which value wins, for each controller setting the daemon also has a key for:
-//! - `rate_hz` (default 100) always sets the controller's `dt_s` (to the loop period), and
-//!   raises its `sample_period_s` to that period if the sensor is expected faster than the loop;
+//! - the loop period has one source: `rate_hz` when given (file or `--rate-hz`), else the
+//!   controller's `dt_s` (the tb3 preset's 0.01 s: 100 Hz). `rate_hz` runs a preset at another
+//!   rate than it was tuned at (the preset's `dt_s` is what the simulator ticks at); with an
+//!   inline `[controller]`, both keys are in the same file and must agree to the nanosecond,
+//!   else [`DaemonConfigError::LoopPeriodConflict`] names both. The controller's `dt_s` is then
+//!   set to the loop period, and its `sample_period_s` raised to it if the sensor is expected
+//!   faster than the loop;
 //! - `sample_timeout_ms`, when given, replaces `controller.sample_timeout_s`; otherwise that
 //!   key, otherwise 3 x the controller's own `sample_period_s`;
 //! - `frozen_timeout_ms`, when given, replaces `controller.frozen_timeout_s` (default 1 s);
@@ -12,7 +17,9 @@
 //! - a command-line flag wins over the file's key.
 
 use lightseek_bus::ServiceNames;
-use lightseek_control::{ControllerConfig, ControllerConfigError, PresetError, ValidControllerConfig, presets};
+use lightseek_control::{
+    ControllerConfig, ControllerConfigError, PresetError, ValidControllerConfig, presets, seconds_to_ns,
+};
 use lightseek_runtime::rt::RtSettings;
 
 use crate::config::{DEFAULT_PRESET, DaemonConfig, StartMode};
@@ -51,6 +58,20 @@ pub enum DaemonConfigError {
         /// The rule it broke.
         error: ControllerConfigError,
     },
+    /// `rate_hz` and the inline `[controller]`'s `dt_s` both set the loop period, and disagree.
+    #[error(
+        "`rate_hz` = {rate_hz} and `controller.dt_s` = {dt_s} both set the loop period and disagree \
+         ({rate_hz} Hz is a period of {period_s} s): give one of them (remove `rate_hz` to run at \
+         `controller.dt_s`, or write `controller.dt_s = {period_s}`)"
+    )]
+    LoopPeriodConflict {
+        /// The rate given (file or `--rate-hz`).
+        rate_hz: f64,
+        /// The `[controller]` table's `dt_s`.
+        dt_s: f64,
+        /// `1 / rate_hz`.
+        period_s: f64,
+    },
     /// The controller drives a holonomic point robot; the daemon commands a TB3's wheels.
     #[error(
         "{source_name}: `controller.drive.kind` = \"holonomic\": lightseekd drives the wheels of a TB3, \
@@ -69,6 +90,7 @@ impl DaemonConfigError {
             DaemonConfigError::Invalid { key, .. } => key,
             DaemonConfigError::BothControllerSources { .. } | DaemonConfigError::Preset(_) => "preset",
             DaemonConfigError::Controller { error, .. } => &error.key,
+            DaemonConfigError::LoopPeriodConflict { .. } => "rate_hz",
             DaemonConfigError::NotDiffDrive { .. } => "controller.drive.kind",
         }
     }
@@ -103,6 +125,7 @@ pub struct ValidDaemonConfig {
     source: ControllerSource,
     rate_hz: f64,
     period_ns: u64,
+    tuned_dt_s: Option<f64>,
     start_mode: StartMode,
     names: ServiceNames,
     rt: RtSettings,
@@ -121,14 +144,20 @@ impl ValidDaemonConfig {
         &self.source
     }
 
-    /// Tick rate.
+    /// Tick rate: `rate_hz`, else `1 / controller.dt_s` (the loop period's one source).
     pub fn rate_hz(&self) -> f64 {
         self.rate_hz
     }
 
-    /// Tick period, `1 / rate_hz` rounded to the nanosecond.
+    /// Tick period, `1 / rate_hz` (else the controller's `dt_s`) rounded to the nanosecond.
     pub fn period_ns(&self) -> u64 {
         self.period_ns
+    }
+
+    /// The preset's own `dt_s` when `rate_hz` runs it at another period (`None`: the loop
+    /// runs at the controller's `dt_s`), so the replacement is said at start, not silent.
+    pub fn tuned_dt_s(&self) -> Option<f64> {
+        self.tuned_dt_s
     }
 
     /// The operating mode the daemon starts in.
@@ -161,8 +190,10 @@ impl ValidDaemonConfig {
 impl DaemonConfig {
     /// Checks every key, resolves and validates the controller; errors name the key.
     pub fn validate(&self) -> Result<ValidDaemonConfig, DaemonConfigError> {
-        if !(self.rate_hz.is_finite() && (1.0..=1000.0).contains(&self.rate_hz)) {
-            return Err(DaemonConfigError::invalid("rate_hz", self.rate_hz, "must be within 1..=1000 Hz"));
+        if let Some(rate_hz) = self.rate_hz
+            && !(rate_hz.is_finite() && (1.0..=1000.0).contains(&rate_hz))
+        {
+            return Err(DaemonConfigError::invalid("rate_hz", rate_hz, "must be within 1..=1000 Hz"));
         }
         if let Some(t) = self.sample_timeout_ms
             && !(t.is_finite() && t > 0.0)
@@ -183,25 +214,29 @@ impl DaemonConfig {
             .map_err(|e| DaemonConfigError::invalid("bus.prefix", format!("{:?}", self.bus.prefix), e.to_string()))?;
 
         let (source, controller) = self.controller_source()?;
-        let period_ns = (1e9 / self.rate_hz).round() as u64;
-        let controller = self.with_overrides(controller, period_ns);
         let source_name = source.to_string();
+        let (rate_hz, period_ns) = self.loop_period(&source, &controller)?;
+        let tuned_dt_s = (seconds_to_ns(controller.dt_s) != period_ns).then_some(controller.dt_s);
+        let controller = self.with_overrides(controller, period_ns);
         if controller.drive.is_holonomic() {
             return Err(DaemonConfigError::NotDiffDrive { source_name });
         }
         let controller = controller.validate().map_err(|mut error| {
-            if error.key == "controller.dt_s" {
+            if error.key == "controller.dt_s"
+                && let Some(rate_hz) = self.rate_hz
+            {
                 // The daemon set dt_s from rate_hz: that is the key to change.
                 error.key = "rate_hz".to_owned();
-                error.value = format!("{} (controller.dt_s = {})", self.rate_hz, error.value);
+                error.value = format!("{rate_hz} (controller.dt_s = {})", error.value);
             }
             DaemonConfigError::Controller { source_name, error }
         })?;
         Ok(ValidDaemonConfig {
             controller,
             source,
-            rate_hz: self.rate_hz,
+            rate_hz,
             period_ns,
+            tuned_dt_s,
             start_mode: self.start_mode,
             names,
             rt: self.rt,
@@ -223,6 +258,37 @@ impl DaemonConfig {
                 Ok((ControllerSource::Preset(name.to_owned()), controller))
             }
         }
+    }
+
+    /// The loop's rate and period from their one source: `rate_hz` when given, else the
+    /// controller's `dt_s`. With an inline `[controller]` both are in this file: they must agree.
+    fn loop_period(
+        &self,
+        source: &ControllerSource,
+        controller: &ControllerConfig,
+    ) -> Result<(f64, u64), DaemonConfigError> {
+        let Some(rate_hz) = self.rate_hz else {
+            let dt_s = controller.dt_s;
+            if !(dt_s.is_finite() && (1e-3..=1.0).contains(&dt_s)) {
+                let error = ControllerConfigError {
+                    key: "controller.dt_s".to_owned(),
+                    value: dt_s.to_string(),
+                    rule: "the loop period (no `rate_hz` given) must be within 0.001..=1 s (1..=1000 Hz)".to_owned(),
+                };
+                return Err(DaemonConfigError::Controller { source_name: source.to_string(), error });
+            }
+            let period_ns = seconds_to_ns(dt_s);
+            return Ok((1e9 / period_ns as f64, period_ns));
+        };
+        let period_ns = (1e9 / rate_hz).round() as u64;
+        if *source == ControllerSource::Inline && seconds_to_ns(controller.dt_s) != period_ns {
+            return Err(DaemonConfigError::LoopPeriodConflict {
+                rate_hz,
+                dt_s: controller.dt_s,
+                period_s: 1.0 / rate_hz,
+            });
+        }
+        Ok((rate_hz, period_ns))
     }
 
     /// The daemon-level keys over the controller's (see the module docs for which wins).

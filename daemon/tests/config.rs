@@ -84,6 +84,7 @@ fn daemon_keys_override_the_controllers() {
     let mut own = presets::load_controller("tb3").unwrap();
     own.sample_timeout_s = Some(0.5);
     own.frozen_timeout_s = 2.0;
+    own.dt_s = 0.005;
     let text = inline(
         "design = \"classic\"\nsample_timeout_ms = 100.0\nfrozen_timeout_ms = 0.0\nrate_hz = 200.0",
         own.clone(),
@@ -95,10 +96,46 @@ fn daemon_keys_override_the_controllers() {
     assert_eq!(c.frozen_timeout_ns(), 0);
     assert_eq!(c.dt_s(), 0.005, "dt_s is the loop period");
     assert_eq!(v.period_ns(), 5_000_000);
+    assert_eq!(v.tuned_dt_s(), None, "rate_hz and dt_s agree");
     // Without the daemon's keys, the controller's own values hold.
     let c = valid(&inline("", own)).controller().clone();
     assert_eq!(c.sample_timeout_ns(), 500_000_000);
     assert_eq!(c.frozen_timeout_ns(), 2_000_000_000);
+}
+
+#[test]
+fn the_loop_period_has_one_source() {
+    // Without rate_hz the controller's dt_s is the period: the tb3 preset's 0.01 s.
+    let v = valid("preset = \"tb3\"\n");
+    assert_eq!((v.rate_hz(), v.period_ns(), v.tuned_dt_s()), (100.0, 10_000_000, None));
+    let mut slow = presets::load_controller("tb3").unwrap();
+    slow.dt_s = 0.02;
+    let v = valid(&inline("", slow.clone()));
+    assert_eq!((v.rate_hz(), v.period_ns(), v.controller().dt_s()), (50.0, 20_000_000, 0.02));
+    // rate_hz runs a preset at another rate than it was tuned at, and says so.
+    let v = valid("preset = \"tb3\"\nrate_hz = 200.0\n");
+    assert_eq!((v.rate_hz(), v.period_ns(), v.tuned_dt_s()), (200.0, 5_000_000, Some(0.01)));
+    // An inline [controller] and rate_hz in the same file must agree: both keys are named.
+    let e = error(&inline("rate_hz = 100.0", slow.clone()));
+    assert!(matches!(e, DaemonConfigError::LoopPeriodConflict { .. }), "{e}");
+    assert_eq!(e.key(), "rate_hz");
+    assert_eq!(
+        e.to_string(),
+        "`rate_hz` = 100 and `controller.dt_s` = 0.02 both set the loop period and disagree (100 Hz is a \
+         period of 0.01 s): give one of them (remove `rate_hz` to run at `controller.dt_s`, or write \
+         `controller.dt_s = 0.01`)"
+    );
+    // The flag is the key: the same rule.
+    let mut cfg = parse(&inline("", slow.clone()));
+    cfg.apply_cli(&<Cli as clap::Parser>::parse_from(["lightseekd", "--rate-hz", "100"]));
+    assert!(matches!(cfg.validate(), Err(DaemonConfigError::LoopPeriodConflict { .. })));
+    assert_eq!(valid(&inline("rate_hz = 50.0", slow)).period_ns(), 20_000_000);
+    // Without rate_hz the controller's dt_s must be a period the loop can run.
+    let mut fast = presets::load_controller("tb3").unwrap();
+    fast.dt_s = 0.0005;
+    let e = error(&inline("", fast));
+    assert_eq!(e.key(), "controller.dt_s", "{e}");
+    assert!(e.to_string().contains("1..=1000 Hz"), "{e}");
 }
 
 #[test]

@@ -12,7 +12,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerConfig {
-    /// Control tick period; `lightseekd` replaces it with `1 / rate_hz`.
+    /// Control tick period. `lightseekd` runs at it unless its `rate_hz` is given (then the
+    /// period is `1 / rate_hz`, and an inline `[controller]`'s `dt_s` must agree with it).
     pub dt_s: f64,
     /// The sensor period the controller expects (the GEKF's nominal measurement interval).
     pub sample_period_s: f64,

@@ -73,7 +73,7 @@ pub fn stack_config(preset: &Preset, mission: &MissionOptions) -> Result<StackCo
     let motor = mission.motor.or(preset.motor).unwrap_or(MotorKind::Opencr);
     let daemon = DaemonConfig {
         controller: Some(preset.controller.clone()),
-        rate_hz: 1.0 / preset.controller.dt_s,
+        rate_hz: None, // the controller's dt_s is the loop period
         start_mode: StartMode::Seeking,
         ..DaemonConfig::default()
     }

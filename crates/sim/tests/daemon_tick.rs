@@ -81,7 +81,7 @@ fn same_commands(preset: &Preset, design: Design, how: DaemonController) -> (usi
         preset: name,
         controller,
         design: Some(design),
-        rate_hz: 1.0 / preset.controller.dt_s,
+        rate_hz: None, // the controller's dt_s is the loop period
         ..DaemonConfig::default()
     }
     .validate()

@@ -219,7 +219,8 @@ fn e2e_entries(cfg: &StackConfig, probe: &Probe, sched: &str) -> std::result::Re
             joined.unmatched
         ));
     }
-    let loop_period_ns = (1e9 / lightseekd::config::DaemonConfig::default().rate_hz).round() as u64;
+    // The shipped default's loop period (the tb3 preset's dt_s).
+    let loop_period_ns = lightseekd::config::DaemonConfig::default().validate().map_err(|e| e.to_string())?.period_ns();
     // The sensor period lightseekd expects of the tb3 preset (its [controller]).
     let sensor_period_ns = lightseek_control::presets::load_controller("tb3")
         .map_or(0, |c| lightseek_control::seconds_to_ns(c.sample_period_s));
