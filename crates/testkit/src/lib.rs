@@ -2,8 +2,9 @@
 //!
 //! - [`process`]: a workspace binary as a child ([`process::Spawn`], [`process::TestProcess`]):
 //!   clean environment, captured output, signals, waits with timeouts, stopped on drop;
-//! - [`pty`]: pseudo-terminal devices ([`pty::Pty`]), a re-pointable port symlink
-//!   ([`pty::PortLink`]) and reads with timeouts ([`pty::Terminal`]);
+//! - `pty` (feature `pty`): pseudo-terminal devices (`pty::Pty`, on
+//!   `lightseek_runtime::pty`'s pairs and raw mode), a re-pointable port symlink
+//!   (`pty::PortLink`) and reads with timeouts (`pty::Terminal`);
 //! - `bus` (feature `bus`): a unique service prefix per test, ports, receiving with timeouts;
 //! - `rt` (feature `rt`): a test's processes under SCHED_FIFO, as deployed, where permitted;
 //! - [`dxl`]: an independent Dynamixel 2.0 client (own CRC and encoder) to drive the fakes;
@@ -20,6 +21,7 @@ pub mod dxl;
 pub mod lock;
 pub mod or_panic;
 pub mod process;
+#[cfg(feature = "pty")]
 pub mod pty;
 #[cfg(feature = "rt")]
 pub mod rt;

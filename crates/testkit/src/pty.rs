@@ -15,38 +15,24 @@
 //! assert_eq!(host.read_until(Duration::from_secs(5), |b| b.ends_with(b"\n")), b"$LUX,1\r\n");
 //! ```
 
-use std::ffi::OsString;
 use std::fs::File;
 use std::io::{Read, Write};
 use std::os::fd::{AsFd, BorrowedFd, OwnedFd};
-use std::os::unix::ffi::OsStringExt;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
+use lightseek_runtime::pty::{PtyPair, open_pty, set_raw};
 use rustix::event::{PollFd, PollFlags, poll};
 use rustix::fs::{Mode, OFlags};
 use rustix::io::Errno;
-use rustix::pty::{OpenptFlags, grantpt, ioctl_tiocgptpeer, openpt, ptsname, unlockpt};
-use rustix::termios::{OptionalActions, tcgetattr, tcsetattr};
-use rustix::time::{ClockId, Timespec, clock_gettime};
+use rustix::time::Timespec;
 
 use crate::or_panic::OrPanic;
 use crate::wait::Deadline;
 
-/// CLOCK_MONOTONIC in nanoseconds: the clock of the bus timestamps
-/// (`lightseek_bus::monotonic_ns`), so bytes read here compare with samples' stamps.
-pub fn monotonic_ns() -> u64 {
-    let ts = clock_gettime(ClockId::Monotonic);
-    u64::try_from(ts.tv_sec).unwrap_or(0) * 1_000_000_000 + u64::try_from(ts.tv_nsec).unwrap_or(0)
-}
-
-/// Raw mode: every byte passes through untouched (no echo, no CR/LF mapping).
-#[track_caller]
-fn set_raw(fd: impl AsFd) {
-    let mut t = tcgetattr(&fd).or_panic("tcgetattr");
-    t.make_raw();
-    tcsetattr(&fd, OptionalActions::Now, &t).or_panic("tcsetattr");
-}
+/// CLOCK_MONOTONIC in nanoseconds: the clock of the bus timestamps, so bytes read here
+/// compare with samples' stamps.
+pub use lightseek_runtime::monotonic_ns;
 
 /// One end of a terminal, with reads bounded in time.
 #[derive(Debug)]
@@ -61,7 +47,7 @@ impl Terminal {
     pub fn open(path: &Path) -> Self {
         let fd = rustix::fs::open(path, OFlags::RDWR | OFlags::NOCTTY | OFlags::CLOEXEC, Mode::empty())
             .or_panic(&format!("open {}", path.display()));
-        set_raw(&fd);
+        set_raw(fd.as_fd()).or_panic(&format!("raw mode on {}", path.display()));
         Self { file: File::from(fd) }
     }
 
@@ -140,15 +126,9 @@ impl Pty {
     /// A fresh pair; the test keeps the slave open too until [`Pty::close_slave`].
     #[track_caller]
     pub fn open() -> Self {
-        let flags = OpenptFlags::RDWR | OpenptFlags::NOCTTY | OpenptFlags::CLOEXEC;
-        let master = openpt(flags).or_panic("open /dev/ptmx");
-        grantpt(&master).or_panic("grantpt");
-        unlockpt(&master).or_panic("unlockpt");
-        let name = ptsname(&master, Vec::new()).or_panic("pty slave name");
-        let slave_path = PathBuf::from(OsString::from_vec(name.into_bytes()));
-        let slave = ioctl_tiocgptpeer(&master, flags).or_panic("open the pty slave");
+        let PtyPair { master, slave, slave_path } = open_pty().or_panic("open a pty pair");
         // On Linux, termios calls on the master act on the pair's line settings.
-        set_raw(&master);
+        set_raw(master.as_fd()).or_panic("raw mode on the pty");
         Self { master: Terminal { file: File::from(master) }, slave: Some(slave), slave_path }
     }
 
