@@ -3,10 +3,13 @@
 //! `lightseekd` feeds it from the bus, the offline simulator from its world, tests directly.
 
 use lightseek_bus::{CommandFlags, EscTelemetry, LightFlags, LightSample, TelemetryFlags, WheelCommand, WheelState};
-use lightseek_core::{Esc, EscFault, Measurement, MeasurementModel, Odometry, Pose, TickFlags, drive_command};
+use lightseek_core::{Esc, EscFault, Measurement, MeasurementModel, Pose, TickFlags, drive_command};
 
 use crate::config::{DriveConfig, ValidControllerConfig};
-use crate::track::PointTrack;
+
+mod odometry;
+
+use odometry::{Motion, WheelReading};
 
 /// Counters for health reporting.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -49,6 +52,11 @@ pub struct TickOutput {
     pub demand_ratio: f64,
 }
 
+/// The bus's wheel state as the tick reads it.
+fn wheel_reading(w: &WheelState) -> WheelReading {
+    WheelReading { seq: w.seq, t_ns: w.t_ns, left_ticks: w.left_ticks, right_ticks: w.right_ticks }
+}
+
 fn secs(ns: u64, t0_ns: u64) -> f64 {
     ns.saturating_sub(t0_ns) as f64 * 1e-9
 }
@@ -65,20 +73,14 @@ pub struct Control {
     /// one (a continuous reading drives it towards zero, so it never looks coarse).
     step_seen: Option<f64>,
     esc: Esc,
-    /// Heading from the wheels; `None` for a holonomic drive (no wheels, heading 0).
-    odometry: Option<Odometry>,
+    /// Heading and the sensor point's track (stage 1).
+    motion: Motion,
     t0_ns: u64,
     last_sample_seq: u64,
     last_sample_t_ns: Option<u64>,
     /// The last sample value and since when it has not changed.
     unchanged_since: Option<(f64, u64)>,
-    last_state_seq: u64,
     stale: bool,
-    /// The sensor point's recent positions (odometry, or the integrated command of the point
-    /// robot), when the GEKF's displacement model needs them.
-    track: Option<PointTrack>,
-    /// The point robot's integrated command and when it was last advanced.
-    commanded_point: ([f64; 2], PlanarDemand, u64),
     counters: ControlCounters,
 }
 
@@ -86,12 +88,7 @@ impl Control {
     /// `t0_ns` is the monotonic time that becomes t = 0 of the controller's clock.
     pub fn new(cfg: &ValidControllerConfig, t0_ns: u64) -> Self {
         let drive = *cfg.drive();
-        let odometry = match drive {
-            DriveConfig::Holonomic {} => None,
-            DriveConfig::DiffDrive { geometry, ticks_per_rev, .. } => {
-                Some(Odometry::new(geometry, ticks_per_rev, Pose::default()))
-            }
-        };
+        let displacement = cfg.config().gekf.model == MeasurementModel::Displacement;
         Control {
             drive,
             sample_timeout_ns: cfg.sample_timeout_ns(),
@@ -100,15 +97,12 @@ impl Control {
             frozen_coarse_steps: cfg.frozen_coarse_steps(),
             step_seen: None,
             esc: cfg.new_esc(),
-            odometry,
+            motion: Motion::new(&drive, displacement, t0_ns),
             t0_ns,
             last_sample_seq: 0,
             last_sample_t_ns: None,
             unchanged_since: None,
-            last_state_seq: 0,
             stale: true,
-            track: (cfg.config().gekf.model == MeasurementModel::Displacement).then(PointTrack::default),
-            commanded_point: ([0.0; 2], PlanarDemand::default(), t0_ns),
             counters: ControlCounters::default(),
         }
     }
@@ -126,7 +120,7 @@ impl Control {
     /// The pose odometry believes (axle midpoint, from the first wheel state); `None` for a
     /// holonomic drive.
     pub fn odometry_pose(&self) -> Option<Pose> {
-        self.odometry.as_ref().map(Odometry::pose)
+        self.motion.pose()
     }
 
     /// True while the input is stale (no sample yet, too old, or frozen).
@@ -145,34 +139,13 @@ impl Control {
     /// sensor faster than the loop loses nothing.
     pub fn tick(&mut self, now_ns: u64, light: &[LightSample], wheels: Option<&WheelState>) -> TickOutput {
         let out = self.tick_inner(now_ns, light, wheels);
-        self.commanded_point.1 = out.planar;
+        self.motion.hold(out.planar);
         out
     }
 
     fn tick_inner(&mut self, now_ns: u64, light: &[LightSample], wheels: Option<&WheelState>) -> TickOutput {
         self.counters.ticks += 1;
-        if let Some(odometry) = &mut self.odometry
-            && let Some(w) = wheels.filter(|w| w.seq != self.last_state_seq)
-        {
-            self.last_state_seq = w.seq;
-            let pose = odometry.update(w.left_ticks, w.right_ticks);
-            if let (Some(track), DriveConfig::DiffDrive { geometry, .. }) = (&mut self.track, &self.drive) {
-                let d = geometry.sensor_offset_m;
-                let t_ns = if w.t_ns == 0 { now_ns } else { w.t_ns };
-                track.push(t_ns, [pose.x_m + d * pose.theta_rad.cos(), pose.y_m + d * pose.theta_rad.sin()]);
-            }
-        }
-        if let (Some(track), DriveConfig::Holonomic {}) = (&mut self.track, &self.drive) {
-            // The point robot goes exactly where it is told: its position is the integral of
-            // the demand held since the last tick.
-            let (p, u, t_ns) = &mut self.commanded_point;
-            let dt_s = now_ns.saturating_sub(*t_ns) as f64 * 1e-9;
-            p[0] += u.ux_mps * dt_s;
-            p[1] += u.uy_mps * dt_s;
-            *t_ns = now_ns;
-            track.push(now_ns, *p);
-        }
-        let theta = self.odometry.as_ref().map_or(0.0, |o| o.pose().theta_rad);
+        let theta = self.motion.advance(now_ns, wheels.map(wheel_reading));
 
         // First the bookkeeping that decides staleness, then (only when fresh) the estimator:
         // a stale tick feeds nothing, as the filters restart after the gap.
@@ -252,7 +225,7 @@ impl Control {
                 // The device restarted: do not difference against samples from before.
                 self.esc.reset_filters();
             }
-            let point = self.track.as_ref().and_then(|t| t.at(s.t_read_ns));
+            let point = self.motion.point_at(s.t_read_ns);
             let m = Measurement { t_s: secs(s.t_read_ns, self.t0_ns), value: s.value };
             match self.esc.measure_at(m, point) {
                 Ok(o) => flags.gekf_updated |= o.gekf_updated,
