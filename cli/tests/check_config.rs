@@ -19,20 +19,55 @@ fn shipped(rel: &str) -> String {
     std::fs::read_to_string(format!("{}/../{rel}", env!("CARGO_MANIFEST_DIR"))).or_panic(rel)
 }
 
+/// Every `.toml` file in `rel` (a directory of the repository), sorted.
+fn shipped_files(rel: &str) -> Vec<std::path::PathBuf> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(rel);
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .or_panic(rel)
+        .map(|e| e.or_panic(rel).path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    files
+}
+
 #[test]
-fn shipped_configs_and_presets_are_valid() {
-    for (name, rel) in [
-        ("lightseekd.toml", "deploy/config/lightseekd.toml"),
-        ("sensor-driver.toml", "deploy/config/sensor-driver.toml"),
-        ("motor-bridge.toml", "deploy/config/motor-bridge-opencr.toml"),
-        ("motor-bridge-xl430.toml", "deploy/config/motor-bridge-xl430.toml"),
-        ("tb3.toml", "presets/tb3.toml"),
-        ("seed-sim.toml", "presets/seed-sim.toml"),
-    ] {
-        let (code, out) = check(name, &shipped(rel));
-        assert_eq!(code, Some(0), "{rel}: {out}");
-        assert!(out.starts_with("ok:"), "{out}");
+fn every_shipped_config_and_preset_is_valid() {
+    // Found by listing the directories: a new file is checked without a change here, and
+    // check-config must tell its kind from the file itself (no --kind).
+    let mut checked = Vec::new();
+    for dir in ["deploy/config", "presets", "presets/fleet"] {
+        let files = shipped_files(dir);
+        assert!(!files.is_empty(), "{dir}: no .toml files");
+        for path in files {
+            let out = Spawn::bin("lightseek").arg("check-config").arg(&path).run(Duration::from_secs(60));
+            let text = out.all_output();
+            assert_eq!(out.code(), Some(0), "{}: {text}", path.display());
+            let what = text.strip_prefix(&format!("ok: {} is a valid ", path.display())).or_panic(&text);
+            let name = path.file_name().or_panic("a file name").to_string_lossy().into_owned();
+            checked.push((format!("{dir}/{name}"), what.lines().next().or_panic("a kind").to_owned()));
+        }
     }
+    let kind = |file: &str| checked.iter().find(|(f, _)| f == file).map(|(_, w)| w.as_str()).or_panic(file);
+    assert_eq!(kind("deploy/config/lightseekd.toml"), "lightseekd config, preset `tb3` at 100 Hz");
+    assert_eq!(kind("deploy/config/motor-bridge-opencr.toml"), "motor-bridge config, opencr mode on /dev/opencr");
+    assert_eq!(kind("deploy/config/motor-bridge-xl430.toml"), "motor-bridge config, xl430 mode on /dev/u2d2");
+    assert_eq!(kind("deploy/config/sensor-driver.toml"), "sensor-driver config, port /dev/lightsensor");
+    assert_eq!(
+        kind("deploy/config/record.toml"),
+        "recorder config, recordings in /var/lib/lightseek/recordings, live view on 127.0.0.1:8765"
+    );
+    assert_eq!(
+        kind("deploy/config/ros2.toml"),
+        "ROS 2 bridge config, domain 0 (unless ROS_DOMAIN_ID), cmd_vel off, services off"
+    );
+    assert!(kind("presets/tb3.toml").starts_with("preset's [controller] (diff-drive, dt 0.01 s"), "{checked:?}");
+    assert!(kind("presets/seed-sim.toml").starts_with("preset's [controller] (holonomic, dt 0.001 s"), "{checked:?}");
+    assert_eq!(
+        kind("presets/fleet/line-3.toml"),
+        "fleet file, 3 robots on preset `tb3` (the run is checked by lightseek-lab simulate)"
+    );
+    assert!(checked.len() >= 14, "6 deploy configs, 6 presets, 2 fleet files: {checked:?}");
 }
 
 #[test]
@@ -57,11 +92,30 @@ fn every_bad_value_names_its_key() {
         ("motor-bridge.toml", "cmd_timeout_ms = 0", "cmd_timeout_ms"),
         ("motor-bridge.toml", "[limits]\nmax_linear_mps = 5.0", "limits.max_linear_mps"),
         ("preset.toml", "[controller]\ndt_s = 1.0", "controller"),
+        ("record.toml", "max_file_mb = 0.5", "max_file_mb"),
+        ("record.toml", "max_file_mb = 64.0\nmax_total_mb = 10.0", "max_total_mb"),
+        ("record.toml", "[live]\nbind = \"\"", "live.bind"),
+        ("record.toml", "[bus]\nprefix = \"a b\"", "bus.prefix"),
+        ("record.toml", "max_files = 3", "max_files"),
+        ("ros2.toml", "[ros]\ndomain_id = 300", "ros.domain_id"),
+        ("ros2.toml", "[cmd_vel]\nmax_linear_mps = 1.0", "cmd_vel.max_linear_mps"),
+        ("ros2.toml", "[publish]\nrate_hz = 0.0", "publish.rate_hz"),
+        (
+            "fleet.toml",
+            "name = \"f\"\npreset = \"tb3\"\n[[robots]]\nid = 0\nx_m = 1.0\ny_m = 0.0\nheading_deg = 0.0",
+            "robots[0].id",
+        ),
+        (
+            "fleet.toml",
+            "name = \"f\"\npreset = \"nope\"\n[[robots]]\nid = 1\nx_m = 1.0\ny_m = 0.0\nheading_deg = 0.0",
+            "preset",
+        ),
     ];
     for (name, text, key) in cases {
         let (code, out) = check(name, text);
         assert_eq!(code, Some(2), "{name} `{text}` accepted: {out}");
         assert!(out.contains(key), "{name} `{text}`: message must name `{key}`: {out}");
+        assert!(out.contains(&format!("{name}: ")), "{name} `{text}`: message must name the file: {out}");
     }
 }
 
