@@ -7,8 +7,10 @@ use lightseek_core::{Esc, EscFault, Measurement, MeasurementModel, Pose, TickFla
 
 use crate::config::{DriveConfig, ValidControllerConfig};
 
+mod input;
 mod odometry;
 
+use input::{InputWatch, Reading, fresh};
 use odometry::{Motion, WheelReading};
 
 /// Counters for health reporting.
@@ -57,6 +59,16 @@ fn wheel_reading(w: &WheelState) -> WheelReading {
     WheelReading { seq: w.seq, t_ns: w.t_ns, left_ticks: w.left_ticks, right_ticks: w.right_ticks }
 }
 
+/// The bus's light sample as the tick reads it.
+fn reading(s: &LightSample) -> Reading {
+    Reading {
+        seq: s.seq,
+        t_read_ns: s.t_read_ns,
+        value: s.value,
+        first_after_reset: s.flags.contains(LightFlags::FIRST_AFTER_RESET),
+    }
+}
+
 fn secs(ns: u64, t0_ns: u64) -> f64 {
     ns.saturating_sub(t0_ns) as f64 * 1e-9
 }
@@ -65,22 +77,12 @@ fn secs(ns: u64, t0_ns: u64) -> f64 {
 #[derive(Debug)]
 pub struct Control {
     drive: DriveConfig,
-    sample_timeout_ns: u64,
-    frozen_timeout_ns: u64,
-    frozen_coarse_timeout_ns: u64,
-    frozen_coarse_steps: f64,
-    /// The smallest change between two successive values seen: the sensor's step, if it has
-    /// one (a continuous reading drives it towards zero, so it never looks coarse).
-    step_seen: Option<f64>,
+    /// New samples, frozen and stale input (stage 2).
+    input: InputWatch,
     esc: Esc,
     /// Heading and the sensor point's track (stage 1).
     motion: Motion,
     t0_ns: u64,
-    last_sample_seq: u64,
-    last_sample_t_ns: Option<u64>,
-    /// The last sample value and since when it has not changed.
-    unchanged_since: Option<(f64, u64)>,
-    stale: bool,
     counters: ControlCounters,
 }
 
@@ -91,18 +93,10 @@ impl Control {
         let displacement = cfg.config().gekf.model == MeasurementModel::Displacement;
         Control {
             drive,
-            sample_timeout_ns: cfg.sample_timeout_ns(),
-            frozen_timeout_ns: cfg.frozen_timeout_ns(),
-            frozen_coarse_timeout_ns: cfg.frozen_coarse_timeout_ns(),
-            frozen_coarse_steps: cfg.frozen_coarse_steps(),
-            step_seen: None,
+            input: InputWatch::new(cfg),
             esc: cfg.new_esc(),
             motion: Motion::new(&drive, displacement, t0_ns),
             t0_ns,
-            last_sample_seq: 0,
-            last_sample_t_ns: None,
-            unchanged_since: None,
-            stale: true,
             counters: ControlCounters::default(),
         }
     }
@@ -125,7 +119,7 @@ impl Control {
 
     /// True while the input is stale (no sample yet, too old, or frozen).
     pub fn is_stale(&self) -> bool {
-        self.stale
+        self.input.is_stale()
     }
 
     /// The monotonic time that is t = 0 of the controller's clock (`Control::new`'s `t0_ns`).
@@ -149,47 +143,13 @@ impl Control {
 
         // First the bookkeeping that decides staleness, then (only when fresh) the estimator:
         // a stale tick feeds nothing, as the filters restart after the gap.
-        let seq_before = self.last_sample_seq;
-        let mut t_sample_ns = 0;
-        for s in light {
-            if s.seq == self.last_sample_seq {
-                continue;
-            }
-            self.last_sample_seq = s.seq;
-            self.last_sample_t_ns = Some(s.t_read_ns);
-            self.counters.samples_received += 1;
-            match self.unchanged_since {
-                Some((v, _)) if v.to_bits() == s.value.to_bits() => {}
-                previous => {
-                    let step = previous.map_or(f64::NAN, |(v, _)| (s.value - v).abs());
-                    if step.is_finite() && step > 0.0 {
-                        self.step_seen = Some(self.step_seen.map_or(step, |q| q.min(step)));
-                    }
-                    self.unchanged_since = Some((s.value, s.t_read_ns));
-                }
-            }
-            t_sample_ns = s.t_read_ns;
-        }
-        // Standing still at a found source, a quantised sensor may repeat itself bit for bit:
-        // that is not a frozen sensor (the robot commands zero either way). A stale input
-        // clears found, so a dead sensor never keeps it. A coarse reading (a few tens of
-        // steps: dim light) may repeat for seconds while the robot moves slowly through a
-        // weak gradient, so it gets the longer timeout; a sensor that never changed has shown
-        // no step and gets the short one.
-        let frozen = self.frozen_timeout_ns > 0
-            && !self.esc.is_found()
-            && self.unchanged_since.is_some_and(|(v, since)| {
-                let coarse = self.step_seen.is_some_and(|q| v.abs() < self.frozen_coarse_steps * q);
-                let timeout = if coarse { self.frozen_coarse_timeout_ns } else { self.frozen_timeout_ns };
-                now_ns.saturating_sub(since) > timeout
-            });
-        let stale = frozen || self.last_sample_t_ns.is_none_or(|t| now_ns.saturating_sub(t) > self.sample_timeout_ns);
-        let stale_changed = (stale != self.stale).then_some(stale);
-        if stale && !self.stale {
+        let input = self.input.observe(light.iter().map(reading), self.esc.is_found(), now_ns);
+        self.counters.samples_received += input.fresh;
+        let (stale, stale_changed, t_sample_ns) = (input.stale, input.stale_changed, input.t_sample_ns);
+        if stale_changed == Some(true) {
             // The next sample after a gap must not be differenced against the last good one.
             self.esc.reset_filters();
         }
-        self.stale = stale;
 
         let mut out = TickOutput {
             command: WheelCommand::zeroed(),
@@ -215,13 +175,8 @@ impl Control {
         }
 
         let mut flags = TickFlags::default();
-        let mut prev_seq = seq_before;
-        for s in light {
-            if s.seq == prev_seq {
-                continue;
-            }
-            prev_seq = s.seq;
-            if s.flags.contains(LightFlags::FIRST_AFTER_RESET) {
+        for s in fresh(light.iter().map(reading), input.seq_before) {
+            if s.first_after_reset {
                 // The device restarted: do not difference against samples from before.
                 self.esc.reset_filters();
             }
