@@ -20,6 +20,7 @@ use lightseek_bus::ServiceNames;
 use lightseek_control::{
     ControllerConfig, ControllerConfigError, PresetError, ValidControllerConfig, presets, seconds_to_ns,
 };
+use lightseek_runtime::config::LogLevel;
 use lightseek_runtime::rt::RtSettings;
 
 use crate::config::{DEFAULT_PRESET, DaemonConfig, StartMode};
@@ -37,6 +38,9 @@ pub enum DaemonConfigError {
         /// What it must be.
         rule: String,
     },
+    /// A key every process shares (`log_level`, `bus.prefix`) breaks its one rule.
+    #[error(transparent)]
+    Common(lightseek_runtime::ConfigError),
     /// Both a preset and a `[controller]` table: which one is meant is unclear.
     #[error(
         "`preset` = {preset:?} and a `[controller]` table are both given: name a preset or write the \
@@ -88,6 +92,7 @@ impl DaemonConfigError {
     pub fn key(&self) -> &str {
         match self {
             DaemonConfigError::Invalid { key, .. } => key,
+            DaemonConfigError::Common(e) => e.key().unwrap_or(""),
             DaemonConfigError::BothControllerSources { .. } | DaemonConfigError::Preset(_) => "preset",
             DaemonConfigError::Controller { error, .. } => &error.key,
             DaemonConfigError::LoopPeriodConflict { .. } => "rate_hz",
@@ -129,7 +134,7 @@ pub struct ValidDaemonConfig {
     start_mode: StartMode,
     names: ServiceNames,
     rt: RtSettings,
-    log_level: String,
+    log_level: LogLevel,
 }
 
 impl ValidDaemonConfig {
@@ -183,7 +188,7 @@ impl ValidDaemonConfig {
 
     /// The tracing filter to start with.
     pub fn log_level(&self) -> &str {
-        &self.log_level
+        self.log_level.as_str()
     }
 }
 
@@ -210,8 +215,8 @@ impl DaemonConfig {
         {
             return Err(DaemonConfigError::invalid("rt.fifo_priority", p, "must be within 1..=99"));
         }
-        let names = ServiceNames::new(&self.bus.prefix)
-            .map_err(|e| DaemonConfigError::invalid("bus.prefix", format!("{:?}", self.bus.prefix), e.to_string()))?;
+        let names = self.bus.service_names().map_err(DaemonConfigError::Common)?;
+        let log_level = LogLevel::new(&self.log_level).map_err(DaemonConfigError::Common)?;
 
         let (source, controller) = self.controller_source()?;
         let source_name = source.to_string();
@@ -240,7 +245,7 @@ impl DaemonConfig {
             start_mode: self.start_mode,
             names,
             rt: self.rt,
-            log_level: self.log_level.clone(),
+            log_level,
         })
     }
 

@@ -173,8 +173,7 @@ impl Config {
         if self.reconnect_after_failed_cycles == 0 {
             return Err(ConfigError::invalid("reconnect_after_failed_cycles", 0, "must be >= 1"));
         }
-        let names = ServiceNames::new(&self.bus.prefix)
-            .map_err(|e| ConfigError::invalid("bus.prefix", format!("{:?}", self.bus.prefix), e.to_string()))?;
+        let names = self.bus.service_names()?;
         // A config may tighten the robot's limits, never widen them.
         let robot = DriveLimits::TB3_BURGER;
         let limit = |key: &str, v: f64, max: f64| -> Result<f64, ConfigError> {
@@ -193,13 +192,7 @@ impl Config {
             )?,
             max_wheel_radps: limit("limits.max_wheel_radps", self.limits.max_wheel_radps, robot.max_wheel_radps)?,
         };
-        if tracing_subscriber::EnvFilter::try_new(&self.log_level).is_err() || self.log_level.trim().is_empty() {
-            return Err(ConfigError::invalid(
-                "log_level",
-                format!("{:?}", self.log_level),
-                "must be a tracing filter such as info, debug or motor_bridge=trace",
-            ));
-        }
+        let log_level = lightseek_runtime::config::LogLevel::new(&self.log_level)?;
         Ok(Settings {
             port: self.serial.port.clone(),
             baud: self.serial.baud,
@@ -211,7 +204,7 @@ impl Config {
             spin: self.poll_before_command,
             names,
             limits,
-            log_level: self.log_level.clone(),
+            log_level: log_level.into(),
         })
     }
 }

@@ -7,10 +7,11 @@ use lightseek_runtime::ConfigError;
 use serde::Deserialize;
 
 use crate::cli::Cli;
-use lightseek_runtime::config::BusSection;
+use lightseek_runtime::config::{BusSection, LogLevel};
 
-/// Log levels accepted by `log_level` (RUST_LOG accepts full filter directives).
-pub const LOG_LEVELS: [&str; 6] = ["off", "error", "warn", "info", "debug", "trace"];
+/// The levels a `log_level` directive may name: every process's one rule
+/// ([`LogLevel`](lightseek_runtime::config::LogLevel)).
+pub use lightseek_runtime::config::LOG_LEVELS;
 
 /// Longest accepted read timeout: the loop checks for shutdown between reads.
 pub const MAX_READ_TIMEOUT_MS: u64 = 1_000;
@@ -218,8 +219,7 @@ impl Settings {
                 format!("must be <= serial.reconnect_max_ms ({})", serial.reconnect_max_ms),
             ));
         }
-        let names = ServiceNames::new(&config.bus.prefix)
-            .map_err(|e| ConfigError::invalid("bus.prefix", format!("{:?}", config.bus.prefix), e.to_string()))?;
+        let names = config.bus.service_names()?;
         let parser = ParserConfig::new(config.parser.max_value).map_err(|_| {
             ConfigError::invalid("parser.max_value", config.parser.max_value, "must be finite and >= 0")
         })?;
@@ -230,14 +230,7 @@ impl Settings {
                 format!("must be >= {MIN_HEALTH_PERIOD_MS}"),
             ));
         }
-        let log_level = config.log_level.to_ascii_lowercase();
-        if !LOG_LEVELS.contains(&log_level.as_str()) {
-            return Err(ConfigError::invalid(
-                "log_level",
-                format!("{:?}", config.log_level),
-                format!("must be one of {}", LOG_LEVELS.join(", ")),
-            ));
-        }
+        let log_level = LogLevel::new(&config.log_level)?.into();
         Ok(Self {
             port: serial.port.clone(),
             baud: serial.baud,

@@ -172,8 +172,8 @@ fn mb(key: &str, value: f64) -> Result<u64, ConfigError> {
 
 /// Validates a config: sizes, prefix, live address.
 pub fn validate(config: RecordConfig) -> Result<ValidRecordConfig, ConfigError> {
-    let names = ServiceNames::new(&config.bus.prefix)
-        .map_err(|e| ConfigError::invalid("bus.prefix", format!("{:?}", config.bus.prefix), e.to_string()))?;
+    let names = config.bus.service_names()?;
+    let log_level = lightseek_runtime::config::LogLevel::new(&config.log_level)?.into();
     let max_file_bytes = mb("max_file_mb", config.max_file_mb)?;
     let max_total_bytes = mb("max_total_mb", config.max_total_mb)?;
     if max_total_bytes < max_file_bytes {
@@ -196,7 +196,7 @@ pub fn validate(config: RecordConfig) -> Result<ValidRecordConfig, ConfigError> 
         names,
         sinks: SinkOptions { dir: Some(config.dir), max_file_bytes, max_total_bytes, live, metadata },
         daemon_config: (!config.daemon_config.as_os_str().is_empty()).then_some(config.daemon_config),
-        log_level: config.log_level,
+        log_level,
     })
 }
 

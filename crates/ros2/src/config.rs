@@ -269,8 +269,8 @@ impl Config {
     /// Validates; `env_domain_id` is `ROS_DOMAIN_ID` from the environment, used when
     /// `ros.domain_id` is unset.
     pub fn validate(self, env_domain_id: Option<&str>) -> Result<Valid, ConfigError> {
-        let bus = ServiceNames::new(&self.bus.prefix)
-            .map_err(|e| ConfigError::invalid("bus.prefix", &self.bus.prefix, e.to_string()))?;
+        let bus = self.bus.service_names()?;
+        let log_level = lightseek_runtime::config::LogLevel::new(&self.log_level)?;
         let domain_id = match (self.ros.domain_id, env_domain_id) {
             (Some(d), _) => d,
             (None, Some(s)) if !s.trim().is_empty() => s.trim().parse::<u16>().map_err(|_| {
@@ -352,7 +352,7 @@ impl Config {
             light,
             cmd_vel: c.enabled.then_some((rules, c.stamped)),
             services_timeout_ns: s.enabled.then_some(s.reply_timeout_ms * 1_000_000),
-            log_level: quiet_dds(self.log_level),
+            log_level: quiet_dds(log_level.into()),
         })
     }
 }

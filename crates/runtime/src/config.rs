@@ -1,4 +1,11 @@
 //! TOML configuration files: unknown keys are refused, every error names the key.
+//!
+//! The keys every process's config shares are declared here once, each with its one rule:
+//! `log_level` ([`LogLevel`]), `[bus]` ([`BusSection`]) and `[rt]`
+//! ([`RtSettings`](crate::rt::RtSettings), lightseekd's; the other processes get theirs from
+//! their systemd units). They are fields of each process's config rather than one
+//! `#[serde(flatten)]`ed struct: serde's flatten does not combine with `deny_unknown_fields`
+//! and loses toml's line numbers.
 
 use std::path::Path;
 
@@ -48,6 +55,14 @@ impl ConfigError {
         ConfigError::Invalid { key: key.to_owned(), value: value.to_string(), rule: rule.into() }
     }
 
+    /// The dotted key the error is about, if it is about one.
+    pub fn key(&self) -> Option<&str> {
+        match self {
+            ConfigError::Invalid { key, .. } => Some(key),
+            _ => None,
+        }
+    }
+
     /// Wraps a process's own validation error; its message is kept verbatim.
     pub fn other(error: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> Self {
         ConfigError::Other(error.into())
@@ -77,6 +92,79 @@ pub fn positive(key: &str, value: f64) -> Result<f64, ConfigError> {
     }
 }
 
+/// The levels a `log_level` directive may name (any case).
+pub const LOG_LEVELS: [&str; 6] = ["off", "error", "warn", "info", "debug", "trace"];
+
+/// `log_level`, the same key in every process's config and the same `--log-level` flag: the
+/// tracing filter to start with (`RUST_LOG` wins over both). One rule for every process: a
+/// level (`info`) or comma-separated directives whose level comes last (`info,rustdds=error`,
+/// `motor_bridge=trace`), each level one of [`LOG_LEVELS`] in any case, and the whole a filter
+/// tracing accepts. A bare word that is not a level (`loud`, `infoo`) is refused: tracing would
+/// take it for a target and log that target at trace. Kept lowercase.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(try_from = "String", into = "String")]
+pub struct LogLevel(String);
+
+impl LogLevel {
+    /// Checks `value` (see the type's docs); the error names the `log_level` key.
+    pub fn new(value: &str) -> Result<LogLevel, ConfigError> {
+        let level = value.trim().to_ascii_lowercase();
+        let rule = || {
+            format!(
+                "must be a level ({}) or a tracing filter whose directives end in one, such as \
+                 info,rustdds=error or motor_bridge=trace",
+                LOG_LEVELS.join(", ")
+            )
+        };
+        let directives: Vec<&str> = level.split(',').map(str::trim).filter(|d| !d.is_empty()).collect();
+        let each_has_a_level = directives.iter().all(|d| {
+            let named = d.rsplit_once('=').map_or(*d, |(_, l)| l);
+            LOG_LEVELS.contains(&named)
+        });
+        if directives.is_empty() || !each_has_a_level || tracing_subscriber::EnvFilter::try_new(&level).is_err() {
+            return Err(ConfigError::invalid("log_level", format!("{value:?}"), rule()));
+        }
+        Ok(LogLevel(level))
+    }
+
+    /// The filter, lowercase.
+    pub fn as_str(&self) -> &str {
+        &self.0
+    }
+}
+
+impl Default for LogLevel {
+    fn default() -> Self {
+        LogLevel("info".to_owned())
+    }
+}
+
+impl std::fmt::Display for LogLevel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl TryFrom<String> for LogLevel {
+    type Error = ConfigError;
+    fn try_from(value: String) -> Result<Self, ConfigError> {
+        LogLevel::new(&value)
+    }
+}
+
+impl From<LogLevel> for String {
+    fn from(level: LogLevel) -> String {
+        level.0
+    }
+}
+
+impl std::str::FromStr for LogLevel {
+    type Err = ConfigError;
+    fn from_str(s: &str) -> Result<Self, ConfigError> {
+        LogLevel::new(s)
+    }
+}
+
 /// `[bus]`, the same section in every process's config: the stack's iceoryx2 service-name
 /// prefix (processes talk only within one prefix; docs/bus.md).
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -84,6 +172,14 @@ pub fn positive(key: &str, value: f64) -> Result<f64, ConfigError> {
 pub struct BusSection {
     /// Service-name prefix.
     pub prefix: String,
+}
+
+impl BusSection {
+    /// The bus services under `prefix`: the one check of `bus.prefix` (the error names it).
+    pub fn service_names(&self) -> Result<lightseek_bus::ServiceNames, ConfigError> {
+        lightseek_bus::ServiceNames::new(&self.prefix)
+            .map_err(|e| ConfigError::invalid("bus.prefix", format!("{:?}", self.prefix), e.to_string()))
+    }
 }
 
 impl Default for BusSection {

@@ -58,3 +58,37 @@ fn manual_shutdown_flag() {
     s.clone().request();
     assert!(s.requested());
 }
+
+#[test]
+fn log_level_has_one_rule_for_every_process() {
+    use lightseek_runtime::config::LogLevel;
+    for (given, kept) in [
+        ("info", "info"),
+        ("WARN", "warn"),
+        (" debug ", "debug"),
+        ("info,rustdds=error", "info,rustdds=error"),
+        ("motor_bridge=trace", "motor_bridge=trace"),
+        ("off", "off"),
+    ] {
+        assert_eq!(LogLevel::new(given).unwrap().as_str(), kept, "{given}");
+    }
+    for bad in ["", " ", "loud", "infoo", "[[[", "info,lightseekd", "lightseekd=loud"] {
+        let e = LogLevel::new(bad).unwrap_err();
+        assert_eq!(e.key(), Some("log_level"), "{bad}");
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "invalid config: `log_level` = {bad:?}: must be a level (off, error, warn, info, debug, trace) or a \
+                 tracing filter whose directives end in one, such as info,rustdds=error or motor_bridge=trace"
+            )
+        );
+    }
+    // On deserialize too: a field of this type is checked as it is read.
+    #[derive(Debug, Deserialize)]
+    struct File {
+        #[allow(dead_code)] // read to be checked
+        log_level: LogLevel,
+    }
+    assert!(toml::from_str::<File>("log_level = \"loud\"").unwrap_err().to_string().contains("`log_level`"));
+    assert_eq!(LogLevel::default().as_str(), "info");
+}
