@@ -11,15 +11,8 @@
 use lightseek_bus::{CommandFlags, WheelCommand};
 use lightseek_tb3::{DiffDriveGeometry, DriveLimits, MotorKind, Twist, WheelSpeeds, twist_to_wheels, wheels_to_twist};
 
-/// A command that is safe to send: finite and within the limits. `twist` and `wheels` are
-/// the same motion; the OpenCR gets the twist, the XL430 pair the wheel speeds.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Drive {
-    /// Body twist (the OpenCR path).
-    pub twist: Twist,
-    /// Wheel speeds, forward positive (the XL430 path).
-    pub wheels: WheelSpeeds,
-}
+/// A command that is safe to send, as the wheel drives take it.
+pub use lightseek_device::Drive;
 
 /// How [`clamp`] changed a command.
 #[derive(Debug, Clone, Copy, PartialEq)]

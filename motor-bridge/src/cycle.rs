@@ -5,14 +5,13 @@
 
 use lightseek_bus::payload::BATTERY_PERIOD_NS;
 use lightseek_bus::{Battery, HealthState, WheelState, WheelStateFlags};
-use lightseek_device::Backoff;
+use lightseek_device::{Backoff, Readback, WheelDrive};
 use lightseek_tb3::MotorKind;
 use tracing::{debug, info, warn};
 
 use crate::command::{CommandWatchdog, Decision};
 use crate::config::Settings;
-use crate::device::{MotorDevice, Readback};
-use crate::driver::driver;
+use crate::driver::{Driver, driver};
 use crate::health::{self, BridgeCounters, Status};
 use crate::link::{Link, LinkError, LinkStats};
 use crate::ports::BridgePorts;
@@ -39,9 +38,6 @@ pub(crate) struct BatteryCounters {
     /// Readings whose charge was outside 0..100 (the firmware does not clamp) and was clamped.
     pub charge_clamped: u64,
 }
-
-/// The configured driver on a transport that is `None` while the port is closed.
-pub(crate) type Driver<T> = Box<dyn MotorDevice<Option<T>>>;
 
 /// What one [`DeviceCycle::take_commands`] found.
 #[derive(Debug, Clone, Copy, Default)]
@@ -73,7 +69,8 @@ pub(crate) struct DeviceCycle<T: Transport> {
     mode: MotorKind,
     port: String,
     reconnect_after_failed_cycles: u32,
-    driver: Driver<T>,
+    /// The configured driver on a transport that is `None` while the port is closed.
+    driver: Driver<Option<T>>,
     watchdog: CommandWatchdog,
     connection: Connection,
     /// When to reopen a closed port: at once after the close, then 100 ms, 200 ms, ... 2 s
@@ -94,7 +91,7 @@ pub(crate) struct DeviceCycle<T: Transport> {
     battery_counters: BatteryCounters,
 }
 
-impl<T: Transport + 'static> DeviceCycle<T> {
+impl<T: Transport> DeviceCycle<T> {
     /// The configured driver with its port still closed.
     pub(crate) fn new(settings: &Settings) -> Self {
         let link = Link::new(None, std::time::Duration::from_nanos(settings.reply_timeout_ns));
@@ -121,21 +118,19 @@ impl<T: Transport + 'static> DeviceCycle<T> {
             battery_counters: BatteryCounters::default(),
         }
     }
-}
 
-impl<T: Transport> DeviceCycle<T> {
     /// The port as configured, for the log.
     pub(crate) fn port(&self) -> &str {
         &self.port
     }
 
     /// The driver (its link, counters, transport).
-    pub(crate) fn driver(&self) -> &dyn MotorDevice<Option<T>> {
-        &*self.driver
+    pub(crate) fn driver(&self) -> &Driver<Option<T>> {
+        &self.driver
     }
 
     /// The driver, to connect it or hand it a transport.
-    pub(crate) fn driver_mut(&mut self) -> &mut Driver<T> {
+    pub(crate) fn driver_mut(&mut self) -> &mut Driver<Option<T>> {
         &mut self.driver
     }
 
@@ -150,7 +145,7 @@ impl<T: Transport> DeviceCycle<T> {
     }
 
     fn link_stats(&self) -> LinkStats {
-        self.driver.stats()
+        self.driver.link().stats()
     }
 
     /// Takes the events, then the newest command.
@@ -205,11 +200,9 @@ impl<T: Transport> DeviceCycle<T> {
     pub(crate) fn cycle(&mut self, decision: &Decision, now_ns: u64) -> bool {
         let mut first_error: Option<LinkError> = None;
         let write = self.driver.write_command(&decision.drive);
-        // The command is each driver's last instruction sent in write_command.
-        let written_ns = self.driver.link().last_write_ns();
         let device_absent = matches!(write, Err(LinkError::Timeout { .. } | LinkError::Io(_)));
         match write {
-            Ok(()) => {
+            Ok(written_ns) => {
                 // A re-send of the same command keeps its first write time: that is when the
                 // command reached the wheels.
                 if decision.seq != self.cmd_seq_applied || self.t_cmd_written_ns == 0 {

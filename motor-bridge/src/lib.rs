@@ -4,8 +4,8 @@
 //! - [`command`]: the command watchdog and clamping (pure);
 //! - [`transport`]: the serial port (and an in-memory device for unit tests);
 //! - [`link`]: one bounded transaction at a time, failures classified and counted;
-//! - [`device`]: the [`device::MotorDevice`] trait the loop drives;
-//! - [`opencr`], [`xl430`]: the two motor paths implementing it; [`driver`]: the one that
+//! - [`opencr`], [`xl430`]: the two motor paths, each a [`WheelDrive`] (the host-side wheel
+//!   drive trait of `lightseek-device`, which the loop drives); [`driver`]: the one that
 //!   the configured [`MotorKind`](lightseek_tb3::MotorKind) names;
 //! - [`health`]: the Health record's counters and state;
 //! - [`node`]: the loop as a sans-IO state machine (every timing decision: cycles, watchdog,
@@ -18,7 +18,6 @@ pub mod bridge;
 pub mod command;
 pub mod config;
 mod cycle;
-pub mod device;
 pub mod driver;
 pub mod health;
 pub mod link;
@@ -30,8 +29,8 @@ pub mod spin;
 pub mod transport;
 pub mod xl430;
 
-pub use device::MotorDevice;
 pub use driver::driver;
+pub use lightseek_device::WheelDrive;
 pub use node::{BridgeNode, Step};
 pub use ports::BridgePorts;
 pub use transport::Transport;

@@ -8,12 +8,13 @@
 //! on CLOCK_MONOTONIC and iceoryx2, the deterministic harness on its virtual clock.
 
 use lightseek_bus::HealthState;
+use lightseek_device::{ConnectError, WheelDrive};
 use lightseek_runtime::{Exit, ProducerWatch, Wake};
 use tracing::{debug, error, info};
 
 use crate::config::Settings;
 use crate::cycle::{Connection, DeviceCycle};
-use crate::device::{ConnectError, MotorDevice};
+use crate::driver::Driver;
 use crate::ports::BridgePorts;
 use crate::spin::{CommandGrid, SPIN_AFTER_NS, SpinLead};
 use crate::transport::Transport;
@@ -111,7 +112,7 @@ pub struct BridgeNode<T: Transport> {
     phase: Phase,
 }
 
-impl<T: Transport + 'static> BridgeNode<T> {
+impl<T: Transport> BridgeNode<T> {
     /// A bridge for `settings` whose port is not open yet: the first poll opens it (through
     /// [`BridgePorts::open_transport`]) and checks the device. `now_ns` is when it was made
     /// (nothing depends on it: the first poll does everything).
@@ -124,9 +125,7 @@ impl<T: Transport + 'static> BridgeNode<T> {
             phase: Phase::Opening,
         }
     }
-}
 
-impl<T: Transport> BridgeNode<T> {
     /// Runs what is due at `now_ns` and says when to run again.
     pub fn poll(&mut self, now_ns: u64, ports: &mut impl BridgePorts<Transport = T>) -> Step {
         match &mut self.phase {
@@ -197,7 +196,7 @@ impl<T: Transport> BridgeNode<T> {
     }
 
     /// The driver: its link's counters, write times and transport.
-    pub fn device(&self) -> &dyn MotorDevice<Option<T>> {
+    pub fn device(&self) -> &Driver<Option<T>> {
         self.device.driver()
     }
 

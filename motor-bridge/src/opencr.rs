@@ -2,13 +2,12 @@
 //! 150, the heartbeat byte at 19 every 100 ms (the firmware's own watchdog), present
 //! velocity and position read back as 16 bytes at 128.
 
+use lightseek_device::{BatteryReading, ConnectError, Drive, Readback, WheelDrive};
 use lightseek_dxl::command::opencr_twist_raw;
 use lightseek_dxl::table::opencr;
 use lightseek_dxl::{instruction, units};
 use lightseek_tb3::DriveLimits;
 
-use crate::command::Drive;
-use crate::device::{BatteryReading, ConnectError, MotorDevice, Readback};
 use crate::link::{Link, LinkError};
 use crate::transport::Transport;
 
@@ -21,7 +20,9 @@ const STATE_LEN: u16 = opencr::PRESENT_POSITION_RIGHT.end() - opencr::PRESENT_VE
 
 /// The OpenCR driver.
 pub struct OpenCr<T> {
-    link: Link<T>,
+    /// The Dynamixel link (the bridge's [`crate::driver::Driver`] closes and reopens its
+    /// transport and reads its counters).
+    pub(crate) link: Link<T>,
     limits: DriveLimits,
     heartbeat: u8,
     next_heartbeat_ns: u64,
@@ -49,10 +50,12 @@ impl<T: Transport> OpenCr<T> {
     }
 }
 
-impl<T: Transport> MotorDevice<T> for OpenCr<T> {
+impl<T: Transport> WheelDrive for OpenCr<T> {
+    type Error = LinkError;
+
     /// Checks the model number, zeroes the command and enables torque. After a reconnect the
     /// zero goes out first, before anything else.
-    fn connect(&mut self, reconnect: bool) -> Result<(), ConnectError> {
+    fn connect(&mut self, reconnect: bool) -> Result<(), ConnectError<LinkError>> {
         if reconnect && let Err(e) = self.write_raw(0, 0) {
             // Best effort: the model check below reports a dead link.
             tracing::debug!("zero before the reconnect check failed: {e}");
@@ -76,9 +79,10 @@ impl<T: Transport> MotorDevice<T> for OpenCr<T> {
     }
 
     /// Writes the twist (the OpenCR path takes the command's twist, not its wheel speeds).
-    fn write_command(&mut self, drive: &Drive) -> Result<(), LinkError> {
+    fn write_command(&mut self, drive: &Drive) -> Result<u64, LinkError> {
         let (linear, angular) = opencr_twist_raw(drive.twist, &self.limits);
-        self.write_raw(linear, angular)
+        self.write_raw(linear, angular)?;
+        Ok(self.link.last_write_ns())
     }
 
     /// Bumps the heartbeat when due.
@@ -129,14 +133,6 @@ impl<T: Transport> MotorDevice<T> for OpenCr<T> {
         let zero = self.write_raw(0, 0);
         let torque = self.write(opencr::MOTOR_TORQUE_ENABLE.address, &[0]);
         zero.and(torque)
-    }
-
-    fn link(&self) -> &Link<T> {
-        &self.link
-    }
-
-    fn link_mut(&mut self) -> &mut Link<T> {
-        &mut self.link
     }
 }
 

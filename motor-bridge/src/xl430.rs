@@ -2,14 +2,13 @@
 //! wheel's drive mode reversed so both goal velocities are "forward positive", the servos'
 //! bus watchdog armed, Sync Write of goal velocity and Sync Read of velocity + position.
 
+use lightseek_device::{ConnectError, Drive, Readback, WheelDrive};
 use lightseek_dxl::command::xl430_goal_raw;
 use lightseek_dxl::instruction::{self, PingReply};
 use lightseek_dxl::table::xl430;
 use lightseek_dxl::units;
 use lightseek_tb3::DriveLimits;
 
-use crate::command::Drive;
-use crate::device::{ConnectError, MotorDevice, Readback};
 use crate::link::{Link, LinkError};
 use crate::transport::Transport;
 
@@ -26,7 +25,9 @@ const STATE_LEN: u16 = 8;
 
 /// The XL430-pair driver.
 pub struct Xl430<T> {
-    link: Link<T>,
+    /// The Dynamixel link (the bridge's [`crate::driver::Driver`] closes and reopens its
+    /// transport and reads its counters).
+    pub(crate) link: Link<T>,
     limits: DriveLimits,
     cycles_to_check: u32,
     /// Times a tripped bus watchdog was cleared.
@@ -79,10 +80,12 @@ impl<T: Transport> Xl430<T> {
     }
 }
 
-impl<T: Transport> MotorDevice<T> for Xl430<T> {
+impl<T: Transport> WheelDrive for Xl430<T> {
+    type Error = LinkError;
+
     /// Pings both wheels (model check), then with torque off sets velocity mode and the drive
     /// direction, clears and arms the bus watchdog, zeroes the goal and enables torque.
-    fn connect(&mut self, reconnect: bool) -> Result<(), ConnectError> {
+    fn connect(&mut self, reconnect: bool) -> Result<(), ConnectError<LinkError>> {
         if reconnect && let Err(e) = self.sync_write_goals(0, 0) {
             // Best effort: the pings below report a dead link.
             tracing::debug!("zero before the reconnect check failed: {e}");
@@ -121,9 +124,10 @@ impl<T: Transport> MotorDevice<T> for Xl430<T> {
 
     /// Sync Write of both goal velocities (no reply by protocol): the XL430 path takes the
     /// command's wheel speeds.
-    fn write_command(&mut self, drive: &Drive) -> Result<(), LinkError> {
+    fn write_command(&mut self, drive: &Drive) -> Result<u64, LinkError> {
         let (left, right) = xl430_goal_raw(drive.wheels, &self.limits);
-        self.sync_write_goals(left, right)
+        self.sync_write_goals(left, right)?;
+        Ok(self.link.last_write_ns())
     }
 
     /// The bus-watchdog check ([`Xl430::check_watchdogs`]).
@@ -150,14 +154,6 @@ impl<T: Transport> MotorDevice<T> for Xl430<T> {
         let left = self.write(xl430::LEFT_ID, xl430::TORQUE_ENABLE.address, &[0]);
         let right = self.write(xl430::RIGHT_ID, xl430::TORQUE_ENABLE.address, &[0]);
         zero.and(left).and(right)
-    }
-
-    fn link(&self) -> &Link<T> {
-        &self.link
-    }
-
-    fn link_mut(&mut self) -> &mut Link<T> {
-        &mut self.link
     }
 }
 

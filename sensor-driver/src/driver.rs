@@ -4,7 +4,7 @@
 //! the `now_ns` it is given, time stamps come from [`DriverPorts::now_ns`].
 
 use lightseek_bus::LightFlags;
-use lightseek_device::Backoff;
+use lightseek_device::{Backoff, LightPort};
 use lightseek_lux::{Event, LineParser, ParserConfig, ParserStats, Record};
 use tracing::{debug, info, warn};
 
@@ -84,14 +84,15 @@ impl Driver {
     /// next sample flagged `FIRST_AFTER_RESET`); on failure the next attempt is scheduled
     /// and nothing is logged (the caller decides: exit at startup, or keep waiting).
     pub fn try_connect<P: DriverPorts>(&mut self, now_ns: u64, ports: &mut P) -> Result<(), OpenPortError> {
-        match ports.open_port() {
+        let port = ports.light_port();
+        match port.open_port() {
             Ok(()) => {
                 self.connected = true;
                 if self.counters.opens > 0 {
                     self.counters.reconnects = self.counters.reconnects.saturating_add(1);
-                    info!(port = ports.port_name(), "serial port reopened");
+                    info!(port = port.port_name(), "serial port reopened");
                 } else {
-                    info!(port = ports.port_name(), "serial port open");
+                    info!(port = port.port_name(), "serial port open");
                 }
                 self.counters.opens = self.counters.opens.saturating_add(1);
                 self.parser.reset_stream();
@@ -141,7 +142,7 @@ impl Driver {
                 }
             };
         }
-        let result = ports.read_port(&mut self.buf);
+        let result = ports.light_port().read_port(&mut self.buf);
         match classify_read(result) {
             ReadOutcome::Data(n) => {
                 let n = n.min(self.buf.len());
@@ -191,13 +192,14 @@ impl Driver {
     }
 
     fn drop_link<P: DriverPorts>(&mut self, now_ns: u64, lost: &LinkLost, ports: &mut P) {
-        ports.close_port();
+        let port = ports.light_port();
+        port.close_port();
         self.connected = false;
         if matches!(lost, LinkLost::Read(_)) {
             self.counters.read_errors = self.counters.read_errors.saturating_add(1);
         }
         self.schedule_attempt(now_ns);
-        warn!(port = ports.port_name(), "serial port lost ({lost}); reconnecting");
+        warn!(port = port.port_name(), "serial port lost ({lost}); reconnecting");
         // The loss itself was just logged; the failed reopen attempts that follow need not be.
         self.outage_logged = true;
     }
@@ -244,7 +246,7 @@ impl Driver {
     /// Closes the port (on shutdown).
     pub fn close<P: DriverPorts>(&mut self, ports: &mut P) {
         if self.connected {
-            ports.close_port();
+            ports.light_port().close_port();
         }
         self.connected = false;
     }

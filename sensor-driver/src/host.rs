@@ -1,14 +1,13 @@
 //! The real host's ports: the iceoryx2 publishers, the tty, CLOCK_MONOTONIC; and how the
 //! host waits between polls (on the tty's input, or asleep).
 
-use std::io;
 use std::time::Duration;
 
 use lightseek_bus::{Health, LightSample, SendError, monotonic_ns};
 use lightseek_runtime::{Wake, sleep_until_ns};
 
 use crate::bus::BusPorts;
-use crate::link::{Link, OpenPortError, SerialOpener};
+use crate::link::{Link, SerialOpener};
 use crate::ports::DriverPorts;
 use crate::sink::Sink;
 
@@ -39,21 +38,10 @@ impl HostPorts {
 
 impl DriverPorts for HostPorts {
     type Error = SendError;
+    type Light = Link<SerialOpener>;
 
-    fn open_port(&mut self) -> Result<(), OpenPortError> {
-        self.link.open()
-    }
-
-    fn read_port(&mut self, buf: &mut [u8]) -> io::Result<usize> {
-        self.link.read(buf)
-    }
-
-    fn close_port(&mut self) {
-        self.link.close();
-    }
-
-    fn port_name(&self) -> &str {
-        self.link.port_name()
+    fn light_port(&mut self) -> &mut Link<SerialOpener> {
+        &mut self.link
     }
 
     fn send_sample(&mut self, sample: LightSample) -> Result<(), SendError> {

@@ -5,6 +5,7 @@ use std::io;
 use std::os::fd::{AsRawFd, BorrowedFd};
 use std::time::Duration;
 
+use lightseek_device::LightPort;
 use lightseek_runtime::tty::{Input, InputWait};
 use serialport::{ErrorKind, TTYPort};
 
@@ -60,7 +61,7 @@ pub trait Opener {
     fn port_name(&self) -> &str;
 }
 
-/// An [`Opener`] and the port it opened, if any: the device half of a
+/// An [`Opener`] and the port it opened, if any: the [`LightPort`] of a
 /// [`crate::ports::DriverPorts`] implementation.
 pub struct Link<O: Opener> {
     opener: O,
@@ -105,6 +106,27 @@ impl<O: Opener> Link<O> {
 
     /// The device path, for logs.
     pub fn port_name(&self) -> &str {
+        self.opener.port_name()
+    }
+}
+
+/// The driver's view of the port: [`Link::open`], [`Link::read`], [`Link::close`].
+impl<O: Opener> LightPort for Link<O> {
+    type OpenError = OpenPortError;
+
+    fn open_port(&mut self) -> Result<(), OpenPortError> {
+        self.open()
+    }
+
+    fn read_port(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+        self.read(buf)
+    }
+
+    fn close_port(&mut self) {
+        self.close();
+    }
+
+    fn port_name(&self) -> &str {
         self.opener.port_name()
     }
 }

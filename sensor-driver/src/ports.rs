@@ -1,11 +1,11 @@
-//! Every I/O the driver's loop does, as one trait: the serial device (open, a read that
-//! never waits, close), the two bus topics, and the host's clock for time stamps. The real
-//! host implements it on iceoryx2 and a tty (`host::HostPorts`); the deterministic
-//! harness on an in-memory port and bus under virtual time.
-
-use std::io;
+//! Every I/O the driver's loop does, as one trait: the light sensor's port (a
+//! [`LightPort`]: open, a read that never waits, close), the two bus topics, and the host's
+//! clock for time stamps. The real host implements it on iceoryx2 and a tty
+//! (`host::HostPorts`, its port [`crate::link::Link`]); the deterministic harness on an
+//! in-memory port and bus under virtual time.
 
 use lightseek_bus::{Health, LightSample};
+use lightseek_device::LightPort;
 
 use crate::link::OpenPortError;
 
@@ -13,20 +13,11 @@ use crate::link::OpenPortError;
 pub trait DriverPorts {
     /// Why a bus record was not delivered.
     type Error: std::fmt::Display;
+    /// The light sensor's port. Its reads sort as [`crate::link::classify_read`] says.
+    type Light: LightPort<OpenError = OpenPortError>;
 
-    /// One attempt to open the device; on success later reads go to it.
-    fn open_port(&mut self) -> Result<(), OpenPortError>;
-
-    /// Reads what the open device has, without waiting: `WouldBlock` (or `TimedOut`) when
-    /// nothing is there, `Ok(0)` or another error when the device is gone
-    /// ([`crate::link::classify_read`]). Never called while no device is open.
-    fn read_port(&mut self, buf: &mut [u8]) -> io::Result<usize>;
-
-    /// Closes the device (after a loss, and on shutdown).
-    fn close_port(&mut self);
-
-    /// The device path, for logs.
-    fn port_name(&self) -> &str;
+    /// The port (opened, read and closed by the driver alone).
+    fn light_port(&mut self) -> &mut Self::Light;
 
     /// Publishes one light sample on `<prefix>/light` (the publisher numbers `seq`).
     fn send_sample(&mut self, sample: LightSample) -> Result<(), Self::Error>;

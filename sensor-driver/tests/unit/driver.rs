@@ -6,7 +6,7 @@ use std::collections::VecDeque;
 use std::io;
 
 use lightseek_bus::{Health, LightFlags, LightSample};
-use lightseek_device::Backoff;
+use lightseek_device::{Backoff, LightPort};
 use lightseek_lux::{MAX_FORMATTED_LEN, ParserConfig, format_sample};
 use sensor_driver::driver::{Driver, Step};
 use sensor_driver::health::LinkState;
@@ -55,8 +55,8 @@ impl Fake {
     }
 }
 
-impl DriverPorts for Fake {
-    type Error = &'static str;
+impl LightPort for Fake {
+    type OpenError = OpenPortError;
 
     fn open_port(&mut self) -> Result<(), OpenPortError> {
         self.attempts += 1;
@@ -88,6 +88,15 @@ impl DriverPorts for Fake {
 
     fn port_name(&self) -> &str {
         "/dev/fake"
+    }
+}
+
+impl DriverPorts for Fake {
+    type Error = &'static str;
+    type Light = Self;
+
+    fn light_port(&mut self) -> &mut Self {
+        self
     }
 
     fn send_sample(&mut self, mut sample: LightSample) -> Result<(), &'static str> {

@@ -7,6 +7,7 @@ use std::io;
 
 use lightseek_bus::payload::fault;
 use lightseek_bus::{Health, HealthState, LightFlags, LightSample};
+use lightseek_device::LightPort;
 use lightseek_lux::{MAX_FORMATTED_LEN, format_sample};
 use lightseek_runtime::Wake;
 use sensor_driver::config::{FileConfig, Settings};
@@ -50,8 +51,8 @@ impl World {
     }
 }
 
-impl DriverPorts for World {
-    type Error = &'static str;
+impl LightPort for World {
+    type OpenError = OpenPortError;
 
     fn open_port(&mut self) -> Result<(), OpenPortError> {
         self.open_attempts_ns.push(self.now_ns);
@@ -86,6 +87,15 @@ impl DriverPorts for World {
 
     fn port_name(&self) -> &str {
         "/dev/fake"
+    }
+}
+
+impl DriverPorts for World {
+    type Error = &'static str;
+    type Light = Self;
+
+    fn light_port(&mut self) -> &mut Self {
+        self
     }
 
     fn send_sample(&mut self, mut sample: LightSample) -> Result<(), &'static str> {

@@ -5,6 +5,7 @@ use std::convert::Infallible;
 use std::io;
 
 use lightseek_bus::{Health, LightSample, ProcessKind};
+use lightseek_device::LightPort;
 use lightseek_runtime::Wake;
 use sensor_driver::config::Settings;
 use sensor_driver::link::OpenPortError;
@@ -23,8 +24,7 @@ pub const LIGHT_PORT: &str = "harness:light";
 #[derive(Debug)]
 pub struct DriverHost {
     node: DriverNode,
-    port: HostEnd,
-    open: bool,
+    light: LightLine,
     latency: LatencyModel,
     wake: Wake,
     exited: bool,
@@ -39,8 +39,7 @@ impl DriverHost {
         b.health_of(ProcessKind::SensorDriver).open_publisher();
         DriverHost {
             node: DriverNode::new(settings, now),
-            port,
-            open: false,
+            light: LightLine { end: port, open: false },
             latency,
             wake: Wake::at(now),
             exited: false,
@@ -53,7 +52,7 @@ impl DriverHost {
             return None;
         }
         let now = clock.now_ns();
-        let mut ports = Ports { bus, clock, latency: &mut self.latency, port: &mut self.port, open: &mut self.open };
+        let mut ports = Ports { bus, clock, latency: &mut self.latency, light: &mut self.light };
         match self.node.poll(now, &mut ports) {
             DriverPoll::Wake(w) | DriverPoll::Ready(w) => {
                 self.wake = w;
@@ -69,7 +68,7 @@ impl DriverHost {
     /// A clean stop: the port closes, Stopping goes out, the publishers leave.
     pub fn stop(&mut self, bus: &SharedBus, clock: &SimClock) {
         let now = clock.now_ns();
-        let mut ports = Ports { bus, clock, latency: &mut self.latency, port: &mut self.port, open: &mut self.open };
+        let mut ports = Ports { bus, clock, latency: &mut self.latency, light: &mut self.light };
         self.node.stop(now, &mut ports);
         let t = clock.now_ns();
         let mut b = bus.borrow_mut();
@@ -79,16 +78,16 @@ impl DriverHost {
 
     /// SIGKILL: the port closes (the kernel does that), the publishers die unannounced.
     pub fn kill(&mut self, bus: &SharedBus) {
-        self.port.close();
+        self.light.end.close();
         bus.borrow_mut().kill(ProcessKind::SensorDriver);
     }
 
     /// When input ends the current wait early: the next byte on the light line.
     pub fn input_ns(&self) -> Option<u64> {
-        if !self.wake.on_input || !self.open {
+        if !self.wake.on_input || !self.light.open {
             return None;
         }
-        self.port.line().borrow().next_to_host_ns()
+        self.light.end.line().borrow().next_to_host_ns()
     }
 
     /// The loop.
@@ -97,21 +96,22 @@ impl DriverHost {
     }
 }
 
-struct Ports<'a> {
-    bus: &'a SharedBus,
-    clock: &'a SimClock,
-    latency: &'a mut LatencyModel,
-    port: &'a mut HostEnd,
-    open: &'a mut bool,
+/// The light line's host end as the driver's port: opened while the cable is in, read
+/// without waiting.
+#[derive(Debug)]
+struct LightLine {
+    end: HostEnd,
+    /// The driver has it open.
+    open: bool,
 }
 
-impl DriverPorts for Ports<'_> {
-    type Error = Infallible;
+impl LightPort for LightLine {
+    type OpenError = OpenPortError;
 
     fn open_port(&mut self) -> Result<(), OpenPortError> {
-        match self.port.open() {
+        match self.end.open() {
             Ok(()) => {
-                *self.open = true;
+                self.open = true;
                 Ok(())
             }
             Err(_) => Err(OpenPortError::Missing { port: LIGHT_PORT.to_owned() }),
@@ -119,16 +119,32 @@ impl DriverPorts for Ports<'_> {
     }
 
     fn read_port(&mut self, buf: &mut [u8]) -> io::Result<usize> {
-        self.port.read_now(buf)
+        self.end.read_now(buf)
     }
 
     fn close_port(&mut self) {
-        self.port.close();
-        *self.open = false;
+        self.end.close();
+        self.open = false;
     }
 
     fn port_name(&self) -> &str {
         LIGHT_PORT
+    }
+}
+
+struct Ports<'a> {
+    bus: &'a SharedBus,
+    clock: &'a SimClock,
+    latency: &'a mut LatencyModel,
+    light: &'a mut LightLine,
+}
+
+impl DriverPorts for Ports<'_> {
+    type Error = Infallible;
+    type Light = LightLine;
+
+    fn light_port(&mut self) -> &mut LightLine {
+        self.light
     }
 
     fn send_sample(&mut self, sample: LightSample) -> Result<(), Infallible> {
