@@ -124,11 +124,6 @@ impl<T: Transport> DeviceCycle<T> {
         &self.port
     }
 
-    /// The driver (its link, counters, transport).
-    pub(crate) fn driver(&self) -> &Driver<Option<T>> {
-        &self.driver
-    }
-
     /// The driver, to connect it or hand it a transport.
     pub(crate) fn driver_mut(&mut self) -> &mut Driver<Option<T>> {
         &mut self.driver

@@ -14,7 +14,6 @@ use tracing::{debug, error, info};
 
 use crate::config::Settings;
 use crate::cycle::{Connection, DeviceCycle};
-use crate::driver::Driver;
 use crate::ports::BridgePorts;
 use crate::spin::{CommandGrid, SPIN_AFTER_NS, SpinLead};
 use crate::transport::Transport;
@@ -193,11 +192,6 @@ impl<T: Transport> BridgeNode<T> {
     /// The eight Health counters (docs/bus.md's motor-bridge slots).
     pub fn counters(&self) -> [u64; 8] {
         self.device.counters()
-    }
-
-    /// The driver: its link's counters, write times and transport.
-    pub fn device(&self) -> &Driver<Option<T>> {
-        self.device.driver()
     }
 
     /// Device check number `attempt`; on failure either the next attempt is scheduled
