@@ -11,7 +11,12 @@ every message is really serialised and sent. For each run it prints each process
 daemon's overruns (its log at exit). The control path is lightseekd + motor-bridge +
 sensor-driver.
 
-  scripts/ros2-cost.py [--bin-dir target/release] [--seconds 30]
+The bridge's own CPU is also broken down by thread (/proc/<pid>/task/*/schedstat: time on
+CPU in ns, and the thread's wake-ups, i.e. voluntary context switches, per second), so what
+costs is named: the bridge's loop (`ros2-bridge`), RustDDS's event loop (`RustDDS Partici`),
+its discovery thread (`RustDDS discove`).
+
+  scripts/ros2-cost.py [--bin-dir target/release] [--seconds 30] [--bridge-only]
 """
 
 import argparse
@@ -27,6 +32,7 @@ ap = argparse.ArgumentParser()
 ap.add_argument("--bin-dir", default="target/release")
 ap.add_argument("--seconds", type=float, default=30.0)
 ap.add_argument("--domain", type=int, default=1 + os.getpid() % 200)
+ap.add_argument("--bridge-only", action="store_true", help="skip the run without the bridge (profiling the bridge)")
 args = ap.parse_args()
 root = os.geteuid() == 0
 HZ = os.sysconf("SC_CLK_TCK")
@@ -37,6 +43,23 @@ def cpu_ticks(pid):
     with open(f"/proc/{pid}/stat") as f:
         fields = f.read().rsplit(")", 1)[1].split()
     return int(fields[11]) + int(fields[12])  # utime + stime
+
+
+def threads(pid):
+    """Per thread of `pid`: name -> (ns on CPU, voluntary context switches)."""
+    out = {}
+    for tid in os.listdir(f"/proc/{pid}/task"):
+        try:
+            with open(f"/proc/{pid}/task/{tid}/comm") as f:
+                name = f"{f.read().strip()} ({tid})"
+            with open(f"/proc/{pid}/task/{tid}/schedstat") as f:
+                ns = int(f.read().split()[0])
+            with open(f"/proc/{pid}/task/{tid}/status") as f:
+                vol = next(int(line.split()[1]) for line in f if line.startswith("voluntary_ctxt_switches"))
+        except (FileNotFoundError, ProcessLookupError, StopIteration):
+            continue
+        out[name] = (ns, vol)
+    return out
 
 
 def hwm_kib(pid):
@@ -88,11 +111,15 @@ def run(with_bridge):
     c0 = {n: cpu_ticks(p.pid) for n, p in procs.items()}
     if peer:
         c0["peer (python)"] = cpu_ticks(peer.pid)
+    th0 = threads(procs["ros2-bridge"].pid) if with_bridge else {}
     time.sleep(args.seconds)
     dt = time.monotonic() - t0
     c1 = {n: cpu_ticks(p.pid) for n, p in procs.items()}
     if peer:
         c1["peer (python)"] = cpu_ticks(peer.pid)
+    th1 = threads(procs["ros2-bridge"].pid) if with_bridge else {}
+    per_thread = {n: (100.0 * (th1[n][0] - th0[n][0]) / 1e9 / dt, (th1[n][1] - th0[n][1]) / dt)
+                  for n in th1 if n in th0}
     rss = hwm_kib(procs["ros2-bridge"].pid) if with_bridge else None
     exited = [n for n, p in procs.items() if p.poll() is not None]
     if peer:
@@ -106,14 +133,14 @@ def run(with_bridge):
     m = re.findall(r"overruns=(\d+)", log)
     overruns = int(m[-1]) if m else None
     cpu = {n: 100.0 * (c1[n] - c0[n]) / HZ / dt for n in c1}
-    return cpu, rss, overruns, exited, d
+    return cpu, rss, overruns, exited, d, per_thread
 
 
 print(f"ros2-cost: {args.seconds:.0f} s windows, binaries {args.bin_dir}, "
       f"{'SCHED_FIFO as deployed' if root else 'normal scheduler (not root)'}, {os.cpu_count()} CPUs")
 results = {}
-for with_bridge in (False, True):
-    cpu, rss, overruns, exited, d = run(with_bridge)
+for with_bridge in ((True,) if args.bridge_only else (False, True)):
+    cpu, rss, overruns, exited, d, per_thread = run(with_bridge)
     label = "with ros2-bridge + peer" if with_bridge else "stack alone"
     results[with_bridge] = (cpu, overruns)
     print(f"\n{label} (logs {d}):")
@@ -124,8 +151,12 @@ for with_bridge in (False, True):
     print(f"  daemon overruns  {overruns}")
     if rss is not None:
         print(f"  ros2-bridge peak RSS {rss / 1024:.1f} MiB")
+    for n, (c, w) in sorted(per_thread.items(), key=lambda kv: -kv[1][0]):
+        print(f"    thread {n:24s} {c:6.3f} % CPU, {w:6.1f} wake-ups/s")
     if exited:
         print(f"  EXITED EARLY: {exited}")
+if args.bridge_only:
+    sys.exit(0)
 ctl = lambda c: sum(c[n] for n in ("lightseekd", "motor-bridge", "sensor-driver"))
 a, b = results[False][0], results[True][0]
 print(f"\ncontrol path CPU added by the bridge: {ctl(b) - ctl(a):+.2f} % of one core "

@@ -369,13 +369,19 @@ for name, rec in recorders.items():
             info["percentage"] = round(first.percentage, 3) if not math.isnan(first.percentage) else None
         elif name == "diagnostics":
             info["mode"] = diag_values().get("mode")
-        # Stamps are the wall clock (ROS time): how old the newest was when it arrived.
-        _, last, wall = rec.samples[-1]
-        stamp = getattr(getattr(last, "header", None), "stamp", None)
-        if name == "tf":
-            stamp = last.transforms[0].header.stamp
-        if stamp is not None:
-            info["stamp_age_ms"] = round((wall - (stamp.sec + stamp.nanosec * 1e-9)) * 1000, 1)
+        # Stamps are the wall clock (ROS time): how old the newest was when it arrived, and
+        # the mean and largest over the window.
+        def age_ms(sample):
+            _, m, wall = sample
+            stamp = m.transforms[0].header.stamp if name == "tf" else getattr(getattr(m, "header", None), "stamp", None)
+            return None if stamp is None else (wall - (stamp.sec + stamp.nanosec * 1e-9)) * 1000
+        newest = age_ms(rec.samples[-1])
+        if newest is not None:
+            info["stamp_age_ms"] = round(newest, 1)
+            ages = [a for a in map(age_ms, window) if a is not None]
+            if ages:
+                info["stamp_age_mean_ms"] = round(sum(ages) / len(ages), 1)
+                info["stamp_age_max_ms"] = round(max(ages), 1)
     result["topics"][name] = info
     log(f"rt{ns}/{name}: {info}")
 

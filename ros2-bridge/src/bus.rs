@@ -3,15 +3,22 @@
 //! a publisher of `wheel_cmd`: every manual command goes through the daemon's limits and
 //! deadman.
 
-use lightseek_bus::iceoryx2::prelude::{Node, SignalHandlingMode};
+use std::os::fd::BorrowedFd;
+
+use lightseek_bus::iceoryx2::prelude::{FileDescriptorBased, Node, SignalHandlingMode};
 use lightseek_bus::payload::{CommandSource, ManualCommand, ModeAction, ModeRequest, ModeState};
 use lightseek_bus::{
-    Battery, BusOpenError, EscTelemetry, Ipc, LightSample, ReceiveError, SendError, ServiceNames, TopicPublisher,
-    TopicSubscriber, WheelState, create_node,
+    Battery, BusOpenError, EscTelemetry, EventSummary, Ipc, LightSample, ReceiveError, SendError, ServiceNames,
+    TopicPublisher, TopicSubscriber, WheelState, create_node,
 };
 
 /// Name of the bridge's iceoryx2 node.
 pub const NODE_NAME: &str = "ros2-bridge";
+
+/// Wheel states the bridge's subscription buffers: the QoS maximum, 0.64 s at 100 Hz, since
+/// the loop drains the bus every [`crate::run::MAX_BATCH_NS`] (a default buffer of 8 would
+/// leave 30 ms of slack at nice 10 on a loaded machine).
+pub const WHEEL_STATE_BUFFER: usize = 64;
 
 /// The bridge's bus ports. Fields drop in order: ports before their node.
 pub struct BusPorts {
@@ -31,7 +38,7 @@ impl BusPorts {
     /// could).
     pub fn open(names: &ServiceNames, manual: bool, requests: bool) -> Result<Self, BusOpenError> {
         let node = create_node(NODE_NAME, SignalHandlingMode::Disabled)?;
-        let wheel_state = TopicSubscriber::open(&node, names.wheel_state())?;
+        let wheel_state = TopicSubscriber::open_with_buffer(&node, names.wheel_state(), WHEEL_STATE_BUFFER)?;
         let light = TopicSubscriber::open(&node, names.light())?;
         let telemetry = TopicSubscriber::open(&node, names.telemetry())?;
         let mode = TopicSubscriber::open(&node, names.mode())?;
@@ -59,6 +66,20 @@ impl BusPorts {
     /// The next mode record, oldest first.
     pub fn mode(&self) -> Result<Option<ModeState>, ReceiveError> {
         self.mode.receive()
+    }
+
+    /// The descriptor of the mode topic's listener, for the loop's poll to wake on the
+    /// daemon's mode records while a service call waits for one (it stays owned here).
+    pub fn mode_fd(&self) -> BorrowedFd<'_> {
+        // SAFETY: `native_handle` only reads the listener's descriptor number; the listener
+        // owns that descriptor and keeps it open as long as `self`, which the returned borrow
+        // cannot outlive.
+        unsafe { BorrowedFd::borrow_raw(self.mode.listener().file_descriptor().native_handle()) }
+    }
+
+    /// Clears the mode topic's pending events, so its next record wakes the poll again.
+    pub fn take_mode_events(&self) -> Result<EventSummary, ReceiveError> {
+        self.mode.take_events()
     }
 
     /// The next battery reading, oldest first.

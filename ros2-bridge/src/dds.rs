@@ -14,6 +14,7 @@ use lightseek_ros2::msg::sensor::{BatteryState, Illuminance, JointState};
 use lightseek_ros2::msg::std_srvs::{TRIGGER, TriggerRequest, TriggerResponse};
 use lightseek_ros2::msg::tf2::TfMessage;
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
+use ros2_client::dds::rustdds::mio1::{Interest, Registry, Token};
 use ros2_client::qos::{History, WhenFull};
 use ros2_client::{
     Context, MessageInfo, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher, QosProfile, RmwRequestId,
@@ -42,6 +43,11 @@ fn create<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> DdsError + '_ {
 pub const SERVICES: [&str; 3] = ["start", "pause", "resume"];
 
 type Trigger = Server<Wire<TriggerRequest>, Wire<TriggerResponse>>;
+
+/// The poll token of the `/cmd_vel` subscription ([`DdsPorts::register`]).
+pub const CMD_VEL_TOKEN: Token = Token(1);
+/// The poll token of service `i` ([`SERVICES`]) is `SERVICE_TOKEN_BASE + i`.
+pub const SERVICE_TOKEN_BASE: usize = 2;
 
 /// `/cmd_vel` in the configured form.
 pub enum CmdVel {
@@ -166,6 +172,21 @@ impl DdsPorts {
             _node: node,
             _context: context,
         })
+    }
+
+    /// Registers what DDS delivers (the `/cmd_vel` subscription, the services' requests) with
+    /// the loop's poll, edge-triggered: [`CMD_VEL_TOKEN`], `SERVICE_TOKEN_BASE + i`. After an
+    /// event, [`cmd_vel`](Self::cmd_vel) or [`call`](Self::call) until `None`.
+    pub fn register(&mut self, registry: &Registry) -> std::io::Result<()> {
+        match &mut self.cmd_vel {
+            Some(CmdVel::Plain(s)) => registry.register(s, CMD_VEL_TOKEN, Interest::READABLE)?,
+            Some(CmdVel::Stamped(s)) => registry.register(s, CMD_VEL_TOKEN, Interest::READABLE)?,
+            None => {}
+        }
+        for (i, server) in self.services.iter_mut().enumerate() {
+            registry.register(server, Token(SERVICE_TOKEN_BASE + i), Interest::READABLE)?;
+        }
+        Ok(())
     }
 
     /// Publishes odometry, its transform (when on) and the joint states. Returns how many

@@ -90,6 +90,12 @@ impl<Id> Requests<Id> {
         Some((p.id, TriggerResponse { success, message }))
     }
 
+    /// When the first waiting call times out; `None` with none waiting (the loop then need
+    /// not wake for the daemon's mode records).
+    pub fn next_deadline_ns(&self) -> Option<u64> {
+        self.pending.iter().map(|p| p.deadline_ns).min()
+    }
+
     /// The calls whose time ran out, answered `success = false`.
     pub fn expire(&mut self, now_ns: u64) -> Vec<(Id, TriggerResponse)> {
         let mut out = Vec::new();
@@ -152,8 +158,10 @@ mod tests {
     fn an_unanswered_call_fails_after_the_timeout() {
         let mut r = Requests::<u32>::new(1, 1000 * MS);
         assert!(matches!(r.submit(1, ModeAction::Resume, 0), Submitted::Send(1)));
+        assert_eq!(r.next_deadline_ns(), Some(1000 * MS));
         assert!(r.expire(999 * MS).is_empty());
         let out = r.expire(1000 * MS);
+        assert_eq!(r.next_deadline_ns(), None);
         assert_eq!(out.len(), 1);
         assert!(!out[0].1.success);
         assert_eq!(out[0].1.message, "resume: lightseekd did not answer within 1000 ms");

@@ -1,11 +1,22 @@
-//! The bridge's loop. One thread: each pass drains the bus (wheel states into the odometry,
-//! every light sample out as `/illuminance`, the newest telemetry and mode), takes what DDS
-//! delivered (`/cmd_vel` through the gate to `manual_cmd`, service calls to `mode_request`),
-//! answers the calls the daemon has answered or that timed out, and publishes odometry and
-//! status when due. Between passes it sleeps [`POLL_NS`]: a `/cmd_vel` waits at most that
-//! long, and the loop costs a wake-up per pass, never a busy spin.
+//! The bridge's loop. One thread, woken only when something is due: at each publishing
+//! tick (`publish.rate_hz`, 20 Hz, and the bus drain at least every [`MAX_BATCH_NS`]), at
+//! each status tick (1 Hz), when DDS delivers (`/cmd_vel`, a service call: their readers are
+//! registered with one mio poll, edge-triggered), at a waiting call's timeout, and, while a
+//! call waits for the daemon, on the daemon's mode records. Each pass drains the bus (wheel
+//! states into the odometry, every light sample since the last pass out as `/illuminance`,
+//! the newest telemetry, battery and mode), takes what DDS delivered (`/cmd_vel` through the
+//! gate to `manual_cmd`, service calls to `mode_request`), answers the calls the daemon has
+//! answered or that timed out, and publishes odometry and status when due.
+//!
+//! Why batched: each DDS write wakes RustDDS's event loop and, on a reliable topic, brings
+//! back the reader's ACKNACK (another wake-up), so the bridge's CPU is mostly wake-ups
+//! (docs/ros2.md, "Cost"). The light samples of one tick (2 or 3 at 50 Hz) go out with the
+//! odometry in one burst instead of one wake-up each; a `/cmd_vel` is still taken as it
+//! arrives.
 
-use std::time::{SystemTime, UNIX_EPOCH};
+use std::io::ErrorKind;
+use std::os::fd::AsRawFd;
+use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use lightseek_bus::payload::{ModeAction, ModeState};
 use lightseek_bus::{Battery, EscTelemetry, monotonic_ns};
@@ -15,17 +26,55 @@ use lightseek_ros2::gate::{CmdVelGate, CmdVelMsg, GateCounters, Verdict};
 use lightseek_ros2::odom::OdomTracker;
 use lightseek_ros2::stamp::ClockOffset;
 use lightseek_ros2::state::{StateInputs, diagnostics};
-use lightseek_runtime::{Exit, Shutdown, Systemd, sleep_until_ns};
+use lightseek_runtime::{Exit, Shutdown, Systemd};
 use lightseek_tb3::DiffDriveGeometry;
 use ros2_client::RmwRequestId;
+use ros2_client::dds::rustdds::mio1::unix::SourceFd;
+use ros2_client::dds::rustdds::mio1::{Events, Interest, Poll, Token};
 use tracing::{info, warn};
 
 use crate::bus::BusPorts;
-use crate::dds::{DdsPorts, Received, SERVICES};
+use crate::dds::{CMD_VEL_TOKEN, DdsPorts, Received, SERVICE_TOKEN_BASE, SERVICES};
 use crate::requests::{Requests, Submitted};
 
-/// Longest sleep between passes.
-pub const POLL_NS: u64 = 10_000_000;
+/// Longest a bus sample waits for the loop: light samples go out as `/illuminance` at most
+/// this late (at the default 20 Hz, the odometry tick itself).
+pub const MAX_BATCH_NS: u64 = 50_000_000;
+/// The poll token of the mode topic's listener (registered while a service call waits).
+const MODE_TOKEN: Token = Token(SERVICE_TOKEN_BASE + SERVICES.len());
+
+/// The bus drain period: [`MAX_BATCH_NS`] at most, and a whole fraction of the odometry
+/// period, so the two ticks coincide and cost one wake-up (20 Hz: both 50 ms).
+pub fn drain_period_ns(odom_period_ns: u64) -> u64 {
+    let per_odom = odom_period_ns.div_ceil(MAX_BATCH_NS).max(1);
+    odom_period_ns / per_odom
+}
+
+/// What the poll reported since the last pass: the inputs to take.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+struct Woken {
+    cmd_vel: bool,
+    calls: [bool; SERVICES.len()],
+    mode: bool,
+}
+
+impl Woken {
+    /// Everything: the first pass, and the status tick's check that no edge was missed.
+    const ALL: Woken = Woken { cmd_vel: true, calls: [true; SERVICES.len()], mode: true };
+
+    fn mark(&mut self, token: Token) {
+        match token {
+            CMD_VEL_TOKEN => self.cmd_vel = true,
+            MODE_TOKEN => self.mode = true,
+            Token(t) => {
+                if let Some(c) = t.checked_sub(SERVICE_TOKEN_BASE).and_then(|i| self.calls.get_mut(i)) {
+                    *c = true;
+                }
+            }
+        }
+    }
+}
+
 /// Odometry is not published from a wheel state older than this (the motor bridge is gone).
 pub const WHEEL_STALE_NS: u64 = 1_000_000_000;
 
@@ -64,10 +113,17 @@ pub fn run(v: &Valid, shutdown: &Shutdown, systemd: &mut Systemd) -> Exit {
             return Exit::Bus;
         }
     };
-    let dds = match DdsPorts::open(v) {
+    let mut dds = match DdsPorts::open(v) {
         Ok(d) => d,
         Err(e) => {
             tracing::error!("{e}");
+            return Exit::Fault;
+        }
+    };
+    let mut poll = match Poll::new().and_then(|p| dds.register(p.registry()).map(|()| p)) {
+        Ok(p) => p,
+        Err(e) => {
+            tracing::error!("DDS: cannot poll its readers: {e}");
             return Exit::Fault;
         }
     };
@@ -81,12 +137,45 @@ pub fn run(v: &Valid, shutdown: &Shutdown, systemd: &mut Systemd) -> Exit {
         v.bus.prefix()
     );
     systemd.ready();
+    let mut events = Events::with_capacity(16);
     let mut lp = Loop::new(v);
+    let mut woken = Woken::ALL;
+    let mut mode_polled = false;
     while !shutdown.requested() {
         let now = monotonic_ns();
-        lp.pass(v, &bus, &dds, now);
+        lp.pass(v, &bus, &dds, now, woken);
         systemd.keep_alive();
-        sleep_until_ns(lp.next_wake(now));
+        // A waiting call is answered on the daemon's record as it arrives, not at the next
+        // tick; with none waiting the mode records (10 Hz) do not wake the loop.
+        let waiting = lp.requests.as_ref().is_some_and(|r| r.next_deadline_ns().is_some());
+        if waiting != mode_polled {
+            let fd = bus.mode_fd().as_raw_fd();
+            let mut source = SourceFd(&fd);
+            let done = if waiting {
+                poll.registry().register(&mut source, MODE_TOKEN, Interest::READABLE)
+            } else {
+                poll.registry().deregister(&mut source)
+            };
+            match done {
+                Ok(()) => mode_polled = waiting,
+                Err(e) => {
+                    warn!("poll: cannot (de)register the mode topic: {e}");
+                    lp.counters.bus_errors += 1;
+                }
+            }
+        }
+        let timeout = Duration::from_nanos(lp.next_wake(now).saturating_sub(monotonic_ns()));
+        woken = Woken::default();
+        match poll.poll(&mut events, Some(timeout)) {
+            Ok(()) => events.iter().for_each(|e| woken.mark(e.token())),
+            Err(e) if e.kind() == ErrorKind::Interrupted => {}
+            Err(e) => {
+                tracing::error!("poll: {e}");
+                lp.stop(&bus);
+                return Exit::Fault;
+            }
+        }
+        woken.mode |= mode_polled;
     }
     lp.stop(&bus);
     info!(?lp.counters, gate = ?lp.gate.as_ref().map(CmdVelGate::counters), requests = ?lp.requests.as_ref().map(Requests::counters), "stopped");
@@ -103,6 +192,8 @@ struct Loop {
     requests: Option<Requests<(usize, RmwRequestId)>>,
     offset: ClockOffset,
     next_odom_ns: u64,
+    next_drain_ns: u64,
+    drain_period_ns: u64,
     next_status_ns: u64,
     last_manual_ns: Option<u64>,
     counters: Counters,
@@ -120,20 +211,35 @@ impl Loop {
             requests: v.services_timeout_ns.map(|t| Requests::new(u64::from(std::process::id()) << 32, t)),
             offset: clock_offset(),
             next_odom_ns: now,
+            next_drain_ns: now,
+            drain_period_ns: drain_period_ns(v.odom_period_ns),
             next_status_ns: now,
             last_manual_ns: None,
             counters: Counters::default(),
         }
     }
 
+    /// The next tick, or a waiting call's timeout, whichever is first.
     fn next_wake(&self, now: u64) -> u64 {
-        (now + POLL_NS).min(self.next_odom_ns).min(self.next_status_ns).max(now)
+        let call = self.requests.as_ref().and_then(Requests::next_deadline_ns).unwrap_or(u64::MAX);
+        self.next_odom_ns.min(self.next_drain_ns).min(self.next_status_ns).min(call).max(now)
     }
 
-    fn pass(&mut self, v: &Valid, bus: &BusPorts, dds: &DdsPorts, now: u64) {
+    fn pass(&mut self, v: &Valid, bus: &BusPorts, dds: &DdsPorts, now: u64, woken: Woken) {
+        // The status tick also takes from DDS whatever the poll reported or not: a missed
+        // edge costs at most one status period.
+        let woken = if now >= self.next_status_ns { Woken::ALL } else { woken };
+        if woken.mode && bus.take_mode_events().is_err() {
+            self.counters.bus_errors += 1;
+        }
         self.drain_bus(v, bus, dds);
-        self.take_cmd_vel(bus, dds, now);
-        self.take_calls(bus, dds, now);
+        if woken.cmd_vel {
+            self.take_cmd_vel(bus, dds, now);
+        }
+        self.take_calls(bus, dds, now, woken.calls);
+        if now >= self.next_drain_ns {
+            self.next_drain_ns = now.max(self.next_drain_ns) + self.drain_period_ns;
+        }
         if now >= self.next_odom_ns {
             self.next_odom_ns = now.max(self.next_odom_ns) + v.odom_period_ns;
             if self.odom.t_ns() != 0 && now.saturating_sub(self.odom.t_ns()) < WHEEL_STALE_NS {
@@ -253,10 +359,13 @@ impl Loop {
         }
     }
 
-    fn take_calls(&mut self, bus: &BusPorts, dds: &DdsPorts, now: u64) {
+    fn take_calls(&mut self, bus: &BusPorts, dds: &DdsPorts, now: u64, woken: [bool; SERVICES.len()]) {
         let Some(requests) = &mut self.requests else { return };
         for (i, action) in [ModeAction::Start, ModeAction::Pause, ModeAction::Resume].into_iter().enumerate() {
             debug_assert_eq!(SERVICES[i], action.name());
+            if !woken[i] {
+                continue;
+            }
             while let Some(call) = dds.call(i) {
                 let Ok(id) = call else {
                     self.counters.bad_messages += 1;
