@@ -1,17 +1,31 @@
 //! One control tick, free of I/O: the inputs since the last tick in, a safe command and
 //! telemetry out.
 //! `lightseekd` feeds it from the bus, the offline simulator from its world, tests directly.
+//!
+//! [`Control::tick`] is a sequence of stages, one concern each, each tested on its own:
+//! `odometry` (heading and the sensor point's track), `input` (new samples by `seq`, frozen and
+//! stale input), `estimator` (each sample measured at its read time, one step), `faults` (stop
+//! on stale input, a filter fault or an unusable demand, with `drive` mapping the demand) and
+//! `telemetry` (the bus's command and telemetry). Only the tick itself and `telemetry` know the
+//! bus's payloads: the stages before take plain readings.
 
-use lightseek_bus::{CommandFlags, EscTelemetry, LightFlags, LightSample, TelemetryFlags, WheelCommand, WheelState};
-use lightseek_core::{Esc, EscFault, Measurement, MeasurementModel, Pose, TickFlags, drive_command};
+use lightseek_bus::{CommandFlags, EscTelemetry, LightFlags, LightSample, WheelCommand, WheelState};
+use lightseek_core::{Esc, MeasurementModel, Pose};
 
 use crate::config::{DriveConfig, ValidControllerConfig};
 
+mod drive;
+mod estimator;
+mod faults;
 mod input;
 mod odometry;
+mod telemetry;
 
+use estimator::estimate;
+use faults::{Decision, Estimate};
 use input::{InputWatch, Reading, fresh};
 use odometry::{Motion, WheelReading};
+use telemetry::Frame;
 
 /// Counters for health reporting.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -67,10 +81,6 @@ fn reading(s: &LightSample) -> Reading {
         value: s.value,
         first_after_reset: s.flags.contains(LightFlags::FIRST_AFTER_RESET),
     }
-}
-
-fn secs(ns: u64, t0_ns: u64) -> f64 {
-    ns.saturating_sub(t0_ns) as f64 * 1e-9
 }
 
 /// The control state between ticks.
@@ -131,109 +141,41 @@ impl Control {
     /// last tick (oldest first; repeats are recognised by `seq` and skipped) and the newest
     /// wheel state. Each fresh sample goes through the estimator at its own time stamp, so a
     /// sensor faster than the loop loses nothing.
+    ///
+    /// The body is the stages in order (see the module's documentation); only here are the
+    /// bus's payloads unpacked.
     pub fn tick(&mut self, now_ns: u64, light: &[LightSample], wheels: Option<&WheelState>) -> TickOutput {
-        let out = self.tick_inner(now_ns, light, wheels);
-        self.motion.hold(out.planar);
-        out
-    }
-
-    fn tick_inner(&mut self, now_ns: u64, light: &[LightSample], wheels: Option<&WheelState>) -> TickOutput {
         self.counters.ticks += 1;
-        let theta = self.motion.advance(now_ns, wheels.map(wheel_reading));
-
-        // First the bookkeeping that decides staleness, then (only when fresh) the estimator:
-        // a stale tick feeds nothing, as the filters restart after the gap.
-        let input = self.input.observe(light.iter().map(reading), self.esc.is_found(), now_ns);
+        let samples = || light.iter().map(reading);
+        let theta_rad = self.motion.advance(now_ns, wheels.map(wheel_reading));
+        // Staleness is decided before the estimator, which a stale tick does not feed: the
+        // filters restart after the gap.
+        let input = self.input.observe(samples(), self.esc.is_found(), now_ns);
         self.counters.samples_received += input.fresh;
-        let (stale, stale_changed, t_sample_ns) = (input.stale, input.stale_changed, input.t_sample_ns);
-        if stale_changed == Some(true) {
+        if input.stale_changed == Some(true) {
             // The next sample after a gap must not be differenced against the last good one.
             self.esc.reset_filters();
         }
-
-        let mut out = TickOutput {
-            command: WheelCommand::zeroed(),
-            telemetry: EscTelemetry::zeroed(),
-            stale_changed,
-            planar: PlanarDemand::default(),
-            demand_ratio: 0.0,
-        };
-        let (command, telemetry) = (&mut out.command, &mut out.telemetry);
-        command.t_tick_ns = now_ns;
-        command.t_sample_ns = t_sample_ns;
-        telemetry.t_sample_ns = t_sample_ns;
-        telemetry.tick = self.counters.ticks;
-        telemetry.theta_rad = theta;
-
-        if stale {
+        let decision = if input.stale {
             self.counters.stale_ticks += 1;
-            command.flags.insert(CommandFlags::STALE_INPUT);
-            telemetry.flags.insert(TelemetryFlags::STALE_INPUT);
-            let a = self.esc.amplitudes();
-            (telemetry.a_x, telemetry.a_y) = (a[0], a[1]);
-            return out;
-        }
-
-        let mut flags = TickFlags::default();
-        for s in fresh(light.iter().map(reading), input.seq_before) {
-            if s.first_after_reset {
-                // The device restarted: do not difference against samples from before.
-                self.esc.reset_filters();
-            }
-            let point = self.motion.point_at(s.t_read_ns);
-            let m = Measurement { t_s: secs(s.t_read_ns, self.t0_ns), value: s.value };
-            match self.esc.measure_at(m, point) {
-                Ok(o) => flags.gekf_updated |= o.gekf_updated,
-                // Later samples re-anchor the reset filters; this tick commands zero.
-                Err(EscFault) => flags.fault = true,
-            }
-        }
-        let esc = if flags.fault { self.esc.fault_tick() } else { self.esc.advance(secs(now_ns, self.t0_ns), flags) };
-        if esc.flags.gekf_updated {
-            self.counters.gekf_updates += 1;
-            telemetry.flags.insert(TelemetryFlags::GEKF_UPDATED);
-        }
-        if esc.flags.found {
-            telemetry.flags.insert(TelemetryFlags::SOURCE_FOUND);
-        }
-        telemetry.f = esc.f;
-        telemetry.fx = esc.fx;
-        telemetry.fy = esc.fy;
-        (telemetry.a_x, telemetry.a_y) = (esc.a[0], esc.a[1]);
-        (telemetry.grad_x, telemetry.grad_y) = (esc.grad_hat[0], esc.grad_hat[1]);
-        (telemetry.j_x, telemetry.j_y) = (esc.j[0], esc.j[1]);
-        telemetry.filter_resets = u32::try_from(self.esc.counters().filter_resets).unwrap_or(u32::MAX);
-        if esc.flags.fault {
-            command.flags.insert(CommandFlags::FILTER_RESET);
-            telemetry.flags.insert(TelemetryFlags::FILTER_RESET);
-            return out;
-        }
-        match self.drive {
-            DriveConfig::Holonomic {} => {
-                if !(esc.ux_mps.is_finite() && esc.uy_mps.is_finite()) {
-                    command.flags.insert(CommandFlags::FILTER_RESET);
-                    return out;
-                }
-            }
-            DriveConfig::DiffDrive { geometry, limits, .. } => {
-                let drive = drive_command(esc.ux_mps, esc.uy_mps, theta, &geometry, &limits);
-                if drive.refused {
-                    command.flags.insert(CommandFlags::FILTER_RESET);
-                    return out;
-                }
-                if drive.scale < 1.0 {
-                    command.flags.insert(CommandFlags::SATURATED);
-                    telemetry.flags.insert(TelemetryFlags::SATURATED);
-                }
-                command.left_radps = drive.wheels.left_radps;
-                command.right_radps = drive.wheels.right_radps;
-                command.linear_mps = drive.twist.linear_mps;
-                command.angular_radps = drive.twist.angular_radps;
-                out.demand_ratio = drive.demand_ratio;
-            }
-        }
-        (telemetry.ux_mps, telemetry.uy_mps) = (esc.ux_mps, esc.uy_mps);
-        out.planar = PlanarDemand { ux_mps: esc.ux_mps, uy_mps: esc.uy_mps };
+            Decision::Stale { amplitudes: self.esc.amplitudes() }
+        } else {
+            let motion = &self.motion;
+            let fresh = fresh(samples(), input.seq_before);
+            let esc = estimate(&mut self.esc, fresh, |t_ns| motion.point_at(t_ns), self.t0_ns, now_ns);
+            self.counters.gekf_updates += u64::from(esc.flags.gekf_updated);
+            let filter_resets = self.esc.counters().filter_resets;
+            faults::decide(Estimate { esc, filter_resets }, &self.drive, theta_rad)
+        };
+        let frame = Frame {
+            now_ns,
+            t_sample_ns: input.t_sample_ns,
+            tick: self.counters.ticks,
+            theta_rad,
+            stale_changed: input.stale_changed,
+        };
+        let out = telemetry::pack(frame, &decision);
+        self.motion.hold(out.planar);
         out
     }
 
