@@ -82,6 +82,13 @@ impl Default for DaemonConfig {
     }
 }
 
+impl lightseek_runtime::config::CommonSection for DaemonConfig {
+    /// lightseekd applies its `[rt]` itself, once its ports are open, and logs what it got.
+    fn skeleton_rt(&self) -> Option<RtSettings> {
+        None
+    }
+}
+
 /// Command-line flags; each overrides the file's value.
 #[derive(Debug, Clone, clap::Parser)]
 #[command(name = "lightseekd", version, about = "lightseek control daemon: ESC + GEKF at a fixed period")]

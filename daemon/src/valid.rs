@@ -210,11 +210,7 @@ impl DaemonConfig {
         {
             return Err(DaemonConfigError::invalid("frozen_timeout_ms", t, "must be finite and >= 0"));
         }
-        if let Some(p) = self.rt.fifo_priority
-            && !(1..=99).contains(&p)
-        {
-            return Err(DaemonConfigError::invalid("rt.fifo_priority", p, "must be within 1..=99"));
-        }
+        self.rt.check().map_err(DaemonConfigError::Common)?;
         let names = self.bus.service_names().map_err(DaemonConfigError::Common)?;
         let log_level = LogLevel::new(&self.log_level).map_err(DaemonConfigError::Common)?;
 

@@ -76,6 +76,15 @@ pub struct Config {
     pub limits: LimitsConfig,
     /// tracing filter (`info`, `debug`, `motor_bridge=trace`, ...); `RUST_LOG` wins.
     pub log_level: String,
+    /// `[rt]`: SCHED_FIFO, mlockall, CPU pinning, applied by the skeleton before the process
+    /// runs (default: none; the systemd unit sets the scheduler).
+    pub rt: lightseek_runtime::rt::RtSettings,
+}
+
+impl lightseek_runtime::config::CommonSection for Config {
+    fn skeleton_rt(&self) -> Option<lightseek_runtime::rt::RtSettings> {
+        Some(self.rt)
+    }
 }
 
 impl Default for Config {
@@ -91,6 +100,7 @@ impl Default for Config {
             bus: BusSection::default(),
             limits: LimitsConfig::default(),
             log_level: "info".to_owned(),
+            rt: lightseek_runtime::rt::RtSettings::default(),
         }
     }
 }

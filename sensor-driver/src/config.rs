@@ -89,6 +89,15 @@ pub struct FileConfig {
     pub parser: ParserSection,
     /// `[health]`.
     pub health: HealthSection,
+    /// `[rt]`: SCHED_FIFO, mlockall, CPU pinning, applied by the skeleton before the process
+    /// runs (default: none; the systemd unit sets the scheduler).
+    pub rt: lightseek_runtime::rt::RtSettings,
+}
+
+impl lightseek_runtime::config::CommonSection for FileConfig {
+    fn skeleton_rt(&self) -> Option<lightseek_runtime::rt::RtSettings> {
+        Some(self.rt)
+    }
 }
 
 impl Default for FileConfig {
@@ -99,6 +108,7 @@ impl Default for FileConfig {
             bus: BusSection::default(),
             parser: ParserSection::default(),
             health: HealthSection::default(),
+            rt: lightseek_runtime::rt::RtSettings::default(),
         }
     }
 }

@@ -131,6 +131,13 @@ pub struct FileConfig {
     pub firmware_elf: Option<PathBuf>,
 }
 
+impl lightseek_runtime::config::CommonSection for FileConfig {
+    /// A lab tool: no `[rt]` (the lab's stack sets the scheduler of what it starts).
+    fn skeleton_rt(&self) -> Option<lightseek_runtime::rt::RtSettings> {
+        None
+    }
+}
+
 /// Everything the simulator needs, checked.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Config {

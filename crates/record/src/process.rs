@@ -38,7 +38,7 @@ pub const DEFAULT_DAEMON_CONFIG: &str = "/etc/lightseek/lightseekd.toml";
 #[derive(Debug, Clone, Default, clap::Parser)]
 #[command(name = "lightseek record", about = "Record every bus topic to MCAP and serve the live Foxglove view")]
 pub struct RecordCli {
-    /// TOML config file (keys: dir, max_file_mb, max_total_mb, daemon_config, log_level, [bus], [live]).
+    /// TOML config file (keys: dir, max_file_mb, max_total_mb, daemon_config, log_level, [bus], [live], [rt]).
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Overrides `dir`: where the MCAP files go.
@@ -104,6 +104,15 @@ pub struct RecordConfig {
     pub bus: BusSection,
     /// The live view.
     pub live: LiveSection,
+    /// `[rt]`: SCHED_FIFO, mlockall, CPU pinning, applied by the skeleton before the process
+    /// runs (default: none; the systemd unit sets the scheduler).
+    pub rt: lightseek_runtime::rt::RtSettings,
+}
+
+impl lightseek_runtime::config::CommonSection for RecordConfig {
+    fn skeleton_rt(&self) -> Option<lightseek_runtime::rt::RtSettings> {
+        Some(self.rt)
+    }
 }
 
 impl Default for RecordConfig {
@@ -116,6 +125,7 @@ impl Default for RecordConfig {
             log_level: "info".into(),
             bus: BusSection::default(),
             live: LiveSection::default(),
+            rt: lightseek_runtime::rt::RtSettings::default(),
         }
     }
 }

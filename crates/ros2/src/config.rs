@@ -167,6 +167,15 @@ pub struct Config {
     pub services: ServicesConfig,
     /// tracing filter.
     pub log_level: String,
+    /// `[rt]`: SCHED_FIFO, mlockall, CPU pinning, applied by the skeleton before the process
+    /// runs (default: none; the systemd unit sets the scheduler).
+    pub rt: lightseek_runtime::rt::RtSettings,
+}
+
+impl lightseek_runtime::config::CommonSection for Config {
+    fn skeleton_rt(&self) -> Option<lightseek_runtime::rt::RtSettings> {
+        Some(self.rt)
+    }
 }
 
 impl Default for Config {
@@ -179,6 +188,7 @@ impl Default for Config {
             cmd_vel: CmdVelConfig::default(),
             services: ServicesConfig::default(),
             log_level: "info".to_owned(),
+            rt: lightseek_runtime::rt::RtSettings::default(),
         }
     }
 }

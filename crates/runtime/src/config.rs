@@ -2,10 +2,10 @@
 //!
 //! The keys every process's config shares are declared here once, each with its one rule:
 //! `log_level` ([`LogLevel`]), `[bus]` ([`BusSection`]) and `[rt]`
-//! ([`RtSettings`](crate::rt::RtSettings), lightseekd's; the other processes get theirs from
-//! their systemd units). They are fields of each process's config rather than one
-//! `#[serde(flatten)]`ed struct: serde's flatten does not combine with `deny_unknown_fields`
-//! and loses toml's line numbers.
+//! ([`RtSettings`](crate::rt::RtSettings): lightseekd applies its own, the skeleton every other
+//! process's, through [`CommonSection`]). They are fields of each process's config rather than
+//! one `#[serde(flatten)]`ed struct: serde's flatten does not combine with
+//! `deny_unknown_fields` and loses toml's line numbers.
 
 use std::path::Path;
 
@@ -90,6 +90,16 @@ pub fn positive(key: &str, value: f64) -> Result<f64, ConfigError> {
     } else {
         Err(ConfigError::invalid(key, value, "must be finite and > 0"))
     }
+}
+
+/// What the skeleton ([`crate::process`]) reads from every process's config, besides what the
+/// process validates itself.
+pub trait CommonSection {
+    /// The `[rt]` section the skeleton checks ([`RtSettings::check`](crate::rt::RtSettings::check))
+    /// and applies once logging is up, before `run` (each setting the OS refuses is a warning);
+    /// `None` for a process that applies its own (lightseekd, after opening its ports) or has
+    /// none (tb3-sim).
+    fn skeleton_rt(&self) -> Option<crate::rt::RtSettings>;
 }
 
 /// The levels a `log_level` directive may name (any case).

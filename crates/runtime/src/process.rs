@@ -11,7 +11,9 @@
 //!
 //!    An error in steps 2-4 goes to stderr as `<name>: <error>` (logging is not up yet: its
 //!    level is part of the config) and the process exits 2 ([`Exit::Config`]);
-//! 5. set up logging from [`Process::log_level`] (`RUST_LOG` wins);
+//! 5. set up logging from [`Process::log_level`] (`RUST_LOG` wins), then apply the config's
+//!    `[rt]` if it has one for the skeleton ([`CommonSection`]; a setting the OS refuses is a
+//!    warning);
 //! 6. install the SIGINT/SIGTERM handler ([`Shutdown`]); failing that exits 5;
 //! 7. call [`Process::run`], which sends READY through the [`Systemd`] handle when it is
 //!    serving and feeds the watchdog from its loop;
@@ -22,6 +24,7 @@
 //! ```
 //! use std::path::{Path, PathBuf};
 //!
+//! use lightseek_runtime::config::CommonSection;
 //! use lightseek_runtime::{ConfigError, Exit, ExitReason, Process, Shutdown, Systemd};
 //!
 //! /// Counts to `limit` (the command line of a toy process).
@@ -40,6 +43,12 @@
 //! #[serde(default, deny_unknown_fields)]
 //! struct Config {
 //!     limit: u32,
+//! }
+//!
+//! impl CommonSection for Config {
+//!     fn skeleton_rt(&self) -> Option<lightseek_runtime::rt::RtSettings> {
+//!         None // no [rt]
+//!     }
 //! }
 //!
 //! /// Only `validate` builds it: the field is private to this module.
@@ -106,9 +115,10 @@ use std::process::ExitCode;
 
 use serde::de::DeserializeOwned;
 
-use crate::config::{ConfigError, load_config};
+use crate::config::{CommonSection, ConfigError, load_config};
 use crate::exit::{Exit, ExitReason};
 use crate::logging;
+use crate::rt::{self, RtSettings};
 use crate::shutdown::Shutdown;
 use crate::systemd::Systemd;
 
@@ -120,7 +130,7 @@ pub trait Process {
     type Cli: clap::Parser;
     /// The TOML file as written; the defaults are the file-less config. Use
     /// `#[serde(default, deny_unknown_fields)]` so a typo is an error naming the key.
-    type Config: DeserializeOwned + Default;
+    type Config: DeserializeOwned + Default + CommonSection;
     /// The checked configuration `run` works from. Give it private fields (or a private
     /// marker) so that only [`validate`](Self::validate) can build one.
     type Valid;
@@ -160,15 +170,24 @@ pub fn main<P: Process>() -> ExitCode {
 
 /// Steps 2-4: file (or defaults), flags over it, validation.
 pub fn configure<P: Process>(cli: &P::Cli) -> Result<P::Valid, ConfigError> {
+    configure_with_rt::<P>(cli).map(|(valid, _)| valid)
+}
+
+/// [`configure`], and the `[rt]` the skeleton applies ([`CommonSection::skeleton_rt`]), checked.
+fn configure_with_rt<P: Process>(cli: &P::Cli) -> Result<(P::Valid, Option<RtSettings>), ConfigError> {
     let mut config: P::Config = load_config(P::config_path(cli))?;
     P::apply_cli(&mut config, cli);
-    P::validate(config, cli)
+    let rt = config.skeleton_rt().filter(|rt| !rt.is_none());
+    if let Some(rt) = &rt {
+        rt.check()?;
+    }
+    Ok((P::validate(config, cli)?, rt))
 }
 
 /// Everything after argument parsing (see the [module docs](self)); returns how the process
 /// ended.
 pub fn run<P: Process>(cli: P::Cli) -> Exit {
-    let valid = match configure::<P>(&cli) {
+    let (valid, rt) = match configure_with_rt::<P>(&cli) {
         Ok(v) => v,
         Err(e) => {
             // Logging is not set up yet: its level is part of the config.
@@ -178,6 +197,13 @@ pub fn run<P: Process>(cli: P::Cli) -> Exit {
     };
     drop(cli);
     logging::init(P::log_level(&valid));
+    if let Some(rt) = rt {
+        let report = rt::apply(&rt);
+        for w in &report.warnings {
+            tracing::warn!("{w}");
+        }
+        tracing::info!(fifo = report.fifo, mlocked = report.mlocked, pinned = report.pinned, "[rt] applied");
+    }
     let shutdown = match Shutdown::install() {
         Ok(s) => s,
         Err(e) => {

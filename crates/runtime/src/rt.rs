@@ -19,6 +19,23 @@ pub struct RtSettings {
     pub cpu: Option<usize>,
 }
 
+impl RtSettings {
+    /// The one rule of `[rt]`: `fifo_priority` within 1..=99 (the error names `rt.fifo_priority`).
+    pub fn check(&self) -> Result<(), crate::ConfigError> {
+        match self.fifo_priority {
+            Some(p) if !(1..=99).contains(&p) => {
+                Err(crate::ConfigError::invalid("rt.fifo_priority", p, "must be within 1..=99"))
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// True when nothing is asked of the OS.
+    pub fn is_none(&self) -> bool {
+        *self == RtSettings::default()
+    }
+}
+
 /// What was applied and what the OS refused.
 #[derive(Debug, Default, Clone, PartialEq, Eq)]
 pub struct RtReport {

@@ -18,6 +18,12 @@ struct Cli {
 #[derive(Default, serde::Deserialize)]
 struct Config {}
 
+impl lightseek_runtime::config::CommonSection for Config {
+    fn skeleton_rt(&self) -> Option<lightseek_runtime::rt::RtSettings> {
+        None
+    }
+}
+
 struct Notifier;
 
 impl Process for Notifier {

@@ -24,6 +24,13 @@ struct Cli {
 struct Config {
     rate_hz: Option<f64>,
     log_level: Option<String>,
+    rt: lightseek_runtime::rt::RtSettings,
+}
+
+impl lightseek_runtime::config::CommonSection for Config {
+    fn skeleton_rt(&self) -> Option<lightseek_runtime::rt::RtSettings> {
+        Some(self.rt)
+    }
 }
 
 #[derive(Debug)]
@@ -162,6 +169,21 @@ fn an_invalid_value_exits_2_naming_the_key_whether_from_file_or_flag() {
     let e = configure::<Probe>(&cli(&["--rate-hz", "0"])).unwrap_err().to_string();
     assert!(e.contains("`rate_hz`"), "{e}");
     assert_eq!(run::<Probe>(cli(&["--rate-hz", "0"])), Exit::Config);
+}
+
+#[test]
+fn the_skeleton_checks_and_applies_the_rt_section() {
+    let f = file("[rt]\nfifo_priority = 0\n");
+    let path = f.path().to_str().unwrap();
+    let e = configure::<Probe>(&cli(&["--config", path])).unwrap_err();
+    assert_eq!(e.to_string(), "invalid config: `rt.fifo_priority` = 0: must be within 1..=99");
+    assert_eq!(run::<Probe>(cli(&["--config", path])), Exit::Config);
+    // A CPU that does not exist is the OS's refusal: a warning, and the process runs.
+    let f = file("[rt]\ncpu = 100000\n");
+    assert_eq!(run::<Probe>(cli(&["--config", f.path().to_str().unwrap()])), Exit::Ok);
+    let f = file("[rt]\nfifo_prio = 5\n");
+    let e = configure::<Probe>(&cli(&["--config", f.path().to_str().unwrap()])).unwrap_err().to_string();
+    assert!(e.contains("fifo_prio"), "{e}");
 }
 
 #[test]
