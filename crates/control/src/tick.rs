@@ -86,12 +86,14 @@ fn reading(s: &LightSample) -> Reading {
 /// The control state between ticks.
 #[derive(Debug)]
 pub struct Control {
-    drive: DriveConfig,
-    /// New samples, frozen and stale input (stage 2).
-    input: InputWatch,
-    esc: Esc,
-    /// Heading and the sensor point's track (stage 1).
+    /// Heading and the sensor point's track (`odometry`).
     motion: Motion,
+    /// New samples, frozen and stale input (`input`).
+    input: InputWatch,
+    /// The controller the estimator stage feeds and steps.
+    esc: Esc,
+    /// What the demand is mapped to (`drive`).
+    drive: DriveConfig,
     t0_ns: u64,
     counters: ControlCounters,
 }
@@ -102,10 +104,10 @@ impl Control {
         let drive = *cfg.drive();
         let displacement = cfg.config().gekf.model == MeasurementModel::Displacement;
         Control {
-            drive,
+            motion: Motion::new(&drive, displacement, t0_ns),
             input: InputWatch::new(cfg),
             esc: cfg.new_esc(),
-            motion: Motion::new(&drive, displacement, t0_ns),
+            drive,
             t0_ns,
             counters: ControlCounters::default(),
         }
