@@ -427,3 +427,37 @@ impl Loop {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MS: u64 = 1_000_000;
+
+    #[test]
+    fn the_drain_tick_divides_the_odometry_tick_and_waits_at_most_50_ms() {
+        // 20 Hz (the default): one tick, one wake-up.
+        assert_eq!(drain_period_ns(50 * MS), 50 * MS);
+        assert_eq!(drain_period_ns(10 * MS), 10 * MS);
+        // Slower odometry: whole fractions of its period, none over 50 ms.
+        assert_eq!(drain_period_ns(100 * MS), 50 * MS);
+        assert_eq!(drain_period_ns(70 * MS), 35 * MS);
+        assert_eq!(drain_period_ns(1000 * MS), 50 * MS);
+    }
+
+    #[test]
+    fn each_token_marks_its_input() {
+        let mut w = Woken::default();
+        w.mark(CMD_VEL_TOKEN);
+        assert_eq!(w, Woken { cmd_vel: true, ..Woken::default() });
+        let mut w = Woken::default();
+        w.mark(Token(SERVICE_TOKEN_BASE + 2));
+        assert_eq!(w.calls, [false, false, true]);
+        w.mark(MODE_TOKEN);
+        assert!(w.mode && !w.cmd_vel);
+        // An unknown token marks nothing.
+        let mut w = Woken::default();
+        w.mark(Token(99));
+        assert_eq!(w, Woken::default());
+    }
+}
