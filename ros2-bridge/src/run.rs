@@ -19,7 +19,7 @@ use std::os::fd::AsRawFd;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use lightseek_bus::payload::{ModeAction, ModeState};
-use lightseek_bus::{Battery, EscTelemetry, monotonic_ns};
+use lightseek_bus::{Battery, EscTelemetry, LightSample, Topic, monotonic_ns};
 use lightseek_ros2::battery::battery_state;
 use lightseek_ros2::config::Valid;
 use lightseek_ros2::gate::{CmdVelGate, CmdVelMsg, GateCounters, Verdict};
@@ -185,6 +185,8 @@ pub fn run(v: &Valid, shutdown: &Shutdown, systemd: &mut Systemd) -> Exit {
 /// The loop's state between passes.
 struct Loop {
     odom: OdomTracker,
+    /// The light samples of this pass, published with its other writes.
+    light: Vec<LightSample>,
     telemetry: Option<EscTelemetry>,
     mode: Option<ModeState>,
     battery: Option<Battery>,
@@ -204,6 +206,7 @@ impl Loop {
         let now = monotonic_ns();
         Loop {
             odom: OdomTracker::new(DiffDriveGeometry::TB3_BURGER),
+            light: Vec::with_capacity(LightSample::QOS.data.subscriber_buffer_size),
             telemetry: None,
             mode: None,
             battery: None,
@@ -232,7 +235,7 @@ impl Loop {
         if woken.mode && bus.take_mode_events().is_err() {
             self.counters.bus_errors += 1;
         }
-        self.drain_bus(v, bus, dds);
+        self.drain_bus(bus, dds);
         if woken.cmd_vel {
             self.take_cmd_vel(bus, dds, now);
         }
@@ -240,6 +243,19 @@ impl Loop {
         if now >= self.next_drain_ns {
             self.next_drain_ns = now.max(self.next_drain_ns) + self.drain_period_ns;
         }
+        // What this pass sends goes out back to back: RustDDS's event loop, woken by the
+        // first write, finds the others queued rather than being woken again for each.
+        let light = std::mem::take(&mut self.light);
+        for s in &light {
+            let m = v.light.illuminance(&v.names, s, self.offset.stamp(s.t_read_ns));
+            if dds.illuminance(m) {
+                self.counters.illuminance_published += 1;
+            } else {
+                self.counters.dds_write_errors += 1;
+            }
+        }
+        self.light = light;
+        self.light.clear();
         if now >= self.next_odom_ns {
             self.next_odom_ns = now.max(self.next_odom_ns) + v.odom_period_ns;
             if self.odom.t_ns() != 0 && now.saturating_sub(self.odom.t_ns()) < WHEEL_STALE_NS {
@@ -260,7 +276,7 @@ impl Loop {
         }
     }
 
-    fn drain_bus(&mut self, v: &Valid, bus: &BusPorts, dds: &DdsPorts) {
+    fn drain_bus(&mut self, bus: &BusPorts, dds: &DdsPorts) {
         loop {
             match bus.wheel_state() {
                 Ok(Some(ws)) => self.odom.update(&ws),
@@ -273,14 +289,7 @@ impl Loop {
         }
         loop {
             match bus.light() {
-                Ok(Some(s)) => {
-                    let m = v.light.illuminance(&v.names, &s, self.offset.stamp(s.t_read_ns));
-                    if dds.illuminance(m) {
-                        self.counters.illuminance_published += 1;
-                    } else {
-                        self.counters.dds_write_errors += 1;
-                    }
-                }
+                Ok(Some(s)) => self.light.push(s),
                 Ok(None) => break,
                 Err(_) => {
                     self.counters.bus_errors += 1;
