@@ -64,6 +64,14 @@ fn parse_config<T: serde::de::DeserializeOwned>(origin: &str, text: &str) -> Res
     lightseek_runtime::config::parse_config(origin, text).map_err(|e| anyhow!("{e}"))
 }
 
+/// The `[rt]` the process skeleton checks before validation (lightseekd checks its own).
+fn check_rt(origin: &str, cfg: &impl lightseek_runtime::config::CommonSection) -> Result<()> {
+    match cfg.skeleton_rt() {
+        Some(rt) => rt.check().map_err(|e| anyhow!("{origin}: {e}")),
+        None => Ok(()),
+    }
+}
+
 /// Checks `text` as a `kind` file; `origin` names it in messages (a parse error names it
 /// itself, a broken rule gets it in front).
 pub(crate) fn check(kind: Kind, origin: &str, text: &str) -> Result<String> {
@@ -80,16 +88,19 @@ pub(crate) fn check(kind: Kind, origin: &str, text: &str) -> Result<String> {
         }
         Kind::SensorDriver => {
             let cfg: sensor_driver::config::FileConfig = parse_config(origin, text)?;
+            check_rt(origin, &cfg)?;
             let s = sensor_driver::config::Settings::validate(&cfg, false).map_err(|e| invalid(&e))?;
             Ok(format!("sensor-driver config, port {}", s.port()))
         }
         Kind::MotorBridge => {
             let cfg: motor_bridge::config::Config = parse_config(origin, text)?;
+            check_rt(origin, &cfg)?;
             let s = cfg.validate().map_err(|e| invalid(&e))?;
             Ok(format!("motor-bridge config, {} mode on {}", s.mode.name(), s.port.display()))
         }
         Kind::Record => {
             let cfg: lightseek_record::RecordConfig = parse_config(origin, text)?;
+            check_rt(origin, &cfg)?;
             let (dir, live) = (cfg.dir.display().to_string(), cfg.live.clone());
             lightseek_record::process::validate(cfg).map_err(|e| invalid(&e))?;
             let live =
@@ -98,6 +109,7 @@ pub(crate) fn check(kind: Kind, origin: &str, text: &str) -> Result<String> {
         }
         Kind::Ros2 => {
             let cfg: lightseek_ros2::config::Config = parse_config(origin, text)?;
+            check_rt(origin, &cfg)?;
             // The file alone: the unit's ROS_DOMAIN_ID, if any, is not this shell's.
             let v = cfg.validate(None).map_err(|e| invalid(&e))?;
             let on = |b: bool| if b { "on" } else { "off" };

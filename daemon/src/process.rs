@@ -28,7 +28,7 @@ impl Process for Lightseekd {
     }
 
     fn validate(config: DaemonConfig, _cli: &Cli) -> Result<ValidDaemonConfig, ConfigError> {
-        config.validate().map_err(ConfigError::other)
+        config.validate().map_err(ConfigError::from)
     }
 
     fn log_level(valid: &ValidDaemonConfig) -> &str {

@@ -105,6 +105,19 @@ impl DaemonConfigError {
     }
 }
 
+impl From<DaemonConfigError> for lightseek_runtime::ConfigError {
+    /// The skeleton's one config error: the key to fix and the message as written here.
+    fn from(e: DaemonConfigError) -> Self {
+        match e {
+            DaemonConfigError::Common(e) => e,
+            DaemonConfigError::Invalid { key, value, rule } => {
+                lightseek_runtime::ConfigError::invalid(key, value, rule)
+            }
+            e => lightseek_runtime::ConfigError::rule(e.key(), e.to_string()),
+        }
+    }
+}
+
 /// Where the controller came from.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum ControllerSource {

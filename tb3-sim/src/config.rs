@@ -182,6 +182,16 @@ pub enum SetupError {
     Faults(#[from] FaultSpecError),
 }
 
+impl From<SetupError> for ConfigError {
+    /// The skeleton's one config error, naming the key.
+    fn from(e: SetupError) -> Self {
+        match e {
+            SetupError::Config(e) => e,
+            e @ SetupError::Faults(_) => ConfigError::rule("faults", e.to_string()),
+        }
+    }
+}
+
 impl Cli {
     /// Loads `--config` (if any) and applies the flags over it.
     pub fn resolve(&self) -> Result<Config, SetupError> {

@@ -27,7 +27,7 @@ impl Process for Tb3Sim {
     }
 
     fn validate(config: FileConfig, _cli: &Cli) -> Result<Config, ConfigError> {
-        config.validate().map_err(ConfigError::other)
+        config.validate().map_err(ConfigError::from)
     }
 
     fn log_level(_config: &Config) -> &str {

@@ -24,14 +24,17 @@ pub enum ConfigError {
         /// The OS error.
         source: std::io::Error,
     },
-    /// The file is not valid TOML for the process, or has an unknown key; toml's message
-    /// names the key and its line.
-    #[error("config file {path}: {source}")]
+    /// The file is not valid TOML for the process: a wrong type, an unknown key, or a value
+    /// a validating type refused as it was read. `key` is its dotted path (`serial.baud`,
+    /// `robots[1].id`; empty for a syntax error), toml's message shows its line.
+    #[error("config file {path}: {}{error}", key_prefix(key))]
     Parse {
         /// The path (or origin) as given.
         path: String,
-        /// toml's error, which names the key.
-        source: toml::de::Error,
+        /// The dotted key of the value that did not parse.
+        key: String,
+        /// toml's error, with the line (boxed: it is large, the `Ok` paths are not).
+        error: Box<toml::de::Error>,
     },
     /// A value parsed but breaks a rule.
     #[error("invalid config: `{key}` = {value}: {rule}")]
@@ -43,10 +46,19 @@ pub enum ConfigError {
         /// What it must be.
         rule: String,
     },
-    /// A process's own validation error, shown as it is (it must name its key itself), for
-    /// validations that predate this type or live in another crate.
-    #[error(transparent)]
-    Other(Box<dyn std::error::Error + Send + Sync>),
+    /// A rule of the process's own over more than one value (a preset and a `[controller]`
+    /// both given, a loop period two keys set), in its own words; `key` is the one to fix.
+    #[error("{message}")]
+    Rule {
+        /// The dotted TOML key.
+        key: String,
+        /// The process's message, which names the key.
+        message: String,
+    },
+}
+
+fn key_prefix(key: &str) -> String {
+    if key.is_empty() || key == "." { String::new() } else { format!("`{key}`: ") }
 }
 
 impl ConfigError {
@@ -55,17 +67,18 @@ impl ConfigError {
         ConfigError::Invalid { key: key.to_owned(), value: value.to_string(), rule: rule.into() }
     }
 
+    /// A rule of the process's own; `message` names `key`.
+    pub fn rule(key: &str, message: impl Into<String>) -> Self {
+        ConfigError::Rule { key: key.to_owned(), message: message.into() }
+    }
+
     /// The dotted key the error is about, if it is about one.
     pub fn key(&self) -> Option<&str> {
         match self {
-            ConfigError::Invalid { key, .. } => Some(key),
+            ConfigError::Invalid { key, .. } | ConfigError::Rule { key, .. } => Some(key),
+            ConfigError::Parse { key, .. } if !key.is_empty() && key != "." => Some(key),
             _ => None,
         }
-    }
-
-    /// Wraps a process's own validation error; its message is kept verbatim.
-    pub fn other(error: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> Self {
-        ConfigError::Other(error.into())
     }
 }
 
@@ -78,9 +91,15 @@ pub fn load_config<T: DeserializeOwned + Default>(path: Option<&Path>) -> Result
     parse_config(&path.display().to_string(), &text)
 }
 
-/// Parses `text`; `origin` names it in errors.
+/// Parses `text`; `origin` names it in errors, with the dotted key of a value that does not
+/// deserialize.
 pub fn parse_config<T: DeserializeOwned>(origin: &str, text: &str) -> Result<T, ConfigError> {
-    toml::from_str(text).map_err(|source| ConfigError::Parse { path: origin.to_owned(), source })
+    let parse_error = |key: String, error| ConfigError::Parse { path: origin.to_owned(), key, error: Box::new(error) };
+    let de = toml::Deserializer::parse(text).map_err(|e| parse_error(String::new(), e))?;
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let key = e.path().to_string();
+        parse_error(key, e.into_inner())
+    })
 }
 
 /// Checks `value > 0` and finite.

@@ -224,9 +224,8 @@ fn a_second_install_returns_the_same_flag() {
 }
 
 #[test]
-fn other_validation_errors_keep_their_message() {
-    #[derive(Debug, thiserror::Error)]
-    #[error("invalid config: `faults`: bad spec")]
-    struct Spec;
-    assert_eq!(ConfigError::other(Spec).to_string(), "invalid config: `faults`: bad spec");
+fn a_processs_own_rule_keeps_its_message_and_key() {
+    let e = ConfigError::rule("faults", "invalid config: `faults`: bad spec");
+    assert_eq!(e.to_string(), "invalid config: `faults`: bad spec");
+    assert_eq!(e.key(), Some("faults"));
 }

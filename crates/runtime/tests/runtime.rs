@@ -28,8 +28,25 @@ fn config_errors_name_the_key() {
     assert_eq!(ok.port, "/dev/ttyACM0");
     let e = parse_config::<Cfg>("t.toml", "prot = 'x'").unwrap_err().to_string();
     assert!(e.contains("prot") && e.contains("t.toml"), "{e}");
-    let e = parse_config::<Cfg>("t.toml", "rate_hz = 'fast'").unwrap_err().to_string();
-    assert!(e.contains("rate_hz"), "{e}");
+    let e = parse_config::<Cfg>("t.toml", "rate_hz = 'fast'").unwrap_err();
+    assert_eq!(e.key(), Some("rate_hz"));
+    assert!(e.to_string().starts_with("config file t.toml: `rate_hz`: TOML parse error at line 1, column 11"), "{e}");
+    // The dotted path of a nested value, and of an unknown key.
+    #[derive(Debug, Default, Deserialize)]
+    #[serde(default, deny_unknown_fields)]
+    struct Outer {
+        #[allow(dead_code)] // read to be checked
+        serial: Cfg,
+    }
+    let e = parse_config::<Outer>("t.toml", "[serial]\nrate_hz = true").unwrap_err();
+    assert_eq!(e.key(), Some("serial.rate_hz"), "{e}");
+    let e = parse_config::<Outer>("t.toml", "[serial]\nrate = 1.0").unwrap_err();
+    assert_eq!(e.key(), Some("serial.rate"), "{e}");
+    assert!(e.to_string().contains("unknown field `rate`"), "{e}");
+    // A syntax error has no key, only its line.
+    let e = parse_config::<Outer>("t.toml", "[serial\n").unwrap_err();
+    assert_eq!(e.key(), None, "{e}");
+    assert!(e.to_string().starts_with("config file t.toml: TOML parse error at line 1"), "{e}");
     assert_eq!(load_config::<Cfg>(None).unwrap(), Cfg::default());
     let e = load_config::<Cfg>(Some(std::path::Path::new("/nonexistent/x.toml"))).unwrap_err();
     assert!(matches!(e, ConfigError::Read { .. }) && e.to_string().contains("/nonexistent/x.toml"));
