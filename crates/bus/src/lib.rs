@@ -1,7 +1,8 @@
-//! `lightseek-bus`: the one contract every lightseek process links.
+//! `lightseek-bus`: the transport every lightseek process links.
 //!
-//! - [`payload`]: the fixed-size `#[repr(C)]` iceoryx2 payload types and their flag bits;
-//! - [`layout`]: their byte layouts as data (mirrored and checked against docs/bus.md);
+//! - [`payload`], [`layout`]: the payload types, their flag bits and byte layouts, declared in
+//!   `lightseek-msg` (no_std, no transport) and re-exported here with its `iceoryx2` feature
+//!   (`ZeroCopySend`, `#[type_name]`), so `lightseek_bus::LightSample` is the same type;
 //! - [`names`]: service names from a configurable prefix;
 //! - [`qos`]: the QoS of every service, chosen in one place;
 //! - [`events`]: the event ids of each topic's companion event service;
@@ -16,16 +17,12 @@
 //! the service (dead-node cleanup).
 
 pub mod clock;
-mod codes;
 #[cfg(test)]
 mod doc_tables;
 pub mod events;
-mod flags;
-pub mod layout;
 pub mod names;
 pub mod node;
 pub mod open;
-pub mod payload;
 pub mod port;
 pub mod qos;
 pub mod topic;
@@ -36,6 +33,7 @@ pub use iceoryx2;
 
 pub use clock::monotonic_ns;
 pub use events::EventSummary;
+pub use lightseek_msg::{layout, payload};
 pub use names::{DEFAULT_PREFIX, Endpoint, PrefixError, ServiceNames};
 pub use node::{Ipc, NodeError, create_node, create_waitset};
 pub use open::{BusOpenError, OpenError};

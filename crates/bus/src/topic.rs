@@ -72,6 +72,53 @@ mod tests {
     }
 
     #[test]
+    fn iceoryx2_type_names_equal_the_constants() {
+        // SAFETY: each `type_name` call only returns a static string.
+        let names = unsafe {
+            [
+                LightSample::type_name(),
+                WheelCommand::type_name(),
+                WheelState::type_name(),
+                EscTelemetry::type_name(),
+                Health::type_name(),
+                ModeState::type_name(),
+                ModeRequest::type_name(),
+                ManualCommand::type_name(),
+                Battery::type_name(),
+                GroundTruth::type_name(),
+            ]
+        };
+        assert_eq!(
+            names,
+            [
+                "lightseek::LightSample",
+                "lightseek::WheelCommand",
+                "lightseek::WheelState",
+                "lightseek::EscTelemetry",
+                "lightseek::Health",
+                "lightseek::ModeState",
+                "lightseek::ModeRequest",
+                "lightseek::ManualCommand",
+                "lightseek::Battery",
+                "lightseek::GroundTruth",
+            ]
+        );
+        let constants = [
+            <LightSample as Topic>::TYPE_NAME,
+            <WheelCommand as Topic>::TYPE_NAME,
+            <WheelState as Topic>::TYPE_NAME,
+            <EscTelemetry as Topic>::TYPE_NAME,
+            <Health as Topic>::TYPE_NAME,
+            <ModeState as Topic>::TYPE_NAME,
+            <ModeRequest as Topic>::TYPE_NAME,
+            <ManualCommand as Topic>::TYPE_NAME,
+            <Battery as Topic>::TYPE_NAME,
+            <GroundTruth as Topic>::TYPE_NAME,
+        ];
+        assert_eq!(names, constants);
+    }
+
+    #[test]
     fn topics_use_their_qos() {
         assert_eq!(<WheelCommand as Topic>::QOS, qos::WHEEL_CMD);
         assert_eq!(<Health as Topic>::QOS, qos::HEALTH);

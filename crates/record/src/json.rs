@@ -161,7 +161,7 @@ macro_rules! flags_json {
                 Value::from(self.bits())
             }
             fn from_json(v: &Value) -> Option<Self> {
-                u32::from_json(v).map(<$ty>::from_bits)
+                u32::from_json(v).map(<$ty>::from_bits_retain)
             }
             fn write_json(&self, out: &mut Vec<u8>) {
                 put(out, &self.bits());
@@ -460,7 +460,7 @@ mod tests {
         let mut t = EscTelemetry::zeroed();
         (t.seq, t.tick, t.f, t.a_x, t.grad_y, t.theta_rad) = (7, 9, 0.1 + 0.2, 1e-300, -f64::MIN_POSITIVE, f64::NAN);
         t.j_x = f64::INFINITY;
-        t.flags = TelemetryFlags::from_bits(0x8000_0011);
+        t.flags = TelemetryFlags::from_bits_retain(0x8000_0011);
         let bytes = serde_json::to_vec(&t.to_json()).unwrap();
         let back = EscTelemetry::decode(&bytes).unwrap();
         for (a, b) in [(t.f, back.f), (t.a_x, back.a_x), (t.grad_y, back.grad_y), (t.j_x, back.j_x)] {
@@ -484,7 +484,7 @@ mod tests {
         let mut t = EscTelemetry::zeroed();
         (t.seq, t.tick, t.f, t.a_x, t.grad_y, t.theta_rad) = (7, 9, 0.1 + 0.2, 1e-300, -f64::MIN_POSITIVE, f64::NAN);
         (t.j_x, t.j_y, t.ux_mps) = (f64::INFINITY, f64::NEG_INFINITY, 1.0);
-        t.flags = TelemetryFlags::from_bits(0x8000_0011);
+        t.flags = TelemetryFlags::from_bits_retain(0x8000_0011);
         let mut h = Health::zeroed();
         h.counters[3] = u64::MAX;
         let mut buf = Vec::new();

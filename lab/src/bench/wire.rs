@@ -74,7 +74,7 @@ pub(crate) fn decode(b: &[u8; MESSAGE_BYTES]) -> LightSample {
         device_seq: u32_at(16),
         device_ms: u32_at(20),
         value: f64::from_bits(u64_at(24)),
-        flags: LightFlags::from_bits(u32_at(32)),
+        flags: LightFlags::from_bits_retain(u32_at(32)),
         _pad: u32_at(36),
         t_publish_ns: u64_at(40),
     }
