@@ -184,24 +184,15 @@ impl Config {
             return Err(ConfigError::invalid("reconnect_after_failed_cycles", 0, "must be >= 1"));
         }
         let names = self.bus.service_names()?;
-        // A config may tighten the robot's limits, never widen them.
-        let robot = DriveLimits::TB3_BURGER;
-        let limit = |key: &str, v: f64, max: f64| -> Result<f64, ConfigError> {
-            let v = lightseek_runtime::config::positive(key, v)?;
-            if v > max {
-                return Err(ConfigError::invalid(key, v, format!("must be <= {max}, the TurtleBot3 Burger's limit")));
-            }
-            Ok(v)
-        };
+        // A config may tighten the robot's limits, never widen them: the one rule.
         let limits = DriveLimits {
-            max_linear_mps: limit("limits.max_linear_mps", self.limits.max_linear_mps, robot.max_linear_mps)?,
-            max_angular_radps: limit(
-                "limits.max_angular_radps",
-                self.limits.max_angular_radps,
-                robot.max_angular_radps,
-            )?,
-            max_wheel_radps: limit("limits.max_wheel_radps", self.limits.max_wheel_radps, robot.max_wheel_radps)?,
+            max_linear_mps: self.limits.max_linear_mps,
+            max_angular_radps: self.limits.max_angular_radps,
+            max_wheel_radps: self.limits.max_wheel_radps,
         };
+        limits
+            .check_tightens(&DriveLimits::TB3_BURGER)
+            .map_err(|e| ConfigError::invalid(&format!("limits.{}", e.field), e.value, e.to_string()))?;
         let log_level = lightseek_runtime::config::LogLevel::new(&self.log_level)?;
         Ok(Settings {
             port: self.serial.port.clone(),

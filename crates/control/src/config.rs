@@ -211,21 +211,10 @@ fn validate_drive(drive: &DriveConfig) -> Result<(), ControllerConfigError> {
     ] {
         positive(key, v)?;
     }
-    let robot = DriveLimits::TB3_BURGER;
-    for (key, v, max) in [
-        ("controller.drive.limits.max_linear_mps", limits.max_linear_mps, robot.max_linear_mps),
-        ("controller.drive.limits.max_angular_radps", limits.max_angular_radps, robot.max_angular_radps),
-        ("controller.drive.limits.max_wheel_radps", limits.max_wheel_radps, robot.max_wheel_radps),
-    ] {
-        positive(key, v)?;
-        if v > max {
-            return Err(ControllerConfigError::new(
-                key,
-                v,
-                format!("must be <= {max}, the TurtleBot3 Burger's limit (limits may tighten it, never widen it)"),
-            ));
-        }
-    }
+    // Each may tighten the Burger's, never widen it: the one rule.
+    limits.check_tightens(&DriveLimits::TB3_BURGER).map_err(|e| {
+        ControllerConfigError::new(&format!("controller.drive.limits.{}", e.field), e.value, e.to_string())
+    })?;
     if *ticks_per_rev == 0 {
         return Err(ControllerConfigError::new("controller.drive.ticks_per_rev", 0, "must be >= 1"));
     }

@@ -58,10 +58,50 @@ impl DriveLimits {
 
     /// True when every limit is finite, > 0 and no wider than `robot`'s.
     pub fn within(&self, robot: &DriveLimits) -> bool {
-        let ok = |v: f64, max: f64| v.is_finite() && v > 0.0 && v <= max;
-        ok(self.max_linear_mps, robot.max_linear_mps)
-            && ok(self.max_angular_radps, robot.max_angular_radps)
-            && ok(self.max_wheel_radps, robot.max_wheel_radps)
+        self.check_tightens(robot).is_ok()
+    }
+
+    /// The one rule for configured limits (the controller's `[controller.drive] limits`, the
+    /// motor bridge's `[limits]`, the ROS 2 bridge's `[cmd_vel]`): each finite, > 0 and no
+    /// wider than `robot`'s; a config may tighten them, never widen them. The first broken
+    /// one, in field order.
+    pub fn check_tightens(&self, robot: &DriveLimits) -> Result<(), LimitError> {
+        for (field, value, max) in [
+            ("max_linear_mps", self.max_linear_mps, robot.max_linear_mps),
+            ("max_angular_radps", self.max_angular_radps, robot.max_angular_radps),
+            ("max_wheel_radps", self.max_wheel_radps, robot.max_wheel_radps),
+        ] {
+            if !(value.is_finite() && value > 0.0 && value <= max) {
+                return Err(LimitError { field, value, max });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A configured limit that breaks [`DriveLimits::check_tightens`]: not finite and > 0, or
+/// wider than the robot's. Displays the rule; the caller names the key (`{section}.{field}`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LimitError {
+    /// The field of [`DriveLimits`] (`max_linear_mps`, ...).
+    pub field: &'static str,
+    /// The value given.
+    pub value: f64,
+    /// The robot's limit.
+    pub max: f64,
+}
+
+impl core::fmt::Display for LimitError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        if self.value.is_finite() && self.value > 0.0 {
+            write!(
+                f,
+                "must be <= {}, the TurtleBot3 Burger's limit (a config may tighten it, never widen it)",
+                self.max
+            )
+        } else {
+            f.write_str("must be finite and > 0")
+        }
     }
 }
 

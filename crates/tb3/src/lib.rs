@@ -11,5 +11,7 @@ pub mod geometry;
 pub mod motor;
 
 pub use constants::*;
-pub use geometry::{DiffDriveGeometry, DriveLimits, Pose, Twist, WheelSpeeds, twist_to_wheels, wheels_to_twist};
+pub use geometry::{
+    DiffDriveGeometry, DriveLimits, LimitError, Pose, Twist, WheelSpeeds, twist_to_wheels, wheels_to_twist,
+};
 pub use motor::{MotorKind, UnknownMotorKind};

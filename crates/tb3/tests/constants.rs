@@ -45,3 +45,23 @@ fn motor_kind_round_trips_through_its_name_and_toml() {
     }
     assert!("dynamixel".parse::<MotorKind>().is_err());
 }
+
+#[test]
+fn a_limit_may_tighten_never_widen_and_the_error_names_the_field() {
+    use lightseek_tb3::{DriveLimits, LimitError};
+    let robot = DriveLimits::TB3_BURGER;
+    let slow = DriveLimits { max_linear_mps: 0.15, max_angular_radps: 2.0, max_wheel_radps: 5.0 };
+    assert_eq!(slow.check_tightens(&robot), Ok(()));
+    let wide = DriveLimits { max_angular_radps: 3.0, ..robot };
+    let e = wide.check_tightens(&robot).unwrap_err();
+    assert_eq!(e, LimitError { field: "max_angular_radps", value: 3.0, max: 2.84 });
+    assert_eq!(
+        e.to_string(),
+        "must be <= 2.84, the TurtleBot3 Burger's limit (a config may tighten it, never widen it)"
+    );
+    let zero = DriveLimits { max_wheel_radps: 0.0, ..robot };
+    let e = zero.check_tightens(&robot).unwrap_err();
+    assert_eq!((e.field, e.to_string()), ("max_wheel_radps", "must be finite and > 0".to_owned()));
+    // A rounded-up XL430 limit is wider than the exact 265 x 0.229 rpm.
+    assert!(DriveLimits { max_wheel_radps: 6.355, ..robot }.check_tightens(&robot).is_err());
+}
