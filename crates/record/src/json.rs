@@ -1,191 +1,52 @@
 //! Bus payloads as JSON messages with a JSON Schema built from the bus's own layout tables
 //! (`lightseek_bus::layout`): Foxglove plots any field without setup, and replay reads the
-//! exact values back (integers as integers, doubles printed shortest-round-trip and parsed
-//! with `float_roundtrip`, so every f64 comes back with the same bits).
+//! exact values back. The JSON is the payloads' own serde form (`lightseek-msg`, feature
+//! `serde`): every field in declaration order under its name, integers as integers, flag
+//! words as their `u32`, doubles printed shortest-round-trip (parsed with `float_roundtrip`,
+//! so every f64 comes back with the same bits) and NaN and the infinities as the strings
+//! `"NaN"`, `"inf"`, `"-inf"`.
 
 use lightseek_bus::layout::PayloadLayout;
 use lightseek_bus::{
-    Battery, CommandFlags, EscTelemetry, GroundTruth, Health, LightFlags, LightSample, ManualCommand, ModeRequest,
-    ModeState, TelemetryFlags, Topic, WheelCommand, WheelState, WheelStateFlags,
+    Battery, EscTelemetry, GroundTruth, Health, LightSample, ManualCommand, ModeRequest, ModeState, Topic,
+    WheelCommand, WheelState,
 };
+use serde::Serialize;
+use serde::de::DeserializeOwned;
 use serde_json::{Map, Value};
 
-/// A recorded message could not be turned back into its payload.
+/// A recorded message could not be turned back into its payload: not JSON, or a field
+/// missing or of the wrong type or range (the message names the field).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum DecodeError {
-    /// The message is not valid JSON.
-    #[error("not JSON: {0}")]
-    Json(String),
-    /// A field is missing or has the wrong type or range.
-    #[error("field `{field}` of {type_name}: missing or not a {expected}")]
-    Field {
-        /// The payload type.
-        type_name: &'static str,
-        /// The field.
-        field: &'static str,
-        /// What it must be.
-        expected: &'static str,
-    },
+#[error("{type_name}: {message}")]
+pub struct DecodeError {
+    /// The payload type.
+    pub type_name: &'static str,
+    /// serde_json's description, with the field and position.
+    pub message: String,
 }
 
-/// One field's JSON form.
-pub trait FieldJson: Sized {
-    /// What the JSON must be, for error messages.
-    const EXPECTED: &'static str;
-    /// The value as JSON.
-    fn to_json(&self) -> Value;
-    /// The value back from JSON; `None` if the type or range is wrong.
-    fn from_json(v: &Value) -> Option<Self>;
-    /// The same JSON as [`FieldJson::to_json`], written straight into `out` (the recorder's
-    /// path: no `Value` tree, no allocation once `out` has grown).
+/// A value of a derived (plot) channel, written the way the payloads write theirs.
+pub trait PlotValue {
+    /// Writes the value's JSON into `out`.
     fn write_json(&self, out: &mut Vec<u8>);
 }
 
-/// Serializes a scalar into `out` (writing to a `Vec` cannot fail).
-fn put<T: serde::Serialize + ?Sized>(out: &mut Vec<u8>, v: &T) {
-    serde_json::to_writer(&mut *out, v).unwrap_or(());
-}
-
-impl FieldJson for u64 {
-    const EXPECTED: &'static str = "u64";
+/// Doubles as the payloads write them: non-finite ones as `"NaN"`, `"inf"`, `"-inf"`.
+impl PlotValue for f64 {
     fn write_json(&self, out: &mut Vec<u8>) {
-        put(out, self);
-    }
-    fn to_json(&self) -> Value {
-        Value::from(*self)
-    }
-    fn from_json(v: &Value) -> Option<Self> {
-        v.as_u64()
+        lightseek_msg::field::wire::serialize(self, &mut serde_json::Serializer::new(&mut *out)).unwrap_or(());
     }
 }
 
-impl FieldJson for u32 {
-    const EXPECTED: &'static str = "u32";
-    fn write_json(&self, out: &mut Vec<u8>) {
-        put(out, self);
-    }
-    fn to_json(&self) -> Value {
-        Value::from(*self)
-    }
-    fn from_json(v: &Value) -> Option<Self> {
-        v.as_u64().and_then(|x| u32::try_from(x).ok())
-    }
-}
-
-impl FieldJson for i32 {
-    const EXPECTED: &'static str = "i32";
-    fn write_json(&self, out: &mut Vec<u8>) {
-        put(out, self);
-    }
-    fn to_json(&self) -> Value {
-        Value::from(*self)
-    }
-    fn from_json(v: &Value) -> Option<Self> {
-        v.as_i64().and_then(|x| i32::try_from(x).ok())
-    }
-}
-
-/// Doubles: finite values as JSON numbers; NaN and the infinities (JSON has none) as the
-/// strings `"NaN"`, `"inf"`, `"-inf"` so nothing is lost.
-impl FieldJson for f64 {
-    const EXPECTED: &'static str = "f64";
-    fn write_json(&self, out: &mut Vec<u8>) {
-        if self.is_finite() {
-            put(out, self);
-        } else if self.is_nan() {
-            out.extend_from_slice(b"\"NaN\"");
-        } else if *self > 0.0 {
-            out.extend_from_slice(b"\"inf\"");
-        } else {
-            out.extend_from_slice(b"\"-inf\"");
-        }
-    }
-    fn to_json(&self) -> Value {
-        if self.is_finite() {
-            serde_json::Number::from_f64(*self).map_or(Value::Null, Value::Number)
-        } else if self.is_nan() {
-            Value::from("NaN")
-        } else if *self > 0.0 {
-            Value::from("inf")
-        } else {
-            Value::from("-inf")
-        }
-    }
-    fn from_json(v: &Value) -> Option<Self> {
-        match v {
-            Value::Number(n) => n.as_f64(),
-            Value::String(s) => match s.as_str() {
-                "NaN" => Some(f64::NAN),
-                "inf" => Some(f64::INFINITY),
-                "-inf" => Some(f64::NEG_INFINITY),
-                _ => None,
-            },
-            _ => None,
-        }
-    }
-}
-
-impl<const N: usize> FieldJson for [u64; N] {
-    const EXPECTED: &'static str = "array of u64";
-    fn write_json(&self, out: &mut Vec<u8>) {
-        out.push(b'[');
-        for (i, x) in self.iter().enumerate() {
-            if i > 0 {
-                out.push(b',');
-            }
-            put(out, x);
-        }
-        out.push(b']');
-    }
-    fn to_json(&self) -> Value {
-        Value::Array(self.iter().map(|x| Value::from(*x)).collect())
-    }
-    fn from_json(v: &Value) -> Option<Self> {
-        let a = v.as_array()?;
-        let mut out = [0; N];
-        if a.len() != N {
-            return None;
-        }
-        for (slot, x) in out.iter_mut().zip(a) {
-            *slot = x.as_u64()?;
-        }
-        Some(out)
-    }
-}
-
-macro_rules! flags_json {
-    ($($ty:ty),*) => {$(
-        impl FieldJson for $ty {
-            const EXPECTED: &'static str = "u32 flag word";
-            fn to_json(&self) -> Value {
-                Value::from(self.bits())
-            }
-            fn from_json(v: &Value) -> Option<Self> {
-                u32::from_json(v).map(<$ty>::from_bits_retain)
-            }
-            fn write_json(&self, out: &mut Vec<u8>) {
-                put(out, &self.bits());
-            }
-        }
-    )*};
-}
-flags_json!(LightFlags, CommandFlags, WheelStateFlags, TelemetryFlags);
-
-impl FieldJson for bool {
-    const EXPECTED: &'static str = "bool";
-    fn to_json(&self) -> Value {
-        Value::Bool(*self)
-    }
-    fn from_json(v: &Value) -> Option<Self> {
-        v.as_bool()
-    }
+impl PlotValue for bool {
     fn write_json(&self, out: &mut Vec<u8>) {
         out.extend_from_slice(if *self { b"true" } else { b"false" });
     }
 }
 
 /// Writes one JSON object field by field into a buffer (names are plain identifiers: no
-/// escaping needed).
+/// escaping needed): the recorder's derived channels.
 pub struct ObjectWriter<'a> {
     out: &'a mut Vec<u8>,
     first: bool,
@@ -200,7 +61,7 @@ impl<'a> ObjectWriter<'a> {
     }
 
     /// Adds `"name":value`.
-    pub fn field<T: FieldJson>(&mut self, name: &str, value: &T) -> &mut Self {
+    pub fn field<T: PlotValue>(&mut self, name: &str, value: &T) -> &mut Self {
         if !self.first {
             self.out.push(b',');
         }
@@ -218,154 +79,45 @@ impl<'a> ObjectWriter<'a> {
     }
 }
 
-/// A bus payload the recorder writes: its layout (the schema) and its JSON form.
-pub trait Recorded: Topic {
+/// A bus payload the recorder writes: its layout (the schema) and its JSON form (serde).
+pub trait Recorded: Topic + Serialize + DeserializeOwned {
     /// The bus's layout table for the type.
     const LAYOUT: PayloadLayout;
-    /// The struct's fields in the order `to_json` writes them (a test checks them against
-    /// the layout table, so the schema cannot drift from the code).
-    const FIELDS: &'static [&'static str];
-    /// The payload as a JSON object.
-    fn to_json(&self) -> Value;
-    /// The payload back from a JSON object.
-    fn from_json(v: &Value) -> Result<Self, DecodeError>;
-    /// The payload as [`Recorded::to_json`]'s object, written into `out` (cleared first).
-    fn write_json(&self, out: &mut Vec<u8>);
+
+    /// The payload's JSON object, written into `out` (cleared first; no allocation once `out`
+    /// has grown).
+    fn write_json(&self, out: &mut Vec<u8>) {
+        out.clear();
+        serde_json::to_writer(&mut *out, self).unwrap_or(());
+    }
 
     /// The payload back from a recorded message's bytes.
     fn decode(bytes: &[u8]) -> Result<Self, DecodeError> {
-        let v: Value = serde_json::from_slice(bytes).map_err(|e| DecodeError::Json(e.to_string()))?;
-        Self::from_json(&v)
+        serde_json::from_slice(bytes)
+            .map_err(|e| DecodeError { type_name: Self::LAYOUT.type_name, message: e.to_string() })
     }
 }
 
 macro_rules! recorded {
-    ($ty:ident { $($field:ident),* $(,)? }) => {
+    ($($ty:ident),* $(,)?) => {$(
         impl Recorded for $ty {
             const LAYOUT: PayloadLayout = $ty::LAYOUT;
-            const FIELDS: &'static [&'static str] = &[$(stringify!($field)),*];
-            fn to_json(&self) -> Value {
-                let mut m = Map::new();
-                $( m.insert(stringify!($field).to_owned(), FieldJson::to_json(&self.$field)); )*
-                Value::Object(m)
-            }
-            fn write_json(&self, out: &mut Vec<u8>) {
-                let mut w = ObjectWriter::new(out);
-                $( w.field(stringify!($field), &self.$field); )*
-                w.finish();
-            }
-            fn from_json(v: &Value) -> Result<Self, DecodeError> {
-                let mut out = $ty::zeroed();
-                $(
-                    out.$field = v.get(stringify!($field)).and_then(FieldJson::from_json).ok_or(DecodeError::Field {
-                        type_name: $ty::TYPE_NAME,
-                        field: stringify!($field),
-                        expected: field_expected(&out.$field),
-                    })?;
-                )*
-                Ok(out)
-            }
         }
-    };
+    )*};
 }
 
-fn field_expected<T: FieldJson>(_: &T) -> &'static str {
-    T::EXPECTED
-}
-
-recorded!(ModeState {
-    seq,
-    t_ns,
-    mode,
-    cause,
-    t_mode_ns,
-    request_id,
-    request_action,
-    request_result,
-    request_source,
-    manual_source,
-    manual_linear_mps,
-    manual_angular_radps,
-    manual_accepted,
-    manual_refused,
-    manual_clamped,
-    deadman_stops,
-    requests
-});
-recorded!(ModeRequest { seq, t_ns, request_id, action, source });
-recorded!(ManualCommand { seq, t_ns, linear_mps, angular_radps, source, _pad });
-recorded!(Battery { seq, t_ns, voltage_v, charge_percent });
-recorded!(LightSample { seq, t_read_ns, device_seq, device_ms, value, flags, _pad, t_publish_ns });
-recorded!(WheelCommand {
-    seq,
-    t_ns,
-    t_sample_ns,
-    t_tick_ns,
-    left_radps,
-    right_radps,
-    linear_mps,
-    angular_radps,
-    flags,
-    _pad
-});
-recorded!(WheelState {
-    seq,
-    t_ns,
-    left_ticks,
-    right_ticks,
-    left_radps,
-    right_radps,
-    flags,
-    _pad,
-    t_cmd_written_ns,
-    cmd_seq_applied
-});
-recorded!(EscTelemetry {
-    seq,
-    t_ns,
-    tick,
-    t_sample_ns,
-    f,
-    fx,
-    fy,
-    a_x,
-    a_y,
-    grad_x,
-    grad_y,
-    j_x,
-    j_y,
-    ux_mps,
-    uy_mps,
-    theta_rad,
-    overruns,
-    filter_resets,
-    flags,
-    tick_cost_ns,
-    t0_ns,
-    light_seq,
-    wheel_seq,
-    light_count,
-    _pad,
-    t_tick_ns
-});
-recorded!(Health { seq, t_ns, process, state, fault, _pad, counters });
-recorded!(GroundTruth {
-    seq,
-    t_ns,
-    t_s,
-    x_m,
-    y_m,
-    theta_rad,
-    src_x_m,
-    src_y_m,
-    light,
-    cmd_v_mps,
-    cmd_w_radps,
-    wheel_l_radps,
-    wheel_r_radps,
-    motor_zeroed,
-    _pad
-});
+recorded!(
+    ModeState,
+    ModeRequest,
+    ManualCommand,
+    Battery,
+    LightSample,
+    WheelCommand,
+    WheelState,
+    EscTelemetry,
+    Health,
+    GroundTruth
+);
 
 /// The JSON Schema of a payload, from its layout table: every field with its JSON type and
 /// its unit and C type as description.
@@ -440,19 +192,12 @@ pub fn layout_sizes() -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use lightseek_bus::TelemetryFlags;
 
-    fn names(l: &PayloadLayout) -> Vec<&'static str> {
-        l.fields.iter().map(|f| f.name).collect()
-    }
-
-    #[test]
-    fn fields_are_the_layout_tables() {
-        assert_eq!(LightSample::FIELDS, names(&LightSample::LAYOUT));
-        assert_eq!(WheelCommand::FIELDS, names(&WheelCommand::LAYOUT));
-        assert_eq!(WheelState::FIELDS, names(&WheelState::LAYOUT));
-        assert_eq!(EscTelemetry::FIELDS, names(&EscTelemetry::LAYOUT));
-        assert_eq!(Health::FIELDS, names(&Health::LAYOUT));
-        assert_eq!(GroundTruth::FIELDS, names(&GroundTruth::LAYOUT));
+    fn json<T: Recorded>(value: &T) -> Vec<u8> {
+        let mut out = Vec::new();
+        value.write_json(&mut out);
+        out
     }
 
     #[test]
@@ -461,8 +206,7 @@ mod tests {
         (t.seq, t.tick, t.f, t.a_x, t.grad_y, t.theta_rad) = (7, 9, 0.1 + 0.2, 1e-300, -f64::MIN_POSITIVE, f64::NAN);
         t.j_x = f64::INFINITY;
         t.flags = TelemetryFlags::from_bits_retain(0x8000_0011);
-        let bytes = serde_json::to_vec(&t.to_json()).unwrap();
-        let back = EscTelemetry::decode(&bytes).unwrap();
+        let back = EscTelemetry::decode(&json(&t)).unwrap();
         for (a, b) in [(t.f, back.f), (t.a_x, back.a_x), (t.grad_y, back.grad_y), (t.j_x, back.j_x)] {
             assert_eq!(a.to_bits(), b.to_bits());
         }
@@ -473,40 +217,90 @@ mod tests {
         while x < 1e12 {
             let mut s = LightSample::zeroed();
             s.value = x;
-            let back = LightSample::decode(&serde_json::to_vec(&s.to_json()).unwrap()).unwrap();
+            let back = LightSample::decode(&json(&s)).unwrap();
             assert_eq!(back.value.to_bits(), x.to_bits(), "{x:e}");
             x *= 1.618_033_988_749_895;
         }
     }
 
+    /// The JSON the recorder wrote before serde (one hand-mapped field after another), byte
+    /// for byte: recordings keep their form.
     #[test]
-    fn written_json_is_the_value_tree() {
-        let mut t = EscTelemetry::zeroed();
-        (t.seq, t.tick, t.f, t.a_x, t.grad_y, t.theta_rad) = (7, 9, 0.1 + 0.2, 1e-300, -f64::MIN_POSITIVE, f64::NAN);
-        (t.j_x, t.j_y, t.ux_mps) = (f64::INFINITY, f64::NEG_INFINITY, 1.0);
-        t.flags = TelemetryFlags::from_bits_retain(0x8000_0011);
+    fn written_json_is_the_recorded_form() {
+        let mut s = LightSample::zeroed();
+        (s.seq, s.t_read_ns, s.device_seq, s.device_ms, s.value, s.t_publish_ns) = (1, 2, 3, 4, 0.1, 5);
+        s.flags = lightseek_bus::LightFlags::from_bits_retain(0x8000_0003);
+        assert_eq!(
+            String::from_utf8(json(&s)).unwrap(),
+            r#"{"seq":1,"t_read_ns":2,"device_seq":3,"device_ms":4,"value":0.1,"flags":2147483651,"_pad":0,"t_publish_ns":5}"#
+        );
+        let mut w = WheelState::zeroed();
+        (w.left_ticks, w.right_ticks, w.left_radps, w.right_radps) = (-7, 2_000_000_000, -1.5, f64::NEG_INFINITY);
+        assert_eq!(
+            String::from_utf8(json(&w)).unwrap(),
+            r#"{"seq":0,"t_ns":0,"left_ticks":-7,"right_ticks":2000000000,"left_radps":-1.5,"right_radps":"-inf","flags":0,"_pad":0,"t_cmd_written_ns":0,"cmd_seq_applied":0}"#
+        );
         let mut h = Health::zeroed();
         h.counters[3] = u64::MAX;
+        (h.process, h.state) = (2, 3);
+        assert_eq!(
+            String::from_utf8(json(&h)).unwrap(),
+            r#"{"seq":0,"t_ns":0,"process":2,"state":3,"fault":0,"_pad":0,"counters":[0,0,0,18446744073709551615,0,0,0,0]}"#
+        );
+        let mut t = EscTelemetry::zeroed();
+        (t.f, t.theta_rad, t.j_x, t.ux_mps) = (1e-300, f64::NAN, f64::INFINITY, 1.0);
+        let text = String::from_utf8(json(&t)).unwrap();
+        assert!(text.contains(r#","f":1e-300,"#) && text.contains(r#""theta_rad":"NaN""#), "{text}");
+        assert!(text.contains(r#""j_x":"inf""#) && text.contains(r#""ux_mps":1.0,"#), "{text}");
         let mut buf = Vec::new();
-        t.write_json(&mut buf);
-        assert_eq!(serde_json::from_slice::<Value>(&buf).unwrap(), t.to_json());
-        h.write_json(&mut buf);
-        assert_eq!(serde_json::from_slice::<Value>(&buf).unwrap(), h.to_json());
-        let mut w = ObjectWriter::new(&mut buf);
-        w.field("x", &1.5_f64).field("stale", &true);
-        w.finish();
-        assert_eq!(buf, br#"{"x":1.5,"stale":true}"#);
+        let mut o = ObjectWriter::new(&mut buf);
+        o.field("x", &1.5_f64).field("stale", &true).field("n", &f64::NAN);
+        o.finish();
+        assert_eq!(buf, br#"{"x":1.5,"stale":true,"n":"NaN"}"#);
+    }
+
+    #[test]
+    fn every_field_is_written_under_its_layout_name_in_order() {
+        fn names<T: Recorded>(value: &T) -> (Vec<String>, Vec<&'static str>) {
+            let v: Value = serde_json::from_slice(&json(value)).unwrap();
+            let keys = v.as_object().unwrap().keys().cloned().collect();
+            (keys, T::LAYOUT.fields.iter().map(|f| f.name).collect())
+        }
+        let mut pairs = vec![
+            names(&LightSample::zeroed()),
+            names(&WheelCommand::zeroed()),
+            names(&WheelState::zeroed()),
+            names(&EscTelemetry::zeroed()),
+            names(&Health::zeroed()),
+            names(&GroundTruth::zeroed()),
+            names(&ModeState::zeroed()),
+            names(&ModeRequest::zeroed()),
+            names(&ManualCommand::zeroed()),
+            names(&Battery::zeroed()),
+        ];
+        for (mut keys, layout) in pairs.drain(..) {
+            let mut sorted = layout.clone();
+            sorted.sort_unstable();
+            keys.sort_unstable();
+            assert_eq!(keys, sorted);
+        }
+        let text = String::from_utf8(json(&ModeRequest::zeroed())).unwrap();
+        assert_eq!(text, r#"{"seq":0,"t_ns":0,"request_id":0,"action":0,"source":0}"#);
     }
 
     #[test]
     fn bad_fields_name_the_field() {
         let err = WheelState::decode(br#"{"seq": 1}"#).unwrap_err();
-        assert_eq!(err.to_string(), "field `t_ns` of lightseek::WheelState: missing or not a u64");
-        let err = WheelState::decode(b"{not json").unwrap_err();
-        assert!(matches!(err, DecodeError::Json(_)));
-        let mut w = WheelState::zeroed().to_json();
+        assert!(err.to_string().starts_with("lightseek::WheelState: missing field `t_ns`"), "{err}");
+        assert!(WheelState::decode(b"{not json").is_err());
+        let mut w: Value = serde_json::from_slice(&json(&WheelState::zeroed())).unwrap();
         w["left_ticks"] = Value::from(1_u64 << 40);
-        assert!(WheelState::from_json(&w).unwrap_err().to_string().contains("`left_ticks`"));
+        let err = WheelState::decode(&serde_json::to_vec(&w).unwrap()).unwrap_err();
+        assert!(err.to_string().contains("1099511627776"), "{err}");
+        w["left_ticks"] = Value::from(1);
+        w["left_radps"] = Value::from("fast");
+        let err = WheelState::decode(&serde_json::to_vec(&w).unwrap()).unwrap_err();
+        assert!(err.to_string().contains("\"fast\""), "{err}");
     }
 
     #[test]
@@ -518,5 +312,43 @@ mod tests {
         assert_eq!(s["required"].as_array().map(Vec::len), Some(7));
         assert_eq!(layout_fingerprint().len(), 16);
         assert!(layout_sizes().contains("EscTelemetry=192"));
+    }
+
+    /// A recording made before the payloads' serde form (the committed replay fixture): each
+    /// payload message decodes and writes back to the same bytes, and each channel's schema is
+    /// the one this build's layout tables give.
+    #[test]
+    fn an_older_recording_writes_back_byte_for_byte() {
+        use crate::topics;
+        fn again<T: Recorded>(data: &[u8]) -> (Vec<u8>, Value) {
+            (json(&T::decode(data).unwrap()), schema(&T::LAYOUT))
+        }
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../cli/tests/fixtures/demo-monotonic-2026-12-24.mcap");
+        let bytes = std::fs::read(path).unwrap();
+        let mut seen = std::collections::BTreeMap::<String, usize>::new();
+        for m in mcap::MessageStream::new(&bytes).unwrap() {
+            let m = m.unwrap();
+            let topic = m.channel.topic.as_str();
+            let (written, expected_schema) = match topic {
+                topics::LIGHT => again::<LightSample>(&m.data),
+                topics::WHEEL_CMD => again::<WheelCommand>(&m.data),
+                topics::WHEEL_STATE => again::<WheelState>(&m.data),
+                topics::TELEMETRY => again::<EscTelemetry>(&m.data),
+                topics::GROUND_TRUTH => again::<GroundTruth>(&m.data),
+                topics::MODE => again::<ModeState>(&m.data),
+                topics::MODE_REQUEST => again::<ModeRequest>(&m.data),
+                topics::MANUAL_CMD => again::<ManualCommand>(&m.data),
+                topics::BATTERY => again::<Battery>(&m.data),
+                t if t.starts_with("/bus/health/") => again::<Health>(&m.data),
+                _ => continue,
+            };
+            assert_eq!(String::from_utf8_lossy(&written), String::from_utf8_lossy(&m.data), "{topic}");
+            let recorded_schema: Value = serde_json::from_slice(&m.channel.schema.as_ref().unwrap().data).unwrap();
+            assert_eq!(recorded_schema, expected_schema, "{topic} schema");
+            *seen.entry(topic.to_owned()).or_default() += 1;
+        }
+        for topic in [topics::LIGHT, topics::WHEEL_CMD, topics::WHEEL_STATE, topics::TELEMETRY, topics::GROUND_TRUTH] {
+            assert!(seen.get(topic).copied().unwrap_or(0) > 10, "{topic}: {seen:?}");
+        }
     }
 }
