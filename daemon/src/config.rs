@@ -13,7 +13,7 @@ use std::path::PathBuf;
 
 use lightseek_control::ControllerConfig;
 use lightseek_core::Design;
-use lightseek_runtime::config::BusSection;
+use lightseek_runtime::config::{BusSection, LogLevel};
 use lightseek_runtime::rt::RtSettings;
 use serde::{Deserialize, Serialize};
 
@@ -54,8 +54,8 @@ pub struct DaemonConfig {
     /// Overrides the controller's `frozen_timeout_s`: stop the robot when the light value has
     /// not changed at all for this long (a frozen sensor); 0 turns the check off.
     pub frozen_timeout_ms: Option<f64>,
-    /// Tracing filter (`RUST_LOG` wins).
-    pub log_level: String,
+    /// Tracing filter (`RUST_LOG` wins), checked as it is read ([`LogLevel`]).
+    pub log_level: LogLevel,
     /// The bus.
     pub bus: BusSection,
     /// Real-time settings (SCHED_FIFO, mlockall, CPU pinning).
@@ -74,7 +74,7 @@ impl Default for DaemonConfig {
             start_mode: StartMode::Paused,
             sample_timeout_ms: None,
             frozen_timeout_ms: None,
-            log_level: "info".to_owned(),
+            log_level: LogLevel::default(),
             bus: BusSection::default(),
             rt: RtSettings::default(),
             controller: None,
@@ -125,7 +125,7 @@ pub struct Cli {
     pub cpu: Option<usize>,
     /// Log filter, e.g. info or debug (overrides `log_level`; RUST_LOG wins over both).
     #[arg(long)]
-    pub log_level: Option<String>,
+    pub log_level: Option<LogLevel>,
 }
 
 impl DaemonConfig {

@@ -225,7 +225,6 @@ impl DaemonConfig {
         }
         self.rt.check().map_err(DaemonConfigError::Common)?;
         let names = self.bus.service_names().map_err(DaemonConfigError::Common)?;
-        let log_level = LogLevel::new(&self.log_level).map_err(DaemonConfigError::Common)?;
 
         let (source, controller) = self.controller_source()?;
         let source_name = source.to_string();
@@ -254,7 +253,7 @@ impl DaemonConfig {
             start_mode: self.start_mode,
             names,
             rt: self.rt,
-            log_level,
+            log_level: self.log_level.clone(),
         })
     }
 

@@ -157,7 +157,6 @@ fn every_error_names_its_key() {
         ("rate_hz = 1.0\n", "rate_hz"),
         ("sample_timeout_ms = -5.0\n", "sample_timeout_ms"),
         ("frozen_timeout_ms = -1.0\n", "frozen_timeout_ms"),
-        ("[rt]\nfifo_priority = 0\n", "rt.fifo_priority"),
         ("[bus]\nprefix = \"bad prefix/\"\n", "bus.prefix"),
         ("preset = \"\"\n", "preset"),
         ("preset = \"nope\"\n", "preset"),
@@ -171,6 +170,27 @@ fn every_error_names_its_key() {
     assert!(e.to_string().contains("TB3"), "{e}");
     let e = error("rate_hz = 1.0\n");
     assert!(e.to_string().contains("dither period"), "{e}");
+}
+
+#[test]
+fn a_value_refused_as_it_is_read_is_named_by_its_dotted_key() {
+    // rt.fifo_priority and log_level are validating types: the file does not even parse.
+    for (text, key, rule) in [
+        ("[rt]\nfifo_priority = 0\n", "rt.fifo_priority", "0: must be within 1..=99"),
+        ("log_level = \"loud\"\n", "log_level", "`log_level` = \"loud\": must be a level"),
+    ] {
+        let e = lightseek_runtime::config::parse_config::<DaemonConfig>("d.toml", text).unwrap_err();
+        assert_eq!(e.key(), Some(key), "{text}: {e}");
+        assert!(e.to_string().starts_with(&format!("config file d.toml: `{key}`: TOML parse error")), "{e}");
+        assert!(e.to_string().contains(rule), "{text}: {e}");
+    }
+    // A flag is checked by the same rules.
+    let mut cfg = parse("");
+    cfg.apply_cli(&<Cli as clap::Parser>::parse_from(["lightseekd", "--fifo-priority", "0"]));
+    assert_eq!(cfg.validate().unwrap_err().key(), "rt.fifo_priority");
+    let e = <Cli as clap::Parser>::try_parse_from(["lightseekd", "--log-level", "loud"]).unwrap_err();
+    assert!(e.to_string().contains("`log_level` = \"loud\""), "{e}");
+    assert_eq!(valid("log_level = \"WARN\"\n").log_level(), "warn");
 }
 
 #[test]

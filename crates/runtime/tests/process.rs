@@ -176,7 +176,8 @@ fn the_skeleton_checks_and_applies_the_rt_section() {
     let f = file("[rt]\nfifo_priority = 0\n");
     let path = f.path().to_str().unwrap();
     let e = configure::<Probe>(&cli(&["--config", path])).unwrap_err();
-    assert_eq!(e.to_string(), "invalid config: `rt.fifo_priority` = 0: must be within 1..=99");
+    assert_eq!(e.key(), Some("rt.fifo_priority"));
+    assert!(e.to_string().ends_with("0: must be within 1..=99\n"), "{e:?}");
     assert_eq!(run::<Probe>(cli(&["--config", path])), Exit::Config);
     // A CPU that does not exist is the OS's refusal: a warning, and the process runs.
     let f = file("[rt]\ncpu = 100000\n");
