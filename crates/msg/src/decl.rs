@@ -102,7 +102,7 @@ macro_rules! flags {
         bitflags::bitflags! {
             $(#[$meta])*
             #[repr(transparent)]
-            #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+            #[derive(Clone, Copy, PartialEq, Eq, Hash, Default)]
             pub struct $name: u32 {
                 $( $(#[doc = $fdoc])* const $flag = 1 << $bit; )*
             }
@@ -119,6 +119,36 @@ macro_rules! flags {
             /// Bits set that this version does not define (e.g. from a newer peer).
             pub const fn unknown_bits(self) -> u32 {
                 self.bits() & !Self::all().bits()
+            }
+        }
+
+        /// `Name(A | B | 0x10)`, `Name(empty)`: the names of the set bits, then any unknown
+        /// bits in hex (the form tests and digests of `Debug` text rely on).
+        impl core::fmt::Debug for $name {
+            fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+                write!(f, "{}(", stringify!($name))?;
+                let mut first = true;
+                for (flag_name, mask) in Self::NAMES {
+                    if self.bits() & mask != 0 {
+                        if !first {
+                            f.write_str(" | ")?;
+                        }
+                        f.write_str(flag_name)?;
+                        first = false;
+                    }
+                }
+                let unknown = self.unknown_bits();
+                if unknown != 0 {
+                    if !first {
+                        f.write_str(" | ")?;
+                    }
+                    write!(f, "{unknown:#x}")?;
+                    first = false;
+                }
+                if first {
+                    f.write_str("empty")?;
+                }
+                f.write_str(")")
             }
         }
 

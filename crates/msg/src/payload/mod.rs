@@ -102,6 +102,18 @@ mod tests {
     }
 
     #[test]
+    fn flags_debug_names_the_bits_and_shows_unknown_ones() {
+        let f = TelemetryFlags::STALE_INPUT | TelemetryFlags::from_bits_retain(0x100);
+        assert_eq!(format!("{f:?}"), "TelemetryFlags(STALE_INPUT | 0x100)");
+        assert_eq!(format!("{:?}", CommandFlags::NONE), "CommandFlags(empty)");
+        assert_eq!(
+            format!("{:?}", WheelStateFlags::ALL),
+            "WheelStateFlags(WATCHDOG_ZEROED | DEVICE_ERROR | TORQUE_OFF)"
+        );
+        assert_eq!(LightFlags::from_bits_retain(0x10).unknown_bits(), 0x10);
+    }
+
+    #[test]
     fn flag_bits_are_the_documented_values() {
         assert_eq!(LightFlags::FIRST_AFTER_RESET.bits(), 0x1);
         assert_eq!(LightFlags::AFTER_GAP.bits(), 0x2);
