@@ -13,7 +13,7 @@ use std::path::PathBuf;
 
 use lightseek_control::ControllerConfig;
 use lightseek_core::Design;
-use lightseek_runtime::config::{BusSection, LogLevel};
+use lightseek_runtime::config::{BusSection, LogLevel, NonNegative, Positive};
 use lightseek_runtime::rt::RtSettings;
 use serde::{Deserialize, Serialize};
 
@@ -50,10 +50,10 @@ pub struct DaemonConfig {
     pub start_mode: StartMode,
     /// Overrides the controller's `sample_timeout_s`: stop the robot when no new light sample
     /// arrived for this long.
-    pub sample_timeout_ms: Option<f64>,
+    pub sample_timeout_ms: Option<Positive>,
     /// Overrides the controller's `frozen_timeout_s`: stop the robot when the light value has
     /// not changed at all for this long (a frozen sensor); 0 turns the check off.
-    pub frozen_timeout_ms: Option<f64>,
+    pub frozen_timeout_ms: Option<NonNegative>,
     /// Tracing filter (`RUST_LOG` wins), checked as it is read ([`LogLevel`]).
     pub log_level: LogLevel,
     /// The bus.
@@ -108,9 +108,9 @@ pub struct Cli {
     /// The mode at start: paused or seeking (overrides `start_mode`).
     #[arg(long, value_enum)]
     pub start_mode: Option<StartMode>,
-    /// Stale-input timeout in ms (overrides `sample_timeout_ms`).
+    /// Stale-input timeout in ms, finite and > 0 (overrides `sample_timeout_ms`).
     #[arg(long)]
-    pub sample_timeout_ms: Option<f64>,
+    pub sample_timeout_ms: Option<Positive>,
     /// Bus service prefix (overrides `bus.prefix`).
     #[arg(long)]
     pub prefix: Option<String>,

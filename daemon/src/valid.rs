@@ -213,16 +213,7 @@ impl DaemonConfig {
         {
             return Err(DaemonConfigError::invalid("rate_hz", rate_hz, "must be within 1..=1000 Hz"));
         }
-        if let Some(t) = self.sample_timeout_ms
-            && !(t.is_finite() && t > 0.0)
-        {
-            return Err(DaemonConfigError::invalid("sample_timeout_ms", t, "must be finite and > 0"));
-        }
-        if let Some(t) = self.frozen_timeout_ms
-            && !(t.is_finite() && t >= 0.0)
-        {
-            return Err(DaemonConfigError::invalid("frozen_timeout_ms", t, "must be finite and >= 0"));
-        }
+        // sample_timeout_ms and frozen_timeout_ms are Positive and NonNegative: checked as read.
         self.rt.check().map_err(DaemonConfigError::Common)?;
         let names = self.bus.service_names().map_err(DaemonConfigError::Common)?;
 
@@ -312,11 +303,11 @@ impl DaemonConfig {
         // The default timeout counts periods of the sensor the controller expects, before the
         // sample period is raised to the loop's.
         c.sample_timeout_s = Some(match self.sample_timeout_ms {
-            Some(ms) => ms * 1e-3,
+            Some(ms) => ms.get() * 1e-3,
             None => c.effective_sample_timeout_s(),
         });
         if let Some(ms) = self.frozen_timeout_ms {
-            c.frozen_timeout_s = ms * 1e-3;
+            c.frozen_timeout_s = ms.get() * 1e-3;
         }
         // The controller's dt is the loop's period, whatever the preset was tuned at.
         c.dt_s = period_ns as f64 * 1e-9;

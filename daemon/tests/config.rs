@@ -155,8 +155,6 @@ fn every_error_names_its_key() {
         ("rate_hz = 0.5\n", "rate_hz"),
         // 1 Hz is far too slow for the tb3 preset's 3.1 s dither period: rate_hz is the key to change.
         ("rate_hz = 1.0\n", "rate_hz"),
-        ("sample_timeout_ms = -5.0\n", "sample_timeout_ms"),
-        ("frozen_timeout_ms = -1.0\n", "frozen_timeout_ms"),
         ("[bus]\nprefix = \"bad prefix/\"\n", "bus.prefix"),
         ("preset = \"\"\n", "preset"),
         ("preset = \"nope\"\n", "preset"),
@@ -178,6 +176,9 @@ fn a_value_refused_as_it_is_read_is_named_by_its_dotted_key() {
     for (text, key, rule) in [
         ("[rt]\nfifo_priority = 0\n", "rt.fifo_priority", "0: must be within 1..=99"),
         ("log_level = \"loud\"\n", "log_level", "`log_level` = \"loud\": must be a level"),
+        ("sample_timeout_ms = -5.0\n", "sample_timeout_ms", "-5: must be finite and > 0"),
+        ("sample_timeout_ms = nan\n", "sample_timeout_ms", "NaN: must be finite and > 0"),
+        ("frozen_timeout_ms = -1.0\n", "frozen_timeout_ms", "-1: must be finite and >= 0"),
     ] {
         let e = lightseek_runtime::config::parse_config::<DaemonConfig>("d.toml", text).unwrap_err();
         assert_eq!(e.key(), Some(key), "{text}: {e}");
@@ -191,6 +192,10 @@ fn a_value_refused_as_it_is_read_is_named_by_its_dotted_key() {
     let e = <Cli as clap::Parser>::try_parse_from(["lightseekd", "--log-level", "loud"]).unwrap_err();
     assert!(e.to_string().contains("`log_level` = \"loud\""), "{e}");
     assert_eq!(valid("log_level = \"WARN\"\n").log_level(), "warn");
+    let e = <Cli as clap::Parser>::try_parse_from(["lightseekd", "--sample-timeout-ms", "0"]).unwrap_err();
+    assert!(e.to_string().contains("0: must be finite and > 0"), "{e}");
+    // An integer is a number too.
+    assert_eq!(valid("sample_timeout_ms = 100\n").controller().sample_timeout_ns(), 100_000_000);
 }
 
 #[test]
