@@ -28,19 +28,10 @@ use crate::config::{DEFAULT_PRESET, DaemonConfig, StartMode};
 /// Why a daemon config is refused; every variant names the key to fix.
 #[derive(Debug, thiserror::Error)]
 pub enum DaemonConfigError {
-    /// A daemon-level key breaks a rule.
-    #[error("invalid config: `{key}` = {value}: {rule}")]
-    Invalid {
-        /// The dotted TOML key.
-        key: &'static str,
-        /// The value, rendered.
-        value: String,
-        /// What it must be.
-        rule: String,
-    },
-    /// A key every process shares (`log_level`, `bus.prefix`) breaks its one rule.
+    /// A daemon-level key (`rate_hz`, `preset`) or one every process shares (`bus.prefix`,
+    /// `rt.fifo_priority`) breaks its rule: the runtime's one config error, naming the key.
     #[error(transparent)]
-    Common(lightseek_runtime::ConfigError),
+    Invalid(lightseek_runtime::ConfigError),
     /// Both a preset and a `[controller]` table: which one is meant is unclear.
     #[error(
         "`preset` = {preset:?} and a `[controller]` table are both given: name a preset or write the \
@@ -91,8 +82,7 @@ impl DaemonConfigError {
     /// The dotted key the error is about, for tools that point at it.
     pub fn key(&self) -> &str {
         match self {
-            DaemonConfigError::Invalid { key, .. } => key,
-            DaemonConfigError::Common(e) => e.key().unwrap_or(""),
+            DaemonConfigError::Invalid(e) => e.key().unwrap_or(""),
             DaemonConfigError::BothControllerSources { .. } | DaemonConfigError::Preset(_) => "preset",
             DaemonConfigError::Controller { error, .. } => &error.key,
             DaemonConfigError::LoopPeriodConflict { .. } => "rate_hz",
@@ -100,8 +90,8 @@ impl DaemonConfigError {
         }
     }
 
-    fn invalid(key: &'static str, value: impl std::fmt::Display, rule: impl Into<String>) -> Self {
-        DaemonConfigError::Invalid { key, value: value.to_string(), rule: rule.into() }
+    fn invalid(key: &str, value: impl std::fmt::Display, rule: impl Into<String>) -> Self {
+        DaemonConfigError::Invalid(lightseek_runtime::ConfigError::invalid(key, value, rule))
     }
 }
 
@@ -109,10 +99,7 @@ impl From<DaemonConfigError> for lightseek_runtime::ConfigError {
     /// The skeleton's one config error: the key to fix and the message as written here.
     fn from(e: DaemonConfigError) -> Self {
         match e {
-            DaemonConfigError::Common(e) => e,
-            DaemonConfigError::Invalid { key, value, rule } => {
-                lightseek_runtime::ConfigError::invalid(key, value, rule)
-            }
+            DaemonConfigError::Invalid(e) => e,
             e => lightseek_runtime::ConfigError::rule(e.key(), e.to_string()),
         }
     }
@@ -214,8 +201,8 @@ impl DaemonConfig {
             return Err(DaemonConfigError::invalid("rate_hz", rate_hz, "must be within 1..=1000 Hz"));
         }
         // sample_timeout_ms and frozen_timeout_ms are Positive and NonNegative: checked as read.
-        self.rt.check().map_err(DaemonConfigError::Common)?;
-        let names = self.bus.service_names().map_err(DaemonConfigError::Common)?;
+        self.rt.check().map_err(DaemonConfigError::Invalid)?;
+        let names = self.bus.service_names().map_err(DaemonConfigError::Invalid)?;
 
         let (source, controller) = self.controller_source()?;
         let source_name = source.to_string();
