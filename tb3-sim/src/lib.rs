@@ -23,6 +23,7 @@ pub mod firmware_board;
 mod health;
 mod light_port;
 pub mod link;
+mod log_writer;
 mod motor;
 pub mod node;
 pub mod outbox;

@@ -2,7 +2,8 @@
 //! sensor) the emulated board, implements [`WorldPorts`] on them, and drives
 //! [`WorldNode`] on CLOCK_MONOTONIC: after each poll it waits as the node asks, for the
 //! deadline or, between steps, for the motor pty to be readable (so the device answers
-//! within microseconds). Nothing in the loop blocks longer than that wait.
+//! within microseconds). Nothing in the loop blocks longer than that wait: its files are
+//! written on a thread of their own (`log_writer`).
 
 use std::path::Path;
 
@@ -17,6 +18,7 @@ use lightseek_emu::EmuError;
 use crate::config::{Config, SensorSource};
 use crate::firmware_board::{BoardFiles, FirmwareBoard, SensorNoise};
 use crate::link::{SensorBoard, SerialLink};
+use crate::log_writer::{FileError, LogWriter};
 use crate::node::{LightSource, RunSummary, WorldError, WorldNode, WorldPoll, WorldPorts, WorldSettings};
 use crate::pty::{PortLink, Pty, PtyError, check_replaceable};
 use crate::scenario::ScenarioError;
@@ -38,6 +40,9 @@ pub enum RunError {
     /// The timing log.
     #[error(transparent)]
     Timing(#[from] TimingLogError),
+    /// The log writer thread could not start or stopped.
+    #[error("log writer: {0}")]
+    Logs(String),
     /// The emulated motor device (a bug: its control table refused its own item).
     #[error("motor emulator: {0}")]
     Emu(#[from] EmuError),
@@ -62,9 +67,20 @@ impl ExitReason for RunError {
             | RunError::Csv(_)
             | RunError::Timing(_)
             | RunError::Port(PtyError::NotASymlink { .. }) => Exit::Config,
+            RunError::Logs(_) => Exit::Fault,
             RunError::Port(_) | RunError::Io { .. } => Exit::Device,
             RunError::Bus(_) => Exit::Bus,
             RunError::Emu(_) => Exit::Fault,
+        }
+    }
+}
+
+impl From<FileError> for RunError {
+    fn from(e: FileError) -> Self {
+        match e {
+            FileError::Csv(e) => RunError::Csv(e),
+            FileError::Timing(e) => RunError::Timing(e),
+            FileError::Thread(e) => RunError::Logs(e),
         }
     }
 }
@@ -209,8 +225,8 @@ struct HostPorts {
     motor: PtyLink,
     board: Option<Board>,
     bus: Bus,
-    csv: Option<TruthCsv>,
-    timing: Option<TimingLog>,
+    /// The truth CSV and the timing log, written off the loop's thread.
+    logs: LogWriter,
     systemd: Systemd,
 }
 
@@ -236,9 +252,7 @@ impl WorldPorts for HostPorts {
     }
 
     fn send_truth(&mut self, row: &GroundTruth) -> Result<(), RunError> {
-        if let Some(csv) = self.csv.as_mut() {
-            csv.write(row)?;
-        }
+        self.logs.truth(row)?;
         self.bus.note(self.bus.truth.send(*row));
         Ok(())
     }
@@ -249,27 +263,15 @@ impl WorldPorts for HostPorts {
     }
 
     fn line_written(&mut self, device_seq: u32, t_ns: u64) -> Result<(), RunError> {
-        match self.timing.as_mut() {
-            Some(log) => Ok(log.line_written(device_seq, t_ns)?),
-            None => Ok(()),
-        }
+        Ok(self.logs.line_written(device_seq, t_ns)?)
     }
 
     fn command_received(&mut self, t_ns: u64) -> Result<(), RunError> {
-        match self.timing.as_mut() {
-            Some(log) => Ok(log.command_received(t_ns)?),
-            None => Ok(()),
-        }
+        Ok(self.logs.command_received(t_ns)?)
     }
 
     fn flush_logs(&mut self) -> Result<(), RunError> {
-        if let Some(csv) = self.csv.as_mut() {
-            csv.flush()?;
-        }
-        if let Some(t) = self.timing.as_mut() {
-            t.flush()?;
-        }
-        Ok(())
+        Ok(self.logs.flush()?)
     }
 
     fn keep_alive(&mut self) {
@@ -320,6 +322,7 @@ pub(crate) fn run(config: &Config, shutdown: &Shutdown) -> Result<RunSummary, Ru
     check_replaceable(&config.motor_port)?;
     let csv = config.truth_csv.as_deref().map(TruthCsv::create).transpose()?;
     let timing = config.timing_log.as_deref().map(TimingLog::create).transpose()?;
+    let logs = LogWriter::start(csv, timing)?;
     let bus = Bus::open(&config.prefix)?;
 
     let start_ns = monotonic_ns();
@@ -332,7 +335,7 @@ pub(crate) fn run(config: &Config, shutdown: &Shutdown) -> Result<RunSummary, Ru
         LightSource::Fake(_) => None,
     };
     let mut node = WorldNode::new(settings, start_ns)?;
-    let mut ports = HostPorts { light, motor, board, bus, csv, timing, systemd: Systemd::from_env() };
+    let mut ports = HostPorts { light, motor, board, bus, logs, systemd: Systemd::from_env() };
 
     node.start(&mut ports)?;
     ports.systemd.ready();
@@ -357,6 +360,7 @@ pub(crate) fn run(config: &Config, shutdown: &Shutdown) -> Result<RunSummary, Ru
 
     ports.systemd.stopping();
     let summary = node.stop(monotonic_ns(), &mut ports)?;
+    ports.logs.finish()?;
     let counters = summary.counters;
     info!(
         steps = counters.world_steps,
@@ -368,6 +372,7 @@ pub(crate) fn run(config: &Config, shutdown: &Shutdown) -> Result<RunSummary, Ru
         faults = counters.faults_injected,
         overruns = summary.overruns,
         bus_errors = ports.bus.errors,
+        log_entries_dropped = ports.logs.dropped(),
         "tb3-sim stopped"
     );
     Ok(summary)
