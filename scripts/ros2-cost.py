@@ -8,8 +8,10 @@ scheduler), first alone, then with ros2-bridge (nice 10, teleop and services on,
 DDS) and a Cyclone DDS peer (scripts/ros2-peer.py's types) subscribed to every topic, so
 every message is really serialised and sent. For each run it prints each process's CPU
 (utime + stime over the window, % of one core), the bridge's peak RSS (VmHWM), and the
-daemon's overruns (its log at exit). The control path is lightseekd + motor-bridge +
-sensor-driver.
+daemon's overruns: in the window (from the daemon's telemetry through `lightseek status`
+just before and after it, when the bin dir has `lightseek`) and since its start (its log at
+exit; that count includes the start of the bridge and the peer). The control path is
+lightseekd + motor-bridge + sensor-driver.
 
 The bridge's own CPU is also broken down by thread (/proc/<pid>/task/*/schedstat: time on
 CPU in ns, and the thread's wake-ups, i.e. voluntary context switches, per second), so what
@@ -70,6 +72,17 @@ def hwm_kib(pid):
     return 0
 
 
+def telemetry_overruns(prefix):
+    """The daemon's overrun count now, from its telemetry (`lightseek status`); None without it."""
+    exe = os.path.join(args.bin_dir, "lightseek")
+    if not os.path.exists(exe):
+        return None
+    out = subprocess.run([exe, "status", "--prefix", prefix, "--window", "0.3"], capture_output=True, text=True,
+                         timeout=10).stdout
+    m = re.search(r"telemetry .*overruns (\d+)", out)
+    return int(m.group(1)) if m else None
+
+
 def start(cmd, log, fifo=None, nice=None):
     pre = []
     if fifo is not None and root:
@@ -107,6 +120,7 @@ def run(with_bridge):
                                  "--listen-s", str(args.seconds + 30)], stdout=open(f"{d}/peer.log", "w"),
                                 stderr=subprocess.STDOUT)
     time.sleep(5.0)  # settle: discovery, phase lock
+    ov0 = telemetry_overruns(prefix)
     t0 = time.monotonic()
     c0 = {n: cpu_ticks(p.pid) for n, p in procs.items()}
     if peer:
@@ -118,6 +132,8 @@ def run(with_bridge):
     if peer:
         c1["peer (python)"] = cpu_ticks(peer.pid)
     th1 = threads(procs["ros2-bridge"].pid) if with_bridge else {}
+    ov1 = telemetry_overruns(prefix)
+    window_overruns = ov1 - ov0 if ov0 is not None and ov1 is not None else None
     per_thread = {n: (100.0 * (th1[n][0] - th0[n][0]) / 1e9 / dt, (th1[n][1] - th0[n][1]) / dt)
                   for n in th1 if n in th0}
     rss = hwm_kib(procs["ros2-bridge"].pid) if with_bridge else None
@@ -133,7 +149,7 @@ def run(with_bridge):
     m = re.findall(r"overruns=(\d+)", log)
     overruns = int(m[-1]) if m else None
     cpu = {n: 100.0 * (c1[n] - c0[n]) / HZ / dt for n in c1}
-    return cpu, rss, overruns, exited, d, per_thread
+    return cpu, rss, (window_overruns, overruns), exited, d, per_thread
 
 
 print(f"ros2-cost: {args.seconds:.0f} s windows, binaries {args.bin_dir}, "
@@ -148,7 +164,7 @@ for with_bridge in ((True,) if args.bridge_only else (False, True)):
         print(f"  {n:16s} {v:6.2f} % CPU")
     control = sum(cpu[n] for n in ("lightseekd", "motor-bridge", "sensor-driver"))
     print(f"  {'control path':16s} {control:6.2f} % CPU (lightseekd + motor-bridge + sensor-driver)")
-    print(f"  daemon overruns  {overruns}")
+    print(f"  daemon overruns  {overruns[0]} in the window, {overruns[1]} since it started")
     if rss is not None:
         print(f"  ros2-bridge peak RSS {rss / 1024:.1f} MiB")
     for n, (c, w) in sorted(per_thread.items(), key=lambda kv: -kv[1][0]):
@@ -161,4 +177,5 @@ ctl = lambda c: sum(c[n] for n in ("lightseekd", "motor-bridge", "sensor-driver"
 a, b = results[False][0], results[True][0]
 print(f"\ncontrol path CPU added by the bridge: {ctl(b) - ctl(a):+.2f} % of one core "
       f"({ctl(a):.2f} -> {ctl(b):.2f}); the bridge itself {b['ros2-bridge']:.2f} %; "
-      f"daemon overruns {results[False][1]} -> {results[True][1]}")
+      f"daemon overruns in the window {results[False][1][0]} -> {results[True][1][0]} "
+      f"(since start {results[False][1][1]} -> {results[True][1][1]})")
