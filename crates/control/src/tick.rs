@@ -9,8 +9,8 @@
 //! `telemetry` (the bus's command and telemetry). Only the tick itself and `telemetry` know the
 //! bus's payloads: the stages before take plain readings.
 
-use lightseek_bus::{CommandFlags, EscTelemetry, LightFlags, LightSample, WheelCommand, WheelState};
 use lightseek_core::{Esc, MeasurementModel, Pose};
+use lightseek_msg::{CommandFlags, EscTelemetry, LightFlags, LightSample, WheelCommand, WheelState};
 
 use crate::config::{DriveConfig, ValidControllerConfig};
 

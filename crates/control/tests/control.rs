@@ -2,8 +2,8 @@
 //! (Moved from `daemon/tests/control.rs` with the tick; every assertion kept.)
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a panic is the failure report
 
-use lightseek_bus::{CommandFlags, LightFlags, LightSample, WheelState};
 use lightseek_control::{Control, ControllerConfig, presets};
+use lightseek_msg::{CommandFlags, LightFlags, LightSample, WheelState};
 use lightseek_tb3::DriveLimits;
 
 const PERIOD_NS: u64 = 10_000_000;
@@ -39,7 +39,7 @@ fn lux(t_ns: u64) -> f64 {
     100.0 + 20.0 * (t_ns as f64 * 1e-9 * 0.7).sin()
 }
 
-fn within_limits(c: &lightseek_bus::WheelCommand) -> bool {
+fn within_limits(c: &lightseek_msg::WheelCommand) -> bool {
     let l = DriveLimits::TB3_BURGER;
     [c.left_radps, c.right_radps, c.linear_mps, c.angular_radps].iter().all(|v| v.is_finite())
         && c.left_radps.abs() <= l.max_wheel_radps + 1e-9

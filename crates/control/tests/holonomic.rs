@@ -2,8 +2,8 @@
 //! stays zero, wheel states are ignored, and stale input stops it like the robot.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a panic is the failure report
 
-use lightseek_bus::{CommandFlags, LightSample, TelemetryFlags, WheelState};
 use lightseek_control::{Control, DriveConfig, presets};
+use lightseek_msg::{CommandFlags, LightSample, TelemetryFlags, WheelState};
 
 const PERIOD_NS: u64 = 1_000_000;
 const SAMPLE_NS: u64 = 10_000_000;

@@ -1,8 +1,8 @@
 //! The control tick allocates nothing: counted with a global allocator.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a panic is the failure report
 
-use lightseek_bus::{LightSample, WheelState};
 use lightseek_control::{Control, presets};
+use lightseek_msg::{LightSample, WheelState};
 use lightseek_testkit::{CountingAlloc, allocations_during};
 
 #[global_allocator]

@@ -12,9 +12,9 @@
 
 use std::fmt::Write as _;
 
-use lightseek_bus::{CommandFlags, LightFlags, LightSample, TelemetryFlags, WheelState};
 use lightseek_control::{Control, ControllerConfig, DriveConfig, presets};
 use lightseek_core::MeasurementModel;
+use lightseek_msg::{CommandFlags, LightFlags, LightSample, TelemetryFlags, WheelState};
 
 /// t = 0 of the controller's clock, not 0, so the tick's time offsets are exercised.
 const T0_NS: u64 = 1_000_000_000;

@@ -7,8 +7,8 @@
 //! `quick` (the matrix's quick subset), `near` (1 and 2 m of the full matrix), `full`.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // a benchmark: a panic is the failure report
 
-use lightseek_bus::TelemetryFlags;
 use lightseek_core::Design;
+use lightseek_msg::TelemetryFlags;
 use lightseek_sim::matrix::{Axes, RunSpec};
 use lightseek_sim::{Preset, RunOptions, run_with};
 use lightseek_tb3::DriveLimits;

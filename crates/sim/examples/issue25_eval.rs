@@ -45,7 +45,7 @@ fn print_trace(base: &Preset, axes: &Axes, index: usize) {
     let r =
         lightseek_sim::run_with(&preset, &lightseek_sim::RunOptions { record_every: 1, ..Default::default() }, |t| {
             let m = &t.output.telemetry;
-            lines.push((m.a_x, m.a_y, m.flags.contains(lightseek_bus::TelemetryFlags::SOURCE_FOUND)));
+            lines.push((m.a_x, m.a_y, m.flags.contains(lightseek_msg::TelemetryFlags::SOURCE_FOUND)));
         })
         .unwrap();
     let (s, c) = spec.heading_rad.sin_cos();

@@ -22,8 +22,8 @@
 
 use std::f64::consts::TAU;
 
-use lightseek_bus::TelemetryFlags;
 use lightseek_core::Design;
+use lightseek_msg::TelemetryFlags;
 use lightseek_tb3::MotorKind;
 use lightseek_world::{Field, InverseSquareField, PlantConfig, PoseReference};
 use rayon::prelude::*;

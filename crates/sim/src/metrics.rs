@@ -1,8 +1,8 @@
 //! What a run achieved, as numbers.
 
-use lightseek_bus::{CommandFlags, WheelCommand};
 use lightseek_control::TickOutput;
 use lightseek_core::{Design, EscCounters};
+use lightseek_msg::{CommandFlags, WheelCommand};
 use serde::Serialize;
 
 use crate::preset::Preset;

@@ -5,10 +5,10 @@
 //! So a run sees what the robot sees: sensor gaps and resets, stale and frozen input, the
 //! stop on stale input, saturation and the motor's command resolution.
 
-use lightseek_bus::{LightFlags, LightSample, WheelCommand, WheelState};
 use lightseek_control::{Control, DriveConfig, TickOutput, seconds_to_ns};
 use lightseek_core::{Design, Objective};
 use lightseek_emu::motor_path::applied_wheels;
+use lightseek_msg::{LightFlags, LightSample, WheelCommand, WheelState};
 use lightseek_tb3::{DriveLimits, MotorKind, Twist, WheelSpeeds};
 use lightseek_world::{Field, Plant, PlantCommand, SensorReading, World};
 use nalgebra::Vector2;

@@ -5,8 +5,8 @@
 //! must be bit-identical. Run: `cargo test -p lightseek-sim --test daemon_tick`.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use lightseek_bus::{CommandFlags, EscTelemetry, TelemetryFlags, WheelCommand};
 use lightseek_core::Design;
+use lightseek_msg::{CommandFlags, EscTelemetry, TelemetryFlags, WheelCommand};
 use lightseek_sim::{Preset, RunOptions, TickRecord, run_with};
 use lightseekd::{DaemonConfig, DaemonLoop};
 
@@ -14,8 +14,8 @@ use lightseekd::{DaemonConfig, DaemonLoop};
 /// A [`TickRecord`] kept past the callback.
 struct Recorded {
     now_ns: u64,
-    light: Vec<lightseek_bus::LightSample>,
-    wheels: Option<lightseek_bus::WheelState>,
+    light: Vec<lightseek_msg::LightSample>,
+    wheels: Option<lightseek_msg::WheelState>,
     output: lightseek_control::TickOutput,
 }
 

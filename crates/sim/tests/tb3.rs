@@ -5,8 +5,8 @@
 //! median. The asserts keep margins for other machines' rounding, not for a slower design.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests and benches: a panic is the failure report
 
-use lightseek_bus::TelemetryFlags;
 use lightseek_core::Design;
+use lightseek_msg::TelemetryFlags;
 use lightseek_sim::matrix::{Axes, RunSpec, direction_error_deg};
 use lightseek_sim::{Preset, RunOptions, run_with};
 use lightseek_tb3::DriveLimits;

@@ -1,8 +1,8 @@
 //! Stage 6 of the tick: its decision as the bus's wheel command and telemetry. The only stage
 //! that writes bus payloads; every number it writes was computed by an earlier stage.
 
-use lightseek_bus::{CommandFlags, EscTelemetry, TelemetryFlags, WheelCommand};
 use lightseek_core::EscOutput;
+use lightseek_msg::{CommandFlags, EscTelemetry, TelemetryFlags, WheelCommand};
 
 use crate::tick::drive::Drive;
 use crate::tick::faults::{Decision, Estimate};
