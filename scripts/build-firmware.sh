@@ -129,8 +129,13 @@ build_sketch() {
   if grep -q '#include <Wire.h>' "$ino"; then libs=("$OUT/core/wire/Wire.cpp.o" "$OUT/core/wire/twi.c.o"); incs=(-I"$WIRE"); fi
   avr-g++ "${SKETCH_WARN[@]}" "${CXXFLAGS[@]}" "${COMMON[@]}" "$@" "${INCLUDES[@]}" "${incs[@]}" \
     "$dir/$sketch.ino.cpp" -o "$dir/$sketch.ino.cpp.o"
-  avr-gcc "${LDFLAGS[@]}" -o "$dir/$sketch.elf" "$dir/$sketch.ino.cpp.o" "${libs[@]}" "$OUT/core/core.a" -L"$OUT" -lm
-  avr-objcopy -O ihex -R .eeprom "$dir/$sketch.elf" "$dir/$sketch.hex"
+  # The outputs are written under a temporary name and renamed into place: a board or a
+  # stack may be reading the previous ELF while another test rebuilds it (the builds hold
+  # a lock, the readers do not), and a rename never shows a reader half a file.
+  avr-gcc "${LDFLAGS[@]}" -o "$dir/$sketch.elf.tmp$$" "$dir/$sketch.ino.cpp.o" "${libs[@]}" "$OUT/core/core.a" -L"$OUT" -lm
+  avr-objcopy -O ihex -R .eeprom "$dir/$sketch.elf.tmp$$" "$dir/$sketch.hex.tmp$$"
+  mv -f "$dir/$sketch.hex.tmp$$" "$dir/$sketch.hex"
+  mv -f "$dir/$sketch.elf.tmp$$" "$dir/$sketch.elf"
   # recipe.size.regex: flash = .text + .data; RAM = .data + .bss + .noinit.
   avr-size -A "$dir/$sketch.elf" | awk -v n="$name" -v fm=$FLASH_MAX -v rm=$RAM_MAX -v d="$*" '
     $1 == ".text" || $1 == ".data" { flash += $2 }
@@ -157,8 +162,9 @@ if [ "$SIM" = 1 ]; then
   if [ -f /usr/include/simavr/sim_avr.h ]; then
     src="$ROOT/firmware/sim/avr-board.c"
     if [ ! -x "$OUT/avr-board" ] || [ "$src" -nt "$OUT/avr-board" ]; then
-      gcc -O2 -std=gnu11 -Wall -Wextra -Werror -I/usr/include/simavr -o "$OUT/avr-board" "$src" \
+      gcc -O2 -std=gnu11 -Wall -Wextra -Werror -I/usr/include/simavr -o "$OUT/avr-board.tmp$$" "$src" \
         -lsimavr -lelf -lutil -lm
+      mv -f "$OUT/avr-board.tmp$$" "$OUT/avr-board"
     fi
     echo "avr-board              $OUT/avr-board"
   else
