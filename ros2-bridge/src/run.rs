@@ -26,7 +26,7 @@ use lightseek_ros2::gate::{CmdVelGate, CmdVelMsg, GateCounters, Verdict};
 use lightseek_ros2::odom::OdomTracker;
 use lightseek_ros2::stamp::ClockOffset;
 use lightseek_ros2::state::{StateInputs, diagnostics};
-use lightseek_runtime::{Exit, Shutdown, Systemd};
+use lightseek_runtime::{Exit, Shutdown, Systemd, sleep_until_ns};
 use lightseek_tb3::DiffDriveGeometry;
 use ros2_client::RmwRequestId;
 use ros2_client::dds::rustdds::mio1::unix::SourceFd;
@@ -40,6 +40,10 @@ use crate::requests::{Requests, Submitted};
 /// Longest a bus sample waits for the loop: light samples go out as `/illuminance` at most
 /// this late (at the default 20 Hz, the odometry tick itself).
 pub const MAX_BATCH_NS: u64 = 50_000_000;
+/// Passes for DDS input (`/cmd_vel`, a call) are at least this far apart, so a flood costs at
+/// most 100 passes a second (a teleop at 10 Hz is taken at once); the gate takes 50 messages
+/// a second (burst 5) and DDS keeps the last 10 meanwhile.
+pub const MIN_INPUT_GAP_NS: u64 = 10_000_000;
 /// The poll token of the mode topic's listener (registered while a service call waits).
 const MODE_TOKEN: Token = Token(SERVICE_TOKEN_BASE + SERVICES.len());
 
@@ -59,6 +63,11 @@ struct Woken {
 }
 
 impl Woken {
+    /// DDS input woke this pass.
+    fn dds(&self) -> bool {
+        self.cmd_vel || self.calls.iter().any(|c| *c)
+    }
+
     /// Everything: the first pass, and the status tick's check that no edge was missed.
     const ALL: Woken = Woken { cmd_vel: true, calls: [true; SERVICES.len()], mode: true };
 
@@ -141,9 +150,13 @@ pub fn run(v: &Valid, shutdown: &Shutdown, systemd: &mut Systemd) -> Exit {
     let mut lp = Loop::new(v);
     let mut woken = Woken::ALL;
     let mut mode_polled = false;
+    let mut last_input_ns = 0_u64;
     while !shutdown.requested() {
         let now = monotonic_ns();
         lp.pass(v, &bus, &dds, now, woken);
+        if woken.dds() {
+            last_input_ns = now;
+        }
         systemd.keep_alive();
         // A waiting call is answered on the daemon's record as it arrives, not at the next
         // tick; with none waiting the mode records (10 Hz) do not wake the loop.
@@ -176,6 +189,14 @@ pub fn run(v: &Valid, shutdown: &Shutdown, systemd: &mut Systemd) -> Exit {
             }
         }
         woken.mode |= mode_polled;
+        // A flood from the network is read at most every MIN_INPUT_GAP_NS (as the old 10 ms
+        // poll did), not once per message: what arrives meanwhile waits in DDS's history.
+        if woken.dds() {
+            let gap_end = last_input_ns.saturating_add(MIN_INPUT_GAP_NS);
+            if gap_end > monotonic_ns() {
+                sleep_until_ns(gap_end);
+            }
+        }
     }
     lp.stop(&bus);
     info!(?lp.counters, gate = ?lp.gate.as_ref().map(CmdVelGate::counters), requests = ?lp.requests.as_ref().map(Requests::counters), "stopped");
@@ -464,6 +485,8 @@ mod tests {
         assert_eq!(w.calls, [false, false, true]);
         w.mark(MODE_TOKEN);
         assert!(w.mode && !w.cmd_vel);
+        assert!(w.dds());
+        assert!(!Woken { mode: true, ..Woken::default() }.dds());
         // An unknown token marks nothing.
         let mut w = Woken::default();
         w.mark(Token(99));
