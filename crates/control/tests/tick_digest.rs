@@ -150,6 +150,14 @@ fn run(name: &str, cfg: &ControllerConfig) -> u64 {
     h
 }
 
+/// The robot's runs go through `sin`, `cos` and `atan2` (odometry, the offset point), whose last
+/// bits are the target's libm's: x86_64's and aarch64's, each with Debian's glibc 2.36 (the
+/// CI's two targets; Raspberry Pi OS bookworm has the same). The point-robot presets use none.
+#[cfg(not(target_arch = "aarch64"))]
+const TB3: [u64; 2] = [0x7a4cc6566186f0f6, 0x57769e2af59cd414];
+#[cfg(target_arch = "aarch64")]
+const TB3: [u64; 2] = [0x9938d8411e8bf313, 0xbf0db14d91abe1c7];
+
 fn preset(name: &str) -> ControllerConfig {
     presets::load_controller(name).unwrap()
 }
@@ -157,8 +165,8 @@ fn preset(name: &str) -> ControllerConfig {
 #[test]
 fn every_preset_gives_the_recorded_digest() {
     let expected: &[(&str, u64)] = &[
-        ("tb3", 0x7a4cc6566186f0f6),
-        ("tb3-moving", 0x7a4cc6566186f0f6),
+        ("tb3", TB3[0]),
+        ("tb3-moving", TB3[0]),
         ("seed-sim", 0x000ca21c8fa8788d),
         ("seed-light", 0xd9866b0da486d2eb),
         ("seed-moving", 0x000ca21c8fa8788d),
@@ -182,5 +190,5 @@ fn the_robot_without_a_track_or_a_frozen_check_gives_the_recorded_digest() {
     let mut cfg = preset("tb3");
     cfg.gekf.model = MeasurementModel::Consistent;
     cfg.frozen_timeout_s = 0.0;
-    assert_eq!(run("tb3 consistent", &cfg), 0x57769e2af59cd414);
+    assert_eq!(run("tb3 consistent", &cfg), TB3[1]);
 }
