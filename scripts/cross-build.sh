@@ -6,6 +6,7 @@
 # scripts/qemu-loopback.sh; not installed on the robot).
 #   scripts/cross-build.sh            the binaries
 #   scripts/cross-build.sh --test     also run the pure crates' tests under qemu-user (qemu-test profile)
+#   scripts/cross-build.sh --deps     only install what the build needs (CI, before building in the background)
 # Installs what it needs: the rustup target, Debian's gcc-aarch64-linux-gnu (linker and the
 # sysroot bindgen needs for iceoryx2) and qemu-user-static.
 set -euo pipefail
@@ -20,6 +21,7 @@ if [ ${#need[@]} -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${need[@]}"
 fi
 rustup target list --installed | grep -qx "$target" || rustup target add "$target"
+[ "${1:-}" = "--deps" ] && exit 0
 export CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_LINKER=aarch64-linux-gnu-gcc
 export CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_RUNNER="qemu-aarch64-static -L /usr/aarch64-linux-gnu"
 export CC_aarch64_unknown_linux_gnu=aarch64-linux-gnu-gcc
