@@ -5,7 +5,7 @@
 # (status, check-config, record, replay, recover) and tb3-sim (for
 # scripts/qemu-loopback.sh; not installed on the robot).
 #   scripts/cross-build.sh            the binaries
-#   scripts/cross-build.sh --test     also run the pure crates' tests under qemu-user (qemu-test profile)
+#   scripts/cross-build.sh --test     also run the pure crates' tests under qemu-user (same profile)
 #   scripts/cross-build.sh --deps     only install what the build needs (CI, before building in the background)
 # Installs what it needs: the rustup target, Debian's gcc-aarch64-linux-gnu (linker and the
 # sysroot bindgen needs for iceoryx2) and qemu-user-static.
@@ -30,9 +30,9 @@ export BINDGEN_EXTRA_CLANG_ARGS_aarch64_unknown_linux_gnu="--sysroot=/usr/aarch6
 export CARGO_BUILD_JOBS="${CARGO_BUILD_JOBS:-2}"
 if [ "${1:-}" = "--test" ]; then
   # The pure crates' tests, run on emulated aarch64 (qemu-user has no pty termios ioctls),
-  # built with the qemu-test profile (Cargo.toml: deploy's code without cross-crate LTO, which
-  # cost more than the rest of this script); their doc tests run on the host (scripts/test.sh).
-  LIGHTSEEK_NO_PTY=1 cargo test --profile qemu-test --target "$target" --tests \
+  # built with the binaries' profile, so the dependencies both need build once; their doc
+  # tests run on the host (scripts/test.sh).
+  LIGHTSEEK_NO_PTY=1 cargo test --profile deploy --target "$target" --tests \
     -p lightseek-tb3 -p lightseek-core -p lightseek-control -p lightseek-dxl -p lightseek-lux -p lightseek-world -p lightseek-emu --quiet
   shift
 fi

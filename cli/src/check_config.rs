@@ -78,7 +78,7 @@ pub(crate) fn check(kind: Kind, origin: &str, text: &str) -> Result<String> {
     let invalid = |e: &dyn std::fmt::Display| anyhow!("{origin}: {e}");
     match kind {
         Kind::Daemon => {
-            let cfg: lightseekd::config::DaemonConfig = parse_config(origin, text)?;
+            let cfg: lightseek_daemon::config::DaemonConfig = parse_config(origin, text)?;
             let valid = cfg.validate().map_err(|e| invalid(&e))?;
             let period = match valid.tuned_dt_s() {
                 Some(dt_s) => format!(" (rate_hz; the controller's dt_s {dt_s} s is replaced)"),
@@ -87,13 +87,13 @@ pub(crate) fn check(kind: Kind, origin: &str, text: &str) -> Result<String> {
             Ok(format!("lightseekd config, {} at {} Hz{period}", valid.source(), valid.rate_hz()))
         }
         Kind::SensorDriver => {
-            let cfg: sensor_driver::config::FileConfig = parse_config(origin, text)?;
+            let cfg: lightseek_sensor_driver::config::FileConfig = parse_config(origin, text)?;
             check_rt(origin, &cfg)?;
-            let s = sensor_driver::config::Settings::validate(&cfg, false).map_err(|e| invalid(&e))?;
+            let s = lightseek_sensor_driver::config::Settings::validate(&cfg, false).map_err(|e| invalid(&e))?;
             Ok(format!("sensor-driver config, port {}", s.port()))
         }
         Kind::MotorBridge => {
-            let cfg: motor_bridge::config::Config = parse_config(origin, text)?;
+            let cfg: lightseek_motor_bridge::config::Config = parse_config(origin, text)?;
             check_rt(origin, &cfg)?;
             let s = cfg.validate().map_err(|e| invalid(&e))?;
             Ok(format!("motor-bridge config, {} mode on {}", s.mode.name(), s.port.display()))

@@ -1,7 +1,7 @@
 //! `lightseek replay FILE.mcap`: the recorded inputs of every tick (its start, its clock
 //! origin, the light samples and the wheel state it was handed: `EscTelemetry`'s
 //! `t_tick_ns`, `t0_ns`, `light_seq`/`light_count`, `wheel_seq`) fed into the daemon's own
-//! per-tick code, `lightseekd::DaemonLoop::step`, with the controller the recording names.
+//! per-tick code, `lightseek_daemon::DaemonLoop::step`, with the controller the recording names.
 //!
 //! The determinism claim: given the same configuration and the same inputs, the tick is a
 //! pure function, so every recorded command and telemetry value comes out again with the
@@ -14,8 +14,8 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use lightseek_bus::{EscTelemetry, LightSample, TelemetryFlags, WheelCommand, WheelState};
+use lightseek_daemon::{DaemonConfig, DaemonLoop, ValidDaemonConfig};
 use lightseek_record::Recording;
-use lightseekd::{DaemonConfig, DaemonLoop, ValidDaemonConfig};
 
 /// Why a recording cannot be replayed.
 #[derive(Debug, thiserror::Error)]

@@ -1,5 +1,5 @@
 //! `lightseekd`: the control daemon, on the shared process skeleton.
 
 fn main() -> std::process::ExitCode {
-    lightseek_runtime::main::<lightseekd::Lightseekd>()
+    lightseek_runtime::main::<lightseek_daemon::Lightseekd>()
 }

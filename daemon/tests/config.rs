@@ -4,8 +4,8 @@
 
 use lightseek_control::{ControllerConfig, DriveConfig, presets};
 use lightseek_core::Design;
+use lightseek_daemon::{Cli, ControllerSource, DaemonConfig, DaemonConfigError, StartMode, ValidDaemonConfig};
 use lightseek_tb3::{DiffDriveGeometry, DriveLimits};
-use lightseekd::{Cli, ControllerSource, DaemonConfig, DaemonConfigError, StartMode, ValidDaemonConfig};
 
 fn parse(text: &str) -> DaemonConfig {
     toml::from_str(text).unwrap()

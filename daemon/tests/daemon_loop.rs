@@ -6,7 +6,7 @@
 use lightseek_bus::payload::counters::daemon as d;
 use lightseek_bus::{CommandFlags, HealthState, LightSample, TelemetryFlags, WheelState};
 use lightseek_control::Control;
-use lightseekd::{DaemonConfig, DaemonLoop, Schedule};
+use lightseek_daemon::{DaemonConfig, DaemonLoop, Schedule};
 
 const PERIOD_NS: u64 = 10_000_000;
 

@@ -5,8 +5,8 @@
 use lightseek_bus::{
     CommandFlags, CommandSource, ManualCommand, ModeAction, ModeCause, ModeRequest, OperatingMode, RequestResult,
 };
+use lightseek_daemon::{Effect, ManualVerdict, ModeMachine, StartMode};
 use lightseek_tb3::{DiffDriveGeometry, DriveLimits};
-use lightseekd::{Effect, ManualVerdict, ModeMachine, StartMode};
 
 const MS: u64 = 1_000_000;
 /// Two senders' bus identities (publisher ids).

@@ -4,8 +4,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a panic is the failure report
 
 use lightseek_bus::{CommandSource, LightSample, ManualCommand, ModeAction, ModeRequest, OperatingMode, WheelState};
+use lightseek_daemon::{DaemonConfig, DaemonLoop, Schedule, StartMode};
 use lightseek_testkit::{CountingAlloc, allocations_during};
-use lightseekd::{DaemonConfig, DaemonLoop, Schedule, StartMode};
 
 #[global_allocator]
 static GLOBAL: CountingAlloc = CountingAlloc;
@@ -53,7 +53,7 @@ struct CountingPorts {
     modes: u64,
 }
 
-impl lightseekd::DaemonPorts for CountingPorts {
+impl lightseek_daemon::DaemonPorts for CountingPorts {
     type Error = std::convert::Infallible;
 
     fn now_ns(&mut self) -> u64 {
@@ -117,7 +117,7 @@ impl lightseekd::DaemonPorts for CountingPorts {
 #[test]
 fn polling_the_daemon_node_allocates_nothing() {
     let cfg = DaemonConfig { start_mode: StartMode::Seeking, ..DaemonConfig::default() }.validate().unwrap();
-    let mut node = lightseekd::DaemonNode::new(&cfg, 0);
+    let mut node = lightseek_daemon::DaemonNode::new(&cfg, 0);
     let mut ports = CountingPorts { now_ns: 0, pending: None, request: None, manual: None, sent: 0, modes: 0 };
     let mut modes_seen = [false; 5];
     let mut wake = node.poll(0, &mut ports);

@@ -12,9 +12,9 @@ use lightseek_bus::{
     ModeAction, ModeCause, ModeRequest, ModeState, OperatingMode, RequestResult, TelemetryFlags, WheelCommand,
     WheelState,
 };
+use lightseek_daemon::{DaemonConfig, DaemonNode, DaemonPorts, StartMode};
 use lightseek_runtime::Wake;
 use lightseek_tb3::{DiffDriveGeometry, Twist, twist_to_wheels};
-use lightseekd::{DaemonConfig, DaemonNode, DaemonPorts, StartMode};
 
 const MS: u64 = 1_000_000;
 /// What each read of the fake's clock adds: the modelled cost of the work between stamps.

@@ -79,10 +79,10 @@ pub(crate) struct Args {
 
 /// A `--sensor` name tb3-sim knows, refused here with the list rather than by tb3-sim later.
 fn parse_sensor(name: &str) -> Result<String, String> {
-    match tb3_sim::config::SensorSource::parse(name) {
+    match lightseek_tb3_sim::config::SensorSource::parse(name) {
         Some(_) => Ok(name.to_owned()),
         None => {
-            let names: Vec<&str> = tb3_sim::config::SensorSource::ALL.iter().map(|(_, n)| *n).collect();
+            let names: Vec<&str> = lightseek_tb3_sim::config::SensorSource::ALL.iter().map(|(_, n)| *n).collect();
             Err(format!("unknown sensor {name:?}: one of {}", names.join(", ")))
         }
     }

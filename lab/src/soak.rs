@@ -179,7 +179,8 @@ impl LightWatch {
 /// Splits each of the worst gaps by tb3-sim's timing log (when each line went into the pty).
 fn split_gaps(gaps: &mut [Gap], timing_csv: &Path) -> Result<()> {
     let text = std::fs::read_to_string(timing_csv).with_context(|| format!("reading {}", timing_csv.display()))?;
-    let timing = tb3_sim::timing::parse(&text).with_context(|| format!("parsing {}", timing_csv.display()))?;
+    let timing =
+        lightseek_tb3_sim::timing::parse(&text).with_context(|| format!("parsing {}", timing_csv.display()))?;
     let written: std::collections::HashMap<u32, u64> = timing.lines.into_iter().collect();
     for g in gaps {
         let (a, b) = (written.get(&g.device_seq.0), written.get(&g.device_seq.1));

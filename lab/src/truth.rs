@@ -5,8 +5,8 @@ use std::path::Path;
 
 use lightseek_sim::TraceRow;
 use lightseek_sim::metrics::{peak_to_peak, settle_time};
+pub use lightseek_tb3_sim::truth::{COLUMNS, CsvError, TruthRow};
 use serde::Serialize;
-pub use tb3_sim::truth::{COLUMNS, CsvError, TruthRow};
 
 /// The newest telemetry at or before `t_ns`, walking `i` forward (rows and telemetry both in
 /// time order): how ground-truth or odometry rows meet the tick of their time.
@@ -35,12 +35,12 @@ pub fn with_estimator(row: &mut TraceRow, t: &lightseek_bus::EscTelemetry) {
 
 /// Reads and parses the CSV at `path`; a half-written last row is skipped.
 pub fn read(path: &Path) -> Result<Vec<TruthRow>, CsvError> {
-    tb3_sim::truth::read(path)
+    lightseek_tb3_sim::truth::read(path)
 }
 
 /// Parses CSV text (header first); `origin` names the text in errors.
 pub fn parse(text: &str, origin: &str) -> std::io::Result<Vec<TruthRow>> {
-    tb3_sim::truth::parse(text).map_err(|e| std::io::Error::new(e.kind(), format!("{origin}: {e}")))
+    lightseek_tb3_sim::truth::parse(text).map_err(|e| std::io::Error::new(e.kind(), format!("{origin}: {e}")))
 }
 
 /// As a simulator trace row, so the offline metrics and plots apply.

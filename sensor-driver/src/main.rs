@@ -1,5 +1,5 @@
 //! `sensor-driver`: see the library crate and README.md.
 
 fn main() -> std::process::ExitCode {
-    lightseek_runtime::main::<sensor_driver::app::SensorDriver>()
+    lightseek_runtime::main::<lightseek_sensor_driver::app::SensorDriver>()
 }

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use clap::Parser;
 use lightseek_tb3::MotorKind;
-use tb3_sim::config::Cli;
+use lightseek_tb3_sim::config::Cli;
 
 fn cli(args: &[&str]) -> Cli {
     Cli::try_parse_from(std::iter::once("tb3-sim").chain(args.iter().copied())).expect("parses")

@@ -1,7 +1,7 @@
 //! The `--faults` SPEC: parsing, errors naming the item, activity windows, start events.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a panic is the failure report
 
-use tb3_sim::faults::{Fault, FaultClock, FaultKind, FaultPlan, FaultSpecError};
+use lightseek_tb3_sim::faults::{Fault, FaultClock, FaultKind, FaultPlan, FaultSpecError};
 
 #[test]
 fn parses_every_kind_in_start_order() {

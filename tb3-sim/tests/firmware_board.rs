@@ -222,8 +222,8 @@ fn the_sample_clock_survives_the_millis_wrap_and_a_wrap_unsafe_comparison_is_cau
 
 #[test]
 fn the_sensor_key_names_the_board_and_refuses_anything_else() {
-    use tb3_sim::config::{FileConfig, SensorSource};
-    use tb3_sim::firmware_board::Sketch;
+    use lightseek_tb3_sim::config::{FileConfig, SensorSource};
+    use lightseek_tb3_sim::firmware_board::Sketch;
     let with = |sensor: &str| FileConfig {
         light_port: Some("/tmp/l".into()),
         motor_port: Some("/tmp/m".into()),

@@ -1,4 +1,4 @@
-//! The world loop ([`tb3_sim::node::WorldNode`]) in virtual time, through its public API as
+//! The world loop ([`lightseek_tb3_sim::node::WorldNode`]) in virtual time, through its public API as
 //! another crate (the harness) uses it: in-memory byte pipes for the two links, a recording
 //! fake for the bus and logs, the clock advanced to each wake the node asks for. Each test
 //! simulates seconds in milliseconds.
@@ -13,10 +13,10 @@ use lightseek_dxl::units::opencr_velocity_command;
 use lightseek_emu::FakeSensor;
 use lightseek_runtime::Wake;
 use lightseek_tb3::{MotorKind, WheelSpeeds};
+use lightseek_tb3_sim::faults::FaultPlan;
+use lightseek_tb3_sim::link::SerialLink;
+use lightseek_tb3_sim::node::{LightSource, WorldNode, WorldPoll, WorldPorts, WorldSettings};
 use lightseek_testkit::dxl;
-use tb3_sim::faults::FaultPlan;
-use tb3_sim::link::SerialLink;
-use tb3_sim::node::{LightSource, WorldNode, WorldPoll, WorldPorts, WorldSettings};
 
 const MS: u64 = 1_000_000;
 const S: u64 = 1_000_000_000;
@@ -156,7 +156,7 @@ struct Sim {
 
 impl Sim {
     fn new(motor: MotorKind, faults: &str, duration_s: Option<f64>) -> Self {
-        let scenario = tb3_sim::scenario::build("tb3", Some(3), None).unwrap();
+        let scenario = lightseek_tb3_sim::scenario::build("tb3", Some(3), None).unwrap();
         let sensor = FakeSensor::new(scenario.sensor_rate_hz, 0.0, scenario.seed);
         let settings = WorldSettings {
             world: scenario.world,

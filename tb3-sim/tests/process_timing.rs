@@ -37,7 +37,8 @@ fn lines_in_and_commands_out_are_logged_with_their_times() {
     let status = sim.stop();
     assert!(status.success(), "{status:?}");
 
-    let timing = tb3_sim::timing::parse(&std::fs::read_to_string(&log_path).expect("timing log")).expect("parses");
+    let timing =
+        lightseek_tb3_sim::timing::parse(&std::fs::read_to_string(&log_path).expect("timing log")).expect("parses");
     // Each line the reader got: logged as written at or before the chunk that completed it.
     let mut parser = LineParser::new(ParserConfig::default());
     let mut checked = 0;

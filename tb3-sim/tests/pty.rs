@@ -4,10 +4,10 @@
 use std::path::Path;
 use std::time::Duration;
 
+use lightseek_tb3_sim::outbox::Outbox;
+use lightseek_tb3_sim::pty::{PortLink, PtyError, ReaderChange, check_replaceable, point_symlink};
 use lightseek_testkit::pty::Terminal;
 use lightseek_testkit::temp_dir;
-use tb3_sim::outbox::Outbox;
-use tb3_sim::pty::{PortLink, PtyError, ReaderChange, check_replaceable, point_symlink};
 
 fn open_reader(path: &Path) -> Terminal {
     Terminal::open(path)

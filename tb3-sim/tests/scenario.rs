@@ -1,8 +1,8 @@
 //! The world built from a preset: the sensor point starts at the preset's start.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a panic is the failure report
 
+use lightseek_tb3_sim::scenario::{ScenarioError, build};
 use lightseek_world::Plant;
-use tb3_sim::scenario::{ScenarioError, build};
 
 #[test]
 fn sensor_starts_at_the_preset_start_with_its_or_the_given_heading() {

@@ -1,5 +1,5 @@
 //! A light port as the sensor-driver's loop reads it: open the device, read what it has
-//! without waiting, close it. The serial port (`sensor_driver::link::Link`) and the
+//! without waiting, close it. The serial port (`lightseek_sensor_driver::link::Link`) and the
 //! deterministic harness's in-memory light line implement it; what the bytes mean (the
 //! `$LUX` line) is the driver's business, not the port's.
 

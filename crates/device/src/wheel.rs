@@ -1,7 +1,7 @@
 //! A wheel drive as the motor-bridge's loop drives it: write one safe command, keep the
 //! device's own watchdog fed, read both wheels back (and the battery where there is one),
 //! and stop. The OpenCR board and the XL430 pair each implement it over their Dynamixel
-//! link (`motor_bridge::opencr`, `motor_bridge::xl430`); how the bytes travel (a serial
+//! link (`lightseek_motor_bridge::opencr`, `lightseek_motor_bridge::xl430`); how the bytes travel (a serial
 //! port, an in-memory line to an emulated device) is the implementation's business, not
 //! the trait's.
 

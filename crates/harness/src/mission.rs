@@ -4,14 +4,14 @@
 //! judge either path the same way (docs/deterministic.md says where they differ).
 
 use lightseek_control::TickOutput;
+use lightseek_daemon::{DaemonConfig, StartMode};
 use lightseek_emu::FakeSensor;
 use lightseek_sim::run::trace_row;
 use lightseek_sim::{Peaks, Preset, PresetError, RunOptions, RunResult, Summary, TickRecord, Trace};
 use lightseek_tb3::MotorKind;
+use lightseek_tb3_sim::faults::FaultPlan;
+use lightseek_tb3_sim::node::{LightSource, WorldSettings};
 use lightseek_world::{PlantConfig, World};
-use lightseekd::{DaemonConfig, StartMode};
-use tb3_sim::faults::FaultPlan;
-use tb3_sim::node::{LightSource, WorldSettings};
 
 use crate::stack::{LatencyKind, Proc, Stack, StackConfig, StackError};
 
@@ -79,11 +79,14 @@ pub fn stack_config(preset: &Preset, mission: &MissionOptions) -> Result<StackCo
     }
     .validate()
     .map_err(|e| config_error("lightseekd")(e.to_string()))?;
-    let bridge = motor_bridge::config::Config { mode: motor, ..Default::default() }
+    let bridge = lightseek_motor_bridge::config::Config { mode: motor, ..Default::default() }
         .validate()
         .map_err(|e| config_error("motor-bridge")(e.to_string()))?;
-    let driver = sensor_driver::config::Settings::validate(&sensor_driver::config::FileConfig::default(), true)
-        .map_err(|e| config_error("sensor-driver")(e.to_string()))?;
+    let driver = lightseek_sensor_driver::config::Settings::validate(
+        &lightseek_sensor_driver::config::FileConfig::default(),
+        true,
+    )
+    .map_err(|e| config_error("sensor-driver")(e.to_string()))?;
     let world = World::new(&preset.world).map_err(|e| preset.world_error(e))?;
     let sensor = preset.world.sensor;
     let fake = FakeSensor::new(1.0 / sensor.period_s, 0.0, sensor.seed);

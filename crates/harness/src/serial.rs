@@ -63,7 +63,7 @@ impl SerialLine {
     }
 }
 
-/// The world's end of a line (implements `tb3_sim::link::SerialLink`).
+/// The world's end of a line (implements `lightseek_tb3_sim::link::SerialLink`).
 #[derive(Debug, Clone)]
 pub struct DeviceEnd {
     line: SharedLine,
@@ -77,7 +77,7 @@ impl DeviceEnd {
     }
 }
 
-impl tb3_sim::link::SerialLink for DeviceEnd {
+impl lightseek_tb3_sim::link::SerialLink for DeviceEnd {
     type Error = io::Error;
 
     fn host_present(&mut self) -> bool {
@@ -223,7 +223,7 @@ impl Drop for MotorTransport {
     }
 }
 
-impl motor_bridge::transport::Transport for MotorTransport {
+impl lightseek_motor_bridge::transport::Transport for MotorTransport {
     fn now_ns(&self) -> u64 {
         self.end.clock().now_ns()
     }

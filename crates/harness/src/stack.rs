@@ -10,9 +10,9 @@ use std::cell::RefCell;
 use std::rc::Rc;
 
 use lightseek_bus::ProcessKind;
+use lightseek_daemon::ValidDaemonConfig;
 use lightseek_runtime::{WaitHow, Wake};
-use lightseekd::ValidDaemonConfig;
-use tb3_sim::node::WorldSettings;
+use lightseek_tb3_sim::node::WorldSettings;
 
 use crate::agenda::Agenda;
 use crate::clock::SimClock;
@@ -79,9 +79,9 @@ pub struct StackConfig {
     /// lightseekd's configuration.
     pub daemon: ValidDaemonConfig,
     /// motor-bridge's.
-    pub bridge: motor_bridge::config::Settings,
+    pub bridge: lightseek_motor_bridge::config::Settings,
     /// sensor-driver's.
-    pub driver: sensor_driver::config::Settings,
+    pub driver: lightseek_sensor_driver::config::Settings,
     /// The world's (its duration ends the run).
     pub world: WorldSettings,
     /// Seeds every latency draw.

@@ -1,14 +1,14 @@
 //! Issue 11, deliver 1: the offline simulator and the daemon run the same tick. A scenario is
 //! simulated while every tick's inputs (as bus payloads) and command are recorded; the inputs
 //! are then fed, tick by tick, to the daemon's own per-tick code path
-//! ([`lightseekd::DaemonLoop::step`], no bus, no clock) and every command and telemetry field
+//! ([`lightseek_daemon::DaemonLoop::step`], no bus, no clock) and every command and telemetry field
 //! must be bit-identical. Run: `cargo test -p lightseek-sim --test daemon_tick`.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use lightseek_core::Design;
+use lightseek_daemon::{DaemonConfig, DaemonLoop};
 use lightseek_msg::{CommandFlags, EscTelemetry, TelemetryFlags, WheelCommand};
 use lightseek_sim::{Preset, RunOptions, TickRecord, run_with};
-use lightseekd::{DaemonConfig, DaemonLoop};
 
 /// Every field of a command, floats as their bits.
 /// A [`TickRecord`] kept past the callback.

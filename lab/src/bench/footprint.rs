@@ -210,7 +210,8 @@ fn dump(dir: &Path, cfg: &StackConfig, records: &Records) -> std::result::Result
 fn e2e_entries(cfg: &StackConfig, probe: &Probe, sched: &str) -> std::result::Result<E2e, String> {
     let path = cfg.timing_log();
     let text = std::fs::read_to_string(&path).map_err(|e| format!("tb3-sim's timing log {}: {e}", path.display()))?;
-    let timing = tb3_sim::timing::parse(&text).map_err(|e| format!("tb3-sim's timing log {}: {e}", path.display()))?;
+    let timing =
+        lightseek_tb3_sim::timing::parse(&text).map_err(|e| format!("tb3-sim's timing log {}: {e}", path.display()))?;
     let joined = e2e::join(probe.records(), &timing).map_err(|e| format!("{e:#}"))?;
     if joined.total.is_empty() {
         return Err(format!(
@@ -220,7 +221,8 @@ fn e2e_entries(cfg: &StackConfig, probe: &Probe, sched: &str) -> std::result::Re
         ));
     }
     // The shipped default's loop period (the tb3 preset's dt_s).
-    let loop_period_ns = lightseekd::config::DaemonConfig::default().validate().map_err(|e| e.to_string())?.period_ns();
+    let loop_period_ns =
+        lightseek_daemon::config::DaemonConfig::default().validate().map_err(|e| e.to_string())?.period_ns();
     // The sensor period lightseekd expects of the tb3 preset (its [controller]).
     let sensor_period_ns = lightseek_control::presets::load_controller("tb3")
         .map_or(0, |c| lightseek_control::seconds_to_ns(c.sample_period_s));

@@ -2,10 +2,10 @@
 //! allocation of ours to iceoryx2's.
 
 use lightseek_bus::{Health, HealthState, LightFlags, LightSample, ProcessKind};
+use lightseek_sensor_driver::bus::BusPorts;
+use lightseek_sensor_driver::sink::Sink;
 use lightseek_testkit::bus::{subscriber, test_node, unique_names};
 use lightseek_testkit::ok;
-use sensor_driver::bus::BusPorts;
-use sensor_driver::sink::Sink;
 
 fn light(device_seq: u32) -> LightSample {
     LightSample {

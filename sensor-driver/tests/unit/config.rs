@@ -1,6 +1,6 @@
 use lightseek_runtime::config::parse_config;
-use sensor_driver::cli::Cli;
-use sensor_driver::config::{FileConfig, Settings};
+use lightseek_sensor_driver::cli::Cli;
+use lightseek_sensor_driver::config::{FileConfig, Settings};
 
 fn validate(config: &FileConfig) -> Result<Settings, String> {
     Settings::validate(config, false).map_err(|e| e.to_string())

@@ -8,10 +8,10 @@ use std::io;
 use lightseek_bus::{Health, LightFlags, LightSample};
 use lightseek_device::{Backoff, LightPort};
 use lightseek_lux::{MAX_FORMATTED_LEN, ParserConfig, format_sample};
-use sensor_driver::driver::{Driver, Step};
-use sensor_driver::health::LinkState;
-use sensor_driver::link::{LinkLost, OpenPortError};
-use sensor_driver::ports::DriverPorts;
+use lightseek_sensor_driver::driver::{Driver, Step};
+use lightseek_sensor_driver::health::LinkState;
+use lightseek_sensor_driver::link::{LinkLost, OpenPortError};
+use lightseek_sensor_driver::ports::DriverPorts;
 
 const MS: u64 = 1_000_000;
 

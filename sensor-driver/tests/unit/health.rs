@@ -2,7 +2,7 @@ use lightseek_bus::payload::counters::sensor_driver as slot;
 use lightseek_bus::payload::fault;
 use lightseek_bus::{HealthState, ProcessKind};
 use lightseek_lux::ParserStats;
-use sensor_driver::health::{DriverCounters, LinkState, counter_slots, health_record};
+use lightseek_sensor_driver::health::{DriverCounters, LinkState, counter_slots, health_record};
 
 fn stats() -> ParserStats {
     ParserStats {

@@ -1,8 +1,8 @@
 use std::io::{self, Read};
 use std::time::Duration;
 
+use lightseek_sensor_driver::link::{Link, LinkLost, OpenPortError, Opener, ReadOutcome, SerialOpener, classify_read};
 use lightseek_testkit::pty::Pty;
-use sensor_driver::link::{Link, LinkLost, OpenPortError, Opener, ReadOutcome, SerialOpener, classify_read};
 
 #[test]
 fn timeouts_and_interrupts_are_idle() {

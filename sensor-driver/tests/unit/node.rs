@@ -10,11 +10,11 @@ use lightseek_bus::{Health, HealthState, LightFlags, LightSample};
 use lightseek_device::LightPort;
 use lightseek_lux::{MAX_FORMATTED_LEN, format_sample};
 use lightseek_runtime::Wake;
-use sensor_driver::config::{FileConfig, Settings};
-use sensor_driver::health::LinkState;
-use sensor_driver::link::OpenPortError;
-use sensor_driver::node::{DriverNode, DriverPoll};
-use sensor_driver::ports::DriverPorts;
+use lightseek_sensor_driver::config::{FileConfig, Settings};
+use lightseek_sensor_driver::health::LinkState;
+use lightseek_sensor_driver::link::OpenPortError;
+use lightseek_sensor_driver::node::{DriverNode, DriverPoll};
+use lightseek_sensor_driver::ports::DriverPorts;
 
 const MS: u64 = 1_000_000;
 const S: u64 = 1_000_000_000;

@@ -1,6 +1,6 @@
 use lightseek_bus::{LightFlags, LightSample};
 use lightseek_lux::{Event, Record, RejectKind, ResetReason, SensorKind};
-use sensor_driver::stream::SampleStream;
+use lightseek_sensor_driver::stream::SampleStream;
 
 fn sample(seq: u32, device_ms: u32, value: f64) -> Event<'static> {
     Event::Line(Record::Sample { seq, device_ms, value })

@@ -1,6 +1,6 @@
 //! Helpers for the process tests: run the real binary (the test kit's `Spawn`) on fresh
 //! ptys in a temp dir, talk to its ports (the kit's `Terminal`), read its truth CSV (with
-//! `tb3_sim::truth`'s own row type). Process tests take a file lock (the kit's `exclusive`)
+//! `lightseek_tb3_sim::truth`'s own row type). Process tests take a file lock (the kit's `exclusive`)
 //! so that they run one at a time even when the harness runs test binaries in parallel
 //! (the loop is real-time).
 #![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
@@ -17,7 +17,7 @@ use lightseek_testkit::pty::Terminal;
 use lightseek_testkit::temp::TempDir;
 use lightseek_testkit::{Deadline, OrPanic, temp_dir, wait_until};
 
-pub(crate) use tb3_sim::truth::TruthRow as Row;
+pub(crate) use lightseek_tb3_sim::truth::TruthRow as Row;
 
 /// The simulator binary.
 pub(crate) const EXE: &str = env!("CARGO_BIN_EXE_tb3-sim");
@@ -167,16 +167,16 @@ pub(crate) fn frame(encode: impl FnOnce(&mut [u8]) -> Result<usize, lightseek_dx
     buf[..n].to_vec()
 }
 
-/// The header the CSV must start with: [`tb3_sim::truth::COLUMNS`].
+/// The header the CSV must start with: [`lightseek_tb3_sim::truth::COLUMNS`].
 pub(crate) fn header() -> String {
-    tb3_sim::truth::COLUMNS.join(",")
+    lightseek_tb3_sim::truth::COLUMNS.join(",")
 }
 
 /// The CSV's header line and its rows, read back with the writer's own row type.
 pub(crate) fn read_csv(path: &Path) -> (String, Vec<Row>) {
     let text = std::fs::read_to_string(path).or_panic("read the truth CSV");
     let header = text.lines().next().unwrap_or_default().to_owned();
-    (header, tb3_sim::truth::parse(&text).or_panic("parse the truth CSV"))
+    (header, lightseek_tb3_sim::truth::parse(&text).or_panic("parse the truth CSV"))
 }
 
 /// Rows whose mono_ns lies in `[from, to)`.

@@ -16,7 +16,7 @@
 use lightseek_bus::payload::counters::{daemon as dslot, motor_bridge as bslot, sensor_driver as lslot, sim as sslot};
 use lightseek_bus::{EscTelemetry, Health, ProcessKind, TelemetryFlags, WheelCommand};
 use lightseek_tb3::{DiffDriveGeometry, DriveLimits, WheelSpeeds, wheels_to_twist};
-use tb3_sim::faults::FaultKind as WorldFault;
+use lightseek_tb3_sim::faults::FaultKind as WorldFault;
 
 use super::schedule::{Injection, Kind, Schedule, StallTopic};
 use crate::mem_bus::MemSubscriber;

@@ -6,9 +6,9 @@
 
 use lightseek_sim::{Preset, RunOptions};
 use lightseek_tb3::MotorKind;
+use lightseek_tb3_sim::faults::FaultSpecError;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use tb3_sim::faults::FaultSpecError;
 
 use super::invariants::{Bounds, Checker, Violation};
 use super::schedule::{GenOptions, Kind, Schedule, StallTopic};

@@ -6,9 +6,9 @@
 use std::fmt;
 use std::str::FromStr;
 
+use lightseek_tb3_sim::faults::{FaultKind as WorldFault, FaultPlan, FaultSpecError};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use tb3_sim::faults::{FaultKind as WorldFault, FaultPlan, FaultSpecError};
 
 use crate::stack::Proc;
 

@@ -5,7 +5,7 @@
 use super::invariants::Invariant;
 use super::runner::{ExploreError, Explorer, Verdict};
 use super::schedule::{Kind, Schedule};
-use tb3_sim::faults::FaultKind as WorldFault;
+use lightseek_tb3_sim::faults::FaultKind as WorldFault;
 
 /// A shrunk failure.
 #[derive(Debug, Clone)]

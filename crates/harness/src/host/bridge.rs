@@ -1,13 +1,13 @@
-//! The motor bridge's loop ([`motor_bridge::BridgeNode`]) on the in-memory bus, its device on
+//! The motor bridge's loop ([`lightseek_motor_bridge::BridgeNode`]) on the in-memory bus, its device on
 //! the motor line's host end ([`MotorTransport`]), whose transactions let the world's emulated
 //! device answer within the same poll.
 
 use std::io;
 
 use lightseek_bus::{EventSummary, Health, ProcessKind, WheelCommand, WheelState};
+use lightseek_motor_bridge::config::Settings;
+use lightseek_motor_bridge::{BridgeNode, BridgePorts, Step};
 use lightseek_runtime::{Exit, Wake};
-use motor_bridge::config::Settings;
-use motor_bridge::{BridgeNode, BridgePorts, Step};
 
 use crate::clock::SimClock;
 use crate::latency::LatencyModel;

@@ -1,4 +1,4 @@
-//! lightseekd's loop ([`lightseekd::DaemonNode`]) on the in-memory bus: the ports it reads and
+//! lightseekd's loop ([`lightseek_daemon::DaemonNode`]) on the in-memory bus: the ports it reads and
 //! writes, stamps from the virtual clock plus a tick cost drawn from the latency model.
 
 use std::convert::Infallible;
@@ -7,8 +7,8 @@ use lightseek_bus::{
     Drained, EscTelemetry, EventSummary, Health, LightSample, ManualCommand, ModeRequest, ModeState, ProcessKind,
     WheelCommand, WheelState,
 };
+use lightseek_daemon::{DaemonNode, DaemonPorts, ValidDaemonConfig};
 use lightseek_runtime::Wake;
-use lightseekd::{DaemonNode, DaemonPorts, ValidDaemonConfig};
 
 use crate::clock::SimClock;
 use crate::latency::{Hop, LatencyModel};

@@ -1,4 +1,4 @@
-//! The sensor-driver's loop ([`sensor_driver::node::DriverNode`]) on the in-memory bus and the
+//! The sensor-driver's loop ([`lightseek_sensor_driver::node::DriverNode`]) on the in-memory bus and the
 //! light line's host end.
 
 use std::convert::Infallible;
@@ -7,10 +7,10 @@ use std::io;
 use lightseek_bus::{Health, LightSample, ProcessKind};
 use lightseek_device::LightPort;
 use lightseek_runtime::Wake;
-use sensor_driver::config::Settings;
-use sensor_driver::link::OpenPortError;
-use sensor_driver::node::{DriverNode, DriverPoll};
-use sensor_driver::ports::DriverPorts;
+use lightseek_sensor_driver::config::Settings;
+use lightseek_sensor_driver::link::OpenPortError;
+use lightseek_sensor_driver::node::{DriverNode, DriverPoll};
+use lightseek_sensor_driver::ports::DriverPorts;
 
 use crate::clock::SimClock;
 use crate::latency::LatencyModel;

@@ -1,4 +1,4 @@
-//! The simulated world's loop ([`tb3_sim::node::WorldNode`]: physics, the fake light board
+//! The simulated world's loop ([`lightseek_tb3_sim::node::WorldNode`]: physics, the fake light board
 //! and the emulated motor device) on the light and motor lines' device ends and the in-memory
 //! bus. Ground truth goes to the bus and to the host's own record, which the harness judges.
 
@@ -7,7 +7,7 @@ use std::io;
 use lightseek_bus::payload::GroundTruth;
 use lightseek_bus::{Health, ProcessKind};
 use lightseek_runtime::Wake;
-use tb3_sim::node::{RunSummary, WorldError, WorldNode, WorldPoll, WorldPorts, WorldSettings};
+use lightseek_tb3_sim::node::{RunSummary, WorldError, WorldNode, WorldPoll, WorldPorts, WorldSettings};
 
 use crate::clock::SimClock;
 use crate::latency::LatencyModel;

@@ -7,13 +7,13 @@ use lightseek_bus::{
     CommandSource, EscTelemetry, Health, ManualCommand, ModeAction, ModeRequest, ModeState, TelemetryFlags, Topic,
     WheelCommand,
 };
+use lightseek_daemon::StartMode;
 use lightseek_harness::mem_bus::{MemSubscriber, MemTopic};
 use lightseek_harness::mission::{MissionOptions, prepared, stack_config};
 use lightseek_harness::stack::{LatencyKind, Proc, START_NS, Stack};
 use lightseek_sim::{Preset, RunOptions};
 use lightseek_tb3::MotorKind;
-use lightseekd::StartMode;
-use tb3_sim::faults::FaultPlan;
+use lightseek_tb3_sim::faults::FaultPlan;
 
 /// The publisher id of the test's teleop ([`Run::manual`]); another sender uses another.
 pub(crate) const TELEOP: u128 = 0x7e1e;

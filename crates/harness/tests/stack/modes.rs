@@ -4,9 +4,9 @@
 //! zeroes within 0.5 s. Judged at the motor device (ground truth) and on the bus.
 
 use lightseek_bus::{CommandFlags, ModeAction, ModeCause, ModeState, OperatingMode, RequestResult};
+use lightseek_daemon::StartMode;
 use lightseek_tb3::constants::{OPENCR_MAX_ANGULAR_RADPS, OPENCR_MAX_LINEAR_MPS};
 use lightseek_tb3::{DriveLimits, MotorKind};
-use lightseekd::StartMode;
 
 use crate::judge::{Run, Setup, distance, stopped, world_s};
 

@@ -17,7 +17,7 @@ use crate::valid::ValidDaemonConfig;
 ///
 /// ```
 /// use lightseek_bus::{CommandFlags, LightSample};
-/// use lightseekd::{DaemonConfig, DaemonLoop};
+/// use lightseek_daemon::{DaemonConfig, DaemonLoop};
 ///
 /// let cfg = DaemonConfig { preset: Some("tb3".into()), ..Default::default() }.validate().unwrap();
 /// let mut daemon = DaemonLoop::new(&cfg, 0);
