@@ -9,8 +9,9 @@ use anyhow::{Result, bail};
 use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
 use lightseek_bus::{
     CommandSource, ModeAction, ModeCause, ModeRequest, ModeState, OperatingMode, RequestResult, ServiceNames,
-    TopicPublisher, TopicSubscriber, create_node, monotonic_ns,
+    TopicPublisher, TopicSubscriber, create_node,
 };
+use lightseek_runtime::clock::monotonic_ns;
 
 #[derive(clap::Args)]
 pub(crate) struct Args {

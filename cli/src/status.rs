@@ -19,12 +19,11 @@ use lightseek_bus::iceoryx2::service::static_config::messaging_pattern::Messagin
 use lightseek_bus::payload::{counters, fault};
 use lightseek_bus::{
     EscTelemetry, Health, HealthState, LightSample, ModeState, OperatingMode, ProcessKind, ServiceNames, Topic,
-    TopicSubscriber, WheelCommand, WheelState, create_node, monotonic_ns,
+    TopicSubscriber, WheelCommand, WheelState, create_node,
 };
+use lightseek_runtime::clock::monotonic_ns;
 
-/// Health silent this long means the process has failed (hung or gone): the demo stops on it
-/// and status reports it. Every process publishes health once a second.
-pub(crate) const HEALTH_SILENCE_NS: u64 = 2_000_000_000;
+use lightseek_bus::payload::HEALTH_SILENCE_NS;
 
 #[derive(clap::Args)]
 pub(crate) struct Args {

@@ -4,7 +4,8 @@
 
 use std::time::{Duration, Instant};
 
-use lightseek_bus::{CommandFlags, LightSample, TopicPublisher, TopicSubscriber, WheelCommand, monotonic_ns};
+use lightseek_bus::{CommandFlags, LightSample, TopicPublisher, TopicSubscriber, WheelCommand};
+use lightseek_runtime::clock::monotonic_ns;
 use lightseek_testkit::bus::{SubscriberExt, TestBus};
 use lightseek_testkit::process::{Finished, Output, Spawn, TestProcess};
 use lightseek_testkit::{ok, temp_dir};

@@ -13,20 +13,18 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
-use lightseek_bus::{EscTelemetry, Health, ProcessKind, ServiceNames, TopicSubscriber, create_node, monotonic_ns};
+use lightseek_bus::{EscTelemetry, Health, ProcessKind, ServiceNames, TopicSubscriber, create_node};
 use lightseek_core::Design;
 use lightseek_lab::stack::{Proc, Scheduling, Stack, StackConfig, StackOptions};
 use lightseek_lab::truth::{self, TruthRow};
 use lightseek_runtime::Shutdown;
+use lightseek_runtime::clock::monotonic_ns;
 use lightseek_sim::TraceRow;
 use lightseek_sim::plot::{self, Series};
 use lightseek_tb3::MotorKind;
 use serde::Serialize;
 
-/// Health silent this long means the process has failed (hung or gone): the bound
-/// `lightseek status` reports a process failed by (cli/src/status.rs), so the demo and status
-/// agree. Every process publishes health once a second.
-pub(crate) const HEALTH_SILENCE_NS: u64 = 2_000_000_000;
+use lightseek_bus::payload::HEALTH_SILENCE_NS;
 
 /// A process that has sent no health this long after the stack started has failed (debug
 /// builds on a loaded machine take a few seconds to come up).

@@ -390,8 +390,9 @@ fn read_until_error(path: &Path) -> (BTreeMap<String, (usize, u64, u64)>, bool) 
 #[test]
 fn a_killed_recorder_leaves_a_readable_file_and_replay_crosses_a_dead_sensor() {
     use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
-    use lightseek_bus::{ServiceNames, TelemetryFlags, TopicSubscriber, create_node, monotonic_ns};
+    use lightseek_bus::{ServiceNames, TelemetryFlags, TopicSubscriber, create_node};
     use lightseek_lab::stack::{Proc, Stack};
+    use lightseek_runtime::clock::monotonic_ns;
 
     let dir = lightseek_testkit::temp_dir("lightseek-record-kill9");
     let rec_dir = dir.path().join("rec");

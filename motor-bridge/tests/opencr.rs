@@ -7,10 +7,10 @@ use std::time::Duration;
 
 use common::{Bus, FakeDevice, Rx, STOP, args, spawn_bridge, wait_until};
 use lightseek_bus::WheelStateFlags;
-use lightseek_bus::monotonic_ns;
 use lightseek_bus::payload::counters::motor_bridge as slot;
 use lightseek_dxl::table::opencr;
 use lightseek_emu::{FakeOpencr, MotorFaults};
+use lightseek_runtime::clock::monotonic_ns;
 use lightseek_testkit::OrPanic;
 use lightseek_testkit::process::TestProcess;
 

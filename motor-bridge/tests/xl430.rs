@@ -8,10 +8,10 @@ use std::time::Duration;
 
 use common::{Bus, FakeDevice, Rx, STOP, args, spawn_bridge, wait_until};
 use lightseek_bus::WheelStateFlags;
-use lightseek_bus::monotonic_ns;
 use lightseek_bus::payload::counters::motor_bridge as slot;
 use lightseek_dxl::Instruction;
 use lightseek_emu::{FakeXl430Pair, MotorFaults};
+use lightseek_runtime::clock::monotonic_ns;
 use lightseek_testkit::OrPanic;
 use lightseek_testkit::process::TestProcess;
 

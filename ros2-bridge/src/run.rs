@@ -19,13 +19,14 @@ use std::os::fd::AsRawFd;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use lightseek_bus::payload::{ModeAction, ModeState};
-use lightseek_bus::{Battery, EscTelemetry, LightSample, Topic, monotonic_ns};
+use lightseek_bus::{Battery, EscTelemetry, LightSample, Topic};
 use lightseek_ros2::battery::battery_state;
 use lightseek_ros2::config::Valid;
 use lightseek_ros2::gate::{CmdVelGate, CmdVelMsg, GateCounters, Verdict};
 use lightseek_ros2::odom::OdomTracker;
 use lightseek_ros2::stamp::ClockOffset;
 use lightseek_ros2::state::{StateInputs, diagnostics};
+use lightseek_runtime::clock::monotonic_ns;
 use lightseek_runtime::{Exit, Shutdown, Systemd, sleep_until_ns};
 use lightseek_tb3::DiffDriveGeometry;
 use ros2_client::RmwRequestId;

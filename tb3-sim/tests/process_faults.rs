@@ -157,11 +157,11 @@ fn motor_faults_spoil_the_replies_in_their_windows() {
     let mut sim = Sim::start("opencr", &["--faults", faults]);
     let mut host = DxlHost::open(&sim.motor);
     let mut outcomes = Vec::new();
-    while lightseek_bus::monotonic_ns() < sim.t0_ns + 5_000_000_000 {
+    while lightseek_runtime::clock::monotonic_ns() < sim.t0_ns + 5_000_000_000 {
         // A late reply to the previous ping (after its 100 ms) belongs to it, not to this one.
         host.transact_within(&[], usize::MAX, Duration::from_millis(2));
         let crc_before = host.bad_crc();
-        let sent_ns = lightseek_bus::monotonic_ns();
+        let sent_ns = lightseek_runtime::clock::monotonic_ns();
         let r = host.transact_within(&frame(|b| ping(b, 200)), 1, Duration::from_millis(100));
         let outcome = match r.first() {
             Some(s) if s.id == 200 && s.error == 0 => Outcome::Ok,

@@ -9,10 +9,10 @@ mod common;
 use std::time::Duration;
 
 use common::{DxlHost, Row, Sim, between, frame, read_csv};
-use lightseek_bus::monotonic_ns;
 use lightseek_dxl::instruction::{ping, read, write};
 use lightseek_dxl::table::opencr;
 use lightseek_dxl::units::opencr_velocity_command;
+use lightseek_runtime::clock::monotonic_ns;
 
 const MS: u64 = 1_000_000;
 

@@ -25,9 +25,9 @@ fn lines_in_and_commands_out_are_logged_with_their_times() {
         let mut data = [0u8; opencr::CMD_VELOCITY_LEN as usize];
         data[..4].copy_from_slice(&i.to_le_bytes());
         let f = frame(|b| lightseek_dxl::instruction::write(b, opencr::ID, opencr::CMD_VELOCITY_ADDRESS, &data));
-        let t_sent = lightseek_bus::monotonic_ns();
+        let t_sent = lightseek_runtime::clock::monotonic_ns();
         let replies = host.transact(&f, 1);
-        let t_reply = lightseek_bus::monotonic_ns();
+        let t_reply = lightseek_runtime::clock::monotonic_ns();
         assert_eq!(replies.len(), 1, "no reply to command write {i}");
         sent.push((t_sent, t_reply));
         // Not a command: must not be logged.

@@ -7,9 +7,9 @@ mod common;
 use std::time::Duration;
 
 use common::{DxlHost, Sim, Status, between, frame, read_csv};
-use lightseek_bus::monotonic_ns;
 use lightseek_dxl::instruction::{read, sync_read, sync_write, write};
 use lightseek_dxl::table::xl430;
+use lightseek_runtime::clock::monotonic_ns;
 use lightseek_tb3::RADPS_PER_VELOCITY_UNIT as DXL_VELOCITY_UNIT_RADPS;
 
 const MS: u64 = 1_000_000;

@@ -13,9 +13,9 @@
 
 use std::time::Duration;
 
-use lightseek_bus::monotonic_ns;
 use lightseek_lab::stack::{MotorKind, Proc, Stack};
 use lightseek_lab::truth::{self, TruthRow, resume_latency_ms, stop_latency_ms};
+use lightseek_runtime::clock::monotonic_ns;
 use lightseek_testkit::Deadline;
 use lightseek_tests::{logs, remove_run_dir, stack_config, start_as_deployed};
 

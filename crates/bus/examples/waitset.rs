@@ -7,13 +7,20 @@
 use std::error::Error;
 use std::time::Duration;
 
-use lightseek_bus::clock::{NS_PER_SEC, elapsed_ns};
 use lightseek_bus::iceoryx2::prelude::{CallbackProgression, SignalHandlingMode, WaitSetAttachmentId};
 use lightseek_bus::iceoryx2::waitset::WaitSetRunResult;
+use lightseek_bus::time::{NS_PER_SEC, elapsed_ns};
 use lightseek_bus::{
     CommandFlags, Ipc, LightSample, ServiceNames, TopicPublisher, TopicSubscriber, WheelCommand, create_node,
-    create_waitset, monotonic_ns,
+    create_waitset,
 };
+
+/// CLOCK_MONOTONIC ns, the bus's stamps (a process reads it through `lightseek-runtime`, which
+/// this transport crate does not link).
+fn monotonic_ns() -> u64 {
+    let ts = rustix::time::clock_gettime(rustix::time::ClockId::Monotonic);
+    u64::try_from(ts.tv_sec).unwrap_or(0) * NS_PER_SEC + u64::try_from(ts.tv_nsec).unwrap_or(0)
+}
 
 /// What the loop saw.
 #[derive(Debug, Default)]

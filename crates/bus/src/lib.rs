@@ -9,14 +9,14 @@
 //! - [`open`]: open/create functions that apply exactly that QoS;
 //! - [`port`]: [`TopicPublisher`]/[`TopicSubscriber`], pairing data and event ports;
 //! - [`node`]: node/WaitSet creation and service discovery;
-//! - [`clock`]: the CLOCK_MONOTONIC nanosecond clock all timestamps use.
+//! - [`time`]: what a stamp is (CLOCK_MONOTONIC ns, `lightseek-msg`'s, re-exported); the
+//!   clock itself is the runtime's.
 //!
 //! iceoryx2 keeps its state in `/dev/shm` (shared memory, prefix `iox2_`) and
 //! `/tmp/iceoryx2` (service and node metadata). Services disappear when the last node using
 //! them is dropped; a crashed process' leftovers are removed by the next process that opens
 //! the service (dead-node cleanup).
 
-pub mod clock;
 #[cfg(test)]
 mod doc_tables;
 pub mod events;
@@ -31,8 +31,8 @@ pub mod topic;
 /// so every process links the same version.
 pub use iceoryx2;
 
-pub use clock::monotonic_ns;
 pub use events::EventSummary;
+pub use lightseek_msg::time;
 pub use lightseek_msg::{layout, payload};
 pub use names::{DEFAULT_PREFIX, Endpoint, PrefixError, ServiceNames};
 pub use node::{Ipc, NodeError, create_node, create_waitset};

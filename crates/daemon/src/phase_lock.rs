@@ -24,7 +24,7 @@ pub const QUANTILE: f64 = 0.95;
 /// A tick whose sample is due but not there waits for it at most `period / LATE_WAIT_DIVISOR`
 /// (1.25 ms at 100 Hz) past its deadline; a sample later still waits for the next tick. The
 /// bus contract's bound (docs/bus.md, `WheelCommand`).
-pub const LATE_WAIT_DIVISOR: u64 = lightseek_bus::clock::LATE_TICK_DIVISOR;
+pub const LATE_WAIT_DIVISOR: u64 = lightseek_bus::time::LATE_TICK_DIVISOR;
 /// Arrivals later than the median by more than `period / CLUSTER_DIVISOR` are the machine's
 /// preemption outliers, not the rhythm: the grid does not chase them (they wait a period).
 pub const CLUSTER_DIVISOR: u64 = 8;

@@ -11,8 +11,9 @@ use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
 use lightseek_bus::{
     Drained, EscTelemetry, EventSummary, Health, Ipc, LightSample, ManualCommand, ModeRequest, ModeState, NodeError,
     OpenError, ProcessKind, ReceiveError, SendError, ServiceNames, TopicPublisher, TopicSubscriber, WheelCommand,
-    WheelState, create_node, monotonic_ns,
+    WheelState, create_node,
 };
+use lightseek_runtime::clock::monotonic_ns;
 use lightseek_runtime::{Exit, ExitReason, Shutdown, Systemd, Wake, rt, sleep_until_ns};
 use tracing::{info, warn};
 

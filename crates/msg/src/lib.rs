@@ -16,10 +16,11 @@ mod decl;
 pub mod field;
 pub mod layout;
 pub mod payload;
+pub mod time;
 
 pub use payload::{
     ALL_LAYOUTS, BATTERY_PERIOD_NS, Battery, CommandFlags, CommandSource, EscTelemetry, GroundTruth, HEALTH_COUNTERS,
-    Health, HealthState, LightFlags, LightSample, MANUAL_DEADMAN_NS, MODE_PERIOD_NS, ManualCommand, ModeAction,
-    ModeCause, ModeRequest, ModeState, OperatingMode, ProcessKind, RequestResult, TelemetryFlags, WheelCommand,
-    WheelState, WheelStateFlags, counters, fault,
+    HEALTH_SILENCE_NS, Health, HealthState, LightFlags, LightSample, MANUAL_DEADMAN_NS, MODE_PERIOD_NS, ManualCommand,
+    ModeAction, ModeCause, ModeRequest, ModeState, OperatingMode, ProcessKind, RequestResult, TelemetryFlags,
+    WheelCommand, WheelState, WheelStateFlags, counters, fault,
 };

@@ -26,9 +26,9 @@ impl ClockAnchor {
     /// Reads both clocks now: the wall clock between two monotonic readings, anchored at
     /// their midpoint (the error is half the gap, well under a microsecond).
     pub fn now() -> ClockAnchor {
-        let before = lightseek_bus::monotonic_ns();
+        let before = lightseek_runtime::clock::monotonic_ns();
         let unix_ns = SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_nanos() as u64);
-        let after = lightseek_bus::monotonic_ns();
+        let after = lightseek_runtime::clock::monotonic_ns();
         ClockAnchor { monotonic_ns: before + (after.saturating_sub(before)) / 2, unix_ns }
     }
 
@@ -79,7 +79,7 @@ mod tests {
     fn now_reads_todays_date() {
         let a = ClockAnchor::now();
         assert!(a.unix_ns > 1_700_000_000_000_000_000, "{a:?}");
-        let t = lightseek_bus::monotonic_ns();
+        let t = lightseek_runtime::clock::monotonic_ns();
         let wall = SystemTime::now().duration_since(UNIX_EPOCH).unwrap().as_nanos() as i128;
         assert!((i128::from(a.log_time(t)) - wall).abs() < 50_000_000, "{a:?}");
         assert_eq!(a.metadata()["clock_offset_ns"], a.offset_ns().to_string());

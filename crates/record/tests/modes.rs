@@ -22,7 +22,7 @@ fn the_mode_topics_are_recorded_and_decode() {
     let requests = bus.publish(bus.names().mode_request());
     let manual = bus.publish(bus.names().manual_cmd());
     let battery = bus.publish(bus.names().battery());
-    let t = lightseek_bus::monotonic_ns();
+    let t = lightseek_runtime::clock::monotonic_ns();
     for k in 0..5_u64 {
         modes.send(ModeState { t_ns: t + k, mode: OperatingMode::Paused.code(), ..ModeState::zeroed() }).unwrap();
     }

@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use lightseek_bus::monotonic_ns;
+use lightseek_runtime::clock::monotonic_ns;
 use lightseek_runtime::{ConfigError, Process, Shutdown, Systemd};
 use tracing::info;
 

@@ -3,7 +3,8 @@
 
 use std::time::Duration;
 
-use lightseek_bus::{Health, LightSample, SendError, monotonic_ns};
+use lightseek_bus::{Health, LightSample, SendError};
+use lightseek_runtime::clock::monotonic_ns;
 use lightseek_runtime::{Wake, sleep_until_ns};
 
 use crate::bus::BusPorts;

@@ -80,14 +80,24 @@ impl<O: Opener> Link<O> {
         Self { opener, port: None }
     }
 
+    /// The open port, for the host's wait on its input.
+    pub fn port_mut(&mut self) -> Option<&mut O::Port> {
+        self.port.as_mut()
+    }
+}
+
+/// The driver's view of the port.
+impl<O: Opener> LightPort for Link<O> {
+    type OpenError = OpenPortError;
+
     /// One open attempt; on success it replaces any port still held.
-    pub fn open(&mut self) -> Result<(), OpenPortError> {
+    fn open_port(&mut self) -> Result<(), OpenPortError> {
         self.port = Some(self.opener.open()?);
         Ok(())
     }
 
     /// Reads from the open port; `NotConnected` when none is.
-    pub fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+    fn read_port(&mut self, buf: &mut [u8]) -> io::Result<usize> {
         match self.port.as_mut() {
             Some(port) => io::Read::read(port, buf),
             None => Err(io::ErrorKind::NotConnected.into()),
@@ -95,37 +105,11 @@ impl<O: Opener> Link<O> {
     }
 
     /// Drops the port.
-    pub fn close(&mut self) {
+    fn close_port(&mut self) {
         self.port = None;
     }
 
-    /// The open port, for the host's wait on its input.
-    pub fn port_mut(&mut self) -> Option<&mut O::Port> {
-        self.port.as_mut()
-    }
-
     /// The device path, for logs.
-    pub fn port_name(&self) -> &str {
-        self.opener.port_name()
-    }
-}
-
-/// The driver's view of the port: [`Link::open`], [`Link::read`], [`Link::close`].
-impl<O: Opener> LightPort for Link<O> {
-    type OpenError = OpenPortError;
-
-    fn open_port(&mut self) -> Result<(), OpenPortError> {
-        self.open()
-    }
-
-    fn read_port(&mut self, buf: &mut [u8]) -> io::Result<usize> {
-        self.read(buf)
-    }
-
-    fn close_port(&mut self) {
-        self.close();
-    }
-
     fn port_name(&self) -> &str {
         self.opener.port_name()
     }

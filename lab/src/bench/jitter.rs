@@ -10,10 +10,9 @@ use std::time::Duration;
 use anyhow::{Result, anyhow};
 use hdrhistogram::Histogram;
 use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
-use lightseek_bus::{
-    LightSample, ServiceNames, TopicPublisher, TopicSubscriber, WheelCommand, create_node, monotonic_ns,
-};
+use lightseek_bus::{LightSample, ServiceNames, TopicPublisher, TopicSubscriber, WheelCommand, create_node};
 use lightseek_core::{ControllerParams, Esc, Measurement};
+use lightseek_runtime::clock::monotonic_ns;
 use lightseek_runtime::rt::{self, RtSettings};
 use lightseek_runtime::sleep_until_ns;
 

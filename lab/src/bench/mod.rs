@@ -127,7 +127,7 @@ impl RunDir {
         let dir = std::env::temp_dir().join(format!(
             "lightseek-bench-{}-{}",
             std::process::id(),
-            lightseek_bus::monotonic_ns()
+            lightseek_runtime::clock::monotonic_ns()
         ));
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
         Ok(RunDir(dir))

@@ -12,7 +12,8 @@ use anyhow::{Context, Result, bail};
 use hdrhistogram::Histogram;
 use hdrhistogram::serialization::{Serializer, V2Serializer};
 use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
-use lightseek_bus::{LightSample, ServiceNames, TopicSubscriber, create_node, monotonic_ns};
+use lightseek_bus::{LightSample, ServiceNames, TopicSubscriber, create_node};
+use lightseek_runtime::clock::monotonic_ns;
 
 use super::stats;
 use super::wire::{self, MESSAGE_BYTES, Mark};

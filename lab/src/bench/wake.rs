@@ -14,7 +14,8 @@ use anyhow::{Context, Result, anyhow, bail};
 use hdrhistogram::Histogram;
 use hdrhistogram::serialization::Deserializer;
 use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
-use lightseek_bus::{LightSample, ServiceNames, TopicPublisher, create_node, monotonic_ns};
+use lightseek_bus::{LightSample, ServiceNames, TopicPublisher, create_node};
+use lightseek_runtime::clock::monotonic_ns;
 use lightseek_runtime::sleep_until_ns;
 
 use super::peer::READY;

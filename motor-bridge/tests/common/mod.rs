@@ -12,11 +12,12 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::Duration;
 
-use lightseek_bus::{Health, TopicPublisher, TopicSubscriber, WheelCommand, WheelState, monotonic_ns};
+use lightseek_bus::{Health, TopicPublisher, TopicSubscriber, WheelCommand, WheelState};
 use lightseek_dxl::Instruction;
 use lightseek_dxl::instruction::{SyncWriteParams, WriteParams};
 use lightseek_dxl::table::{opencr, xl430};
 use lightseek_emu::{FakeOpencr, FakeXl430Pair, MotorBus, MotorDevice, MotorFaults};
+use lightseek_runtime::clock::monotonic_ns;
 use lightseek_tb3::{DiffDriveGeometry, WheelSpeeds, wheels_to_twist};
 use lightseek_testkit::OrPanic;
 use lightseek_testkit::bus::{SubscriberExt, TestBus};

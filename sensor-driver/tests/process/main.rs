@@ -7,7 +7,8 @@ use std::time::Duration;
 use common::{Bus, Rig, boot_line, error_line, fast_config, frame, port_link, run_to_exit, sample_line, spawn_driver};
 use lightseek_bus::payload::counters::sensor_driver as slot;
 use lightseek_bus::payload::fault;
-use lightseek_bus::{HealthState, LightFlags, monotonic_ns};
+use lightseek_bus::{HealthState, LightFlags};
+use lightseek_runtime::clock::monotonic_ns;
 use lightseek_testkit::pty::Pty;
 use lightseek_testkit::{Deadline, OrPanic, ok};
 

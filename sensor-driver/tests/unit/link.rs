@@ -1,6 +1,7 @@
 use std::io::{self, Read};
 use std::time::Duration;
 
+use lightseek_device::LightPort;
 use lightseek_sensor_driver::link::{Link, LinkLost, OpenPortError, Opener, ReadOutcome, SerialOpener, classify_read};
 use lightseek_testkit::pty::Pty;
 
@@ -71,12 +72,12 @@ impl Opener for MemOpener {
 fn a_link_reads_only_while_its_port_is_open() {
     let mut link = Link::new(MemOpener { bytes: b"abc".to_vec() });
     let mut buf = [0u8; 8];
-    assert_eq!(link.read(&mut buf).map_err(|e| e.kind()), Err(io::ErrorKind::NotConnected));
+    assert_eq!(link.read_port(&mut buf).map_err(|e| e.kind()), Err(io::ErrorKind::NotConnected));
     assert!(link.port_mut().is_none());
-    link.open().unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!(link.read(&mut buf).ok(), Some(3));
+    link.open_port().unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(link.read_port(&mut buf).ok(), Some(3));
     assert_eq!(&buf[..3], b"abc");
-    link.close();
+    link.close_port();
     assert!(link.port_mut().is_none());
     assert_eq!(link.port_name(), "mem");
 }

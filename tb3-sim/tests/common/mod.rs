@@ -76,7 +76,7 @@ impl Sim {
             .spawn();
         let mut sim = Sim { process, dir, light, motor: motor_port, csv, prefix, t0_ns: 0, _guard: guard };
         wait_for(Duration::from_secs(10), || sim.light.exists() && sim.motor.exists(), "pty symlinks");
-        sim.t0_ns = lightseek_bus::monotonic_ns();
+        sim.t0_ns = lightseek_runtime::clock::monotonic_ns();
         sim
     }
 

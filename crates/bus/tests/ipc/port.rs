@@ -234,10 +234,10 @@ fn wait_events_times_out_empty_without_a_publisher() {
     let n = unique_names("lightseek-test");
     let rx = node("rx");
     let sub = ok(TopicSubscriber::open(&rx, n.telemetry()));
-    let t0 = lightseek_bus::monotonic_ns();
+    let t0 = std::time::Instant::now();
     let e = ok(sub.wait_events(Duration::from_millis(20)));
     assert!(e.is_empty());
-    assert!(lightseek_bus::clock::elapsed_ns(t0, lightseek_bus::monotonic_ns()) >= 15_000_000);
+    assert!(t0.elapsed() >= Duration::from_millis(15));
 }
 
 #[test]

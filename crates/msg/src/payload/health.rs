@@ -2,6 +2,11 @@
 
 use crate::decl::*;
 
+/// A process whose health has been silent this long has failed (hung or gone): the bound
+/// `lightseek status` reports a failure by and the lab's demo stops on, so the two agree.
+/// Processes publish health once a second by default.
+pub const HEALTH_SILENCE_NS: u64 = 2_000_000_000;
+
 /// Which process a [`Health`] record describes (the `process` field).
 #[repr(u32)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

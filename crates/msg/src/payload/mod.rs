@@ -20,7 +20,7 @@ mod wheel_state;
 
 pub use battery::{BATTERY_PERIOD_NS, Battery};
 pub use ground_truth::GroundTruth;
-pub use health::{HEALTH_COUNTERS, Health, HealthState, ProcessKind, counters, fault};
+pub use health::{HEALTH_COUNTERS, HEALTH_SILENCE_NS, Health, HealthState, ProcessKind, counters, fault};
 pub use light::{LightFlags, LightSample};
 pub use manual_command::{MANUAL_DEADMAN_NS, ManualCommand};
 pub use mode::{MODE_PERIOD_NS, ModeCause, ModeState, OperatingMode, RequestResult};
