@@ -9,10 +9,12 @@ step setup
 ./scripts/setup.sh
 # Two cores: keep rustc from starving the tests that share the machine.
 export CARGO_BUILD_JOBS="${CARGO_BUILD_JOBS:-2}"
-# The conventions of DEVELOPERS.md, enforced: formatting and module cycles first.
+# The conventions of DEVELOPERS.md, enforced: formatting, module cycles and the crate graph
+# (no package links a binary package; the pure crates never reach iceoryx2) first.
 step lints
 cargo fmt --all -- --check
 python3 scripts/check-module-cycles.py
+python3 scripts/check-crate-graph.py
 # Clippy lints the workspace's crates while they build: clippy-driver as the compiler of
 # workspace members (what `cargo clippy` does, but producing code), so every lint of
 # [workspace.lints] and clippy.toml is an error in the same pass that builds the binaries,

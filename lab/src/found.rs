@@ -25,7 +25,7 @@ pub(crate) struct FoundSummary {
 }
 
 /// Summarises the run's telemetry (in arrival order) against its ground truth.
-pub(crate) fn summarize(telemetry: &[EscTelemetry], truth: &[lightseek_lab::truth::TruthRow]) -> FoundSummary {
+pub(crate) fn summarize(telemetry: &[EscTelemetry], truth: &[lightseek_lab_stack::truth::TruthRow]) -> FoundSummary {
     let Some(first) = telemetry.first() else { return FoundSummary::default() };
     let mut s = FoundSummary { found_at_end: telemetry.last().is_some_and(is_found), ..FoundSummary::default() };
     let mut was_found = false;
@@ -81,10 +81,10 @@ mod tests {
         let row = |k: u64, x: f64| {
             let text = format!(
                 "{}\n{k}.0,{},{x},0,0,0,0,1000,0,0,0,0,0\n",
-                lightseek_lab::truth::COLUMNS.join(","),
+                lightseek_lab_stack::truth::COLUMNS.join(","),
                 100 * s + k * s
             );
-            lightseek_lab::truth::parse(&text, "test").unwrap().remove(0)
+            lightseek_lab_stack::truth::parse(&text, "test").unwrap().remove(0)
         };
         let truth = [row(5, 1.0), row(12, 0.04), row(19, 0.03), row(22, 0.6), row(27, 0.02)];
         let f = summarize(&telemetry, &truth);

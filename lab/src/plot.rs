@@ -7,7 +7,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use lightseek_bus::{EscTelemetry, WheelState};
-use lightseek_lab::truth::{telemetry_at, with_estimator};
+use lightseek_lab_stack::truth::{telemetry_at, with_estimator};
 use lightseek_record::Recording;
 use lightseek_record::derive::OdomTrack;
 use lightseek_sim::plot::{self, Series};

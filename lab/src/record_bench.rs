@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result, bail};
 use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
 use lightseek_bus::{ServiceNames, TopicSubscriber, WheelCommand, WheelState, create_node};
-use lightseek_lab::stack::{Stack, StackConfig};
+use lightseek_lab_stack::stack::{Stack, StackConfig};
 use lightseek_tb3::MotorKind;
 use rustix::process::{Pid, Signal, kill_process};
 

@@ -24,8 +24,8 @@ use anyhow::{Context, Result, bail};
 use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
 use lightseek_bus::payload::counters;
 use lightseek_bus::{Health, LightSample, ProcessKind, ServiceNames, TopicSubscriber, create_node};
-use lightseek_lab::stack::{Proc, Scheduling, Stack, StackConfig, StackOptions};
-use lightseek_lab::truth::{self, resume_latency_ms, stop_latency_ms};
+use lightseek_lab_stack::stack::{Proc, Scheduling, Stack, StackConfig, StackOptions};
+use lightseek_lab_stack::truth::{self, resume_latency_ms, stop_latency_ms};
 use lightseek_runtime::clock::monotonic_ns;
 use lightseek_tb3::MotorKind;
 use rand::Rng;
@@ -296,7 +296,7 @@ impl HealthWatch {
 }
 
 /// Runs of commanded-zero rows after `from_ns`: how many, and the longest in ms.
-fn zero_runs(rows: &[lightseek_lab::truth::TruthRow], from_ns: u64) -> (usize, f64) {
+fn zero_runs(rows: &[lightseek_lab_stack::truth::TruthRow], from_ns: u64) -> (usize, f64) {
     let (mut runs, mut longest_ms, mut start) = (0, 0.0_f64, None::<u64>);
     for r in rows.iter().filter(|r| r.mono_ns >= from_ns) {
         match (truth::is_stopped(r), start) {

@@ -9,7 +9,7 @@ use std::collections::HashMap;
 use std::path::Path;
 use std::time::Duration;
 
-use lightseek_lab::latency_report::{Cost, Entry, LatencyReport, Summary};
+use lightseek_lab_stack::latency_report::{Cost, Entry, LatencyReport, Summary};
 use lightseek_testkit::process::Spawn;
 
 /// The latency entries the quick run must have (measured or skipped with a reason).

@@ -307,7 +307,7 @@ fn bad_recordings_are_refused_naming_the_file_and_the_problem() {
 fn a_stalled_recorder_does_not_slow_the_daemon() {
     use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
     use lightseek_bus::{ServiceNames, TopicSubscriber, create_node};
-    use lightseek_lab::stack::{Scheduling, Stack, StackOptions};
+    use lightseek_lab_stack::stack::{Scheduling, Stack, StackOptions};
 
     let dir = lightseek_testkit::temp_dir("lightseek-record-stall");
     let names = ServiceNames::unique("lightseek-test-stall").unwrap();
@@ -391,7 +391,7 @@ fn read_until_error(path: &Path) -> (BTreeMap<String, (usize, u64, u64)>, bool) 
 fn a_killed_recorder_leaves_a_readable_file_and_replay_crosses_a_dead_sensor() {
     use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
     use lightseek_bus::{ServiceNames, TelemetryFlags, TopicSubscriber, create_node};
-    use lightseek_lab::stack::{Proc, Stack};
+    use lightseek_lab_stack::stack::{Proc, Stack};
     use lightseek_runtime::clock::monotonic_ns;
 
     let dir = lightseek_testkit::temp_dir("lightseek-record-kill9");
@@ -583,8 +583,8 @@ impl Seen {
 }
 
 /// The tb3 stack through the OpenCR under `prefix`, its logs in `dir/logs`.
-fn tb3_stack(dir: &Path, prefix: &str, seed: u64) -> lightseek_lab::stack::StackConfig {
-    lightseek_lab::stack::StackConfig {
+fn tb3_stack(dir: &Path, prefix: &str, seed: u64) -> lightseek_lab_stack::stack::StackConfig {
+    lightseek_lab_stack::stack::StackConfig {
         bin_dir: lightseek_testkit::process::bin_dir(),
         run_dir: dir.join("logs"),
         prefix: prefix.to_owned(),

@@ -2,7 +2,7 @@
 //! message. Where the binaries are, and the process, bus and wait helpers, come from
 //! lightseek-testkit.
 
-use lightseek_lab::stack::{MotorKind, Scheduling, Stack, StackConfig, StackError, StackOptions};
+use lightseek_lab_stack::stack::{MotorKind, Scheduling, Stack, StackConfig, StackError, StackOptions};
 use lightseek_testkit::bus::unique_names;
 use lightseek_testkit::process::bin_dir;
 
@@ -34,8 +34,8 @@ pub fn start_as_deployed(cfg: &StackConfig) -> Result<Stack, StackError> {
 }
 
 /// The process' segment in `lightseek status`' health lines (`daemon`, `motor_bridge`, ...).
-pub fn health_segment(p: lightseek_lab::stack::Proc) -> &'static str {
-    use lightseek_lab::stack::Proc;
+pub fn health_segment(p: lightseek_lab_stack::stack::Proc) -> &'static str {
+    use lightseek_lab_stack::stack::Proc;
     match p {
         Proc::Sim => "sim",
         Proc::MotorBridge => "motor_bridge",
@@ -47,7 +47,7 @@ pub fn health_segment(p: lightseek_lab::stack::Proc) -> &'static str {
 /// The tail of each process log, for a failure message.
 pub fn logs(cfg: &StackConfig) -> String {
     let mut out = String::new();
-    for p in lightseek_lab::stack::Proc::ALL {
+    for p in lightseek_lab_stack::stack::Proc::ALL {
         let text = std::fs::read_to_string(cfg.log(p)).unwrap_or_default();
         let tail: Vec<&str> = text.lines().rev().take(15).collect();
         out.push_str(&format!("--- {} ---\n", p.binary()));

@@ -9,7 +9,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use lightseek_bus::ProcessKind;
-use lightseek_lab::stack::{MotorKind, Proc, Stack, StackOptions};
+use lightseek_lab_stack::stack::{MotorKind, Proc, Stack, StackOptions};
 use lightseek_testkit::bus::unique_names;
 use lightseek_testkit::process::{Output, Spawn, TestProcess, bin_path};
 use lightseek_testkit::{temp_dir, wait_until};

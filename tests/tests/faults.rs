@@ -13,13 +13,13 @@
 
 use std::time::Duration;
 
-use lightseek_lab::stack::{MotorKind, Proc, Stack};
-use lightseek_lab::truth::{self, TruthRow, resume_latency_ms, stop_latency_ms};
+use lightseek_lab_stack::stack::{MotorKind, Proc, Stack};
+use lightseek_lab_stack::truth::{self, TruthRow, resume_latency_ms, stop_latency_ms};
 use lightseek_runtime::clock::monotonic_ns;
 use lightseek_testkit::Deadline;
 use lightseek_tests::{logs, remove_run_dir, stack_config, start_as_deployed};
 
-fn wait(stack: &mut Stack, d: Duration, cfg: &lightseek_lab::stack::StackConfig) {
+fn wait(stack: &mut Stack, d: Duration, cfg: &lightseek_lab_stack::stack::StackConfig) {
     let end = Deadline::after(d);
     while !end.passed() {
         std::thread::sleep(Duration::from_millis(50));
@@ -28,7 +28,7 @@ fn wait(stack: &mut Stack, d: Duration, cfg: &lightseek_lab::stack::StackConfig)
     }
 }
 
-fn finish(mut stack: Stack, cfg: &lightseek_lab::stack::StackConfig) -> Vec<TruthRow> {
+fn finish(mut stack: Stack, cfg: &lightseek_lab_stack::stack::StackConfig) -> Vec<TruthRow> {
     for (p, s) in stack.stop() {
         assert_eq!(s.and_then(|s| s.code()), Some(0), "{} did not exit cleanly\n{}", p.binary(), logs(cfg));
     }

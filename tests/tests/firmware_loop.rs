@@ -14,8 +14,8 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use lightseek_lab::stack::{MotorKind, Proc, Stack, StackConfig};
-use lightseek_lab::truth::{self, is_stopped};
+use lightseek_lab_stack::stack::{MotorKind, Proc, Stack, StackConfig};
+use lightseek_lab_stack::truth::{self, is_stopped};
 use lightseek_testkit::Deadline;
 use lightseek_tests::{logs, remove_run_dir, stack_config};
 

@@ -5,8 +5,8 @@
 
 use std::time::Duration;
 
-use lightseek_lab::stack::{MotorKind, Stack};
-use lightseek_lab::truth;
+use lightseek_lab_stack::stack::{MotorKind, Stack};
+use lightseek_lab_stack::truth;
 use lightseek_testkit::Deadline;
 use lightseek_tests::{logs, remove_run_dir, stack_config};
 

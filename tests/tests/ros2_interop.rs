@@ -13,7 +13,7 @@
 use std::collections::HashMap;
 use std::time::Duration;
 
-use lightseek_lab::stack::{MotorKind, Stack};
+use lightseek_lab_stack::stack::{MotorKind, Stack};
 use lightseek_testkit::bus::unique_names;
 use lightseek_testkit::process::{Output, Spawn};
 use lightseek_tests::{logs, remove_run_dir, stack_config};

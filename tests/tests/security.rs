@@ -6,7 +6,7 @@ use std::os::unix::fs::PermissionsExt;
 use std::path::Path;
 use std::time::Duration;
 
-use lightseek_lab::stack::{MotorKind, Stack};
+use lightseek_lab_stack::stack::{MotorKind, Stack};
 use lightseek_tests::{logs, remove_run_dir, stack_config};
 
 fn world_writable(dir: &Path, out: &mut BTreeSet<String>) {

@@ -15,8 +15,8 @@ use hdrhistogram::Histogram;
 use lightseek_bus::iceoryx2::node::Node;
 use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
 use lightseek_bus::{Ipc, LightSample, ServiceNames, TopicSubscriber, WheelCommand, WheelState, create_node};
-pub(crate) use lightseek_lab::latency_report::HOPS;
-use lightseek_lab::latency_report::{E2e, E2eTotal, Entry, Hop, Latency, SampleAge, TickToWritten};
+pub(crate) use lightseek_lab_stack::latency_report::HOPS;
+use lightseek_lab_stack::latency_report::{E2e, E2eTotal, Entry, Hop, Latency, SampleAge, TickToWritten};
 use lightseek_tb3_sim::timing::Timing;
 
 use super::stats::{self, Summary};

@@ -8,8 +8,8 @@ use std::time::{Duration, Instant};
 use anyhow::{Result, anyhow};
 use lightseek_bus::ServiceNames;
 use lightseek_core::{ControllerParams, Esc, Measurement};
-use lightseek_lab::latency_report::{E2e, ProcessFootprint, Processes};
-use lightseek_lab::stack::{Proc, Scheduling, Stack, StackConfig, StackOptions};
+use lightseek_lab_stack::latency_report::{E2e, ProcessFootprint, Processes};
+use lightseek_lab_stack::stack::{Proc, Scheduling, Stack, StackConfig, StackOptions};
 use lightseek_runtime::Shutdown;
 use lightseek_tb3::MotorKind;
 

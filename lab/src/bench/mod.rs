@@ -19,11 +19,11 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result, bail};
 use lightseek_bus::ServiceNames;
 use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
-use lightseek_lab::latency_report::{
+use lightseek_lab_stack::latency_report::{
     Cost, CostRatio, E2e, Entry, Footprint, JitterLoop, JitterReference, Latency, LatencyReport, PayloadRatio,
     TickCost, Wake, WakeRatio,
 };
-use lightseek_lab::stack::Scheduling;
+use lightseek_lab_stack::stack::Scheduling;
 use lightseek_runtime::Shutdown;
 
 use stats::{Summary, ratio};

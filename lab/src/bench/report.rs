@@ -2,7 +2,7 @@
 
 use std::fmt::Write as _;
 
-use lightseek_lab::latency_report::{
+use lightseek_lab_stack::latency_report::{
     E2E_P50_TARGET_US, E2E_P99_TARGET_US, Entry, Latency, LatencyReport, Meta, SAMPLE_AGE_P99_TARGET_US, Summary,
     TICK_TO_WRITTEN_FLOOR_RATIO_MAX,
 };
@@ -286,11 +286,12 @@ mod tests {
         let meta = Meta { command: "lightseek-lab bench".into(), cpus: 2, ..Meta::default() };
         let mut doc = LatencyReport::skipped(meta, "later");
         let summary = Summary { n: 10, p50_us: 12.5, p90_us: 20.0, p99_us: 40.0, p999_us: 50.0, max_us: 60.0 };
-        let info = lightseek_lab::latency_report::Wake { transport: "iceoryx2".into(), rate_hz: 1000.0, sent: 10 };
+        let info =
+            lightseek_lab_stack::latency_report::Wake { transport: "iceoryx2".into(), rate_hz: 1000.0, sent: 10 };
         doc.wake_iceoryx2 = Entry::Measured(Latency { summary, info });
         doc.wake_uds = Entry::skipped("no sockets");
         doc.wake_ratio_p99 = Entry::skipped("no sockets");
-        doc.footprint.tick = Entry::Measured(lightseek_lab::latency_report::TickCost {
+        doc.footprint.tick = Entry::Measured(lightseek_lab_stack::latency_report::TickCost {
             n: 5,
             ns_per_tick: 550.0,
             wall_ns_per_tick: 600.0,

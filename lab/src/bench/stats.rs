@@ -1,7 +1,7 @@
 //! Latency summaries from an HDR histogram of nanosecond samples, in the report's units (us).
 
 use hdrhistogram::Histogram;
-pub(crate) use lightseek_lab::latency_report::Summary;
+pub(crate) use lightseek_lab_stack::latency_report::Summary;
 
 /// Highest latency a histogram tracks (10 s); larger samples saturate at it.
 const MAX_TRACKED_NS: u64 = 10_000_000_000;

@@ -411,7 +411,7 @@ mod tests {
 
     /// `CPUSchedulingPriority=` of a unit in deploy/systemd/.
     fn unit_priority(unit: &str) -> u8 {
-        let path = format!("{}/../deploy/systemd/{unit}", env!("CARGO_MANIFEST_DIR"));
+        let path = format!("{}/../../deploy/systemd/{unit}", env!("CARGO_MANIFEST_DIR"));
         let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
         assert!(text.lines().any(|l| l.trim() == "CPUSchedulingPolicy=fifo"), "{unit} is not SCHED_FIFO");
         text.lines()
