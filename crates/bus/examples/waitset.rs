@@ -14,13 +14,8 @@ use lightseek_bus::{
     CommandFlags, Ipc, LightSample, ServiceNames, TopicPublisher, TopicSubscriber, WheelCommand, create_node,
     create_waitset,
 };
-
-/// CLOCK_MONOTONIC ns, the bus's stamps (a process reads it through `lightseek-runtime`, which
-/// this transport crate does not link).
-fn monotonic_ns() -> u64 {
-    let ts = rustix::time::clock_gettime(rustix::time::ClockId::Monotonic);
-    u64::try_from(ts.tv_sec).unwrap_or(0) * NS_PER_SEC + u64::try_from(ts.tv_nsec).unwrap_or(0)
-}
+// The bus's stamps are CLOCK_MONOTONIC, read as every process reads it.
+use lightseek_runtime::clock::monotonic_ns;
 
 /// What the loop saw.
 #[derive(Debug, Default)]

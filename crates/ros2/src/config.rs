@@ -237,11 +237,11 @@ fn non_negative(key: &str, v: f64) -> Result<f64, ConfigError> {
     if v.is_finite() && v >= 0.0 { Ok(v) } else { Err(ConfigError::invalid(key, v, "must be finite and >= 0")) }
 }
 
-fn within(key: &str, v: f64, max: f64) -> Result<f64, ConfigError> {
+fn up_to(key: &str, v: f64, max: f64) -> Result<f64, ConfigError> {
     if v.is_finite() && v > 0.0 && v <= max {
         Ok(v)
     } else {
-        Err(ConfigError::invalid(key, v, format!("must be > 0 and <= {max} (the robot's limit)")))
+        Err(ConfigError::invalid(key, v, format!("must be > 0 and <= {max}")))
     }
 }
 
@@ -320,20 +320,25 @@ impl Config {
         let status_period_ns = rate_period_ns("publish.status_rate_hz", self.publish.status_rate_hz, 20.0)?;
         let il = &self.illuminance;
         let light = LightModel {
-            lux_per_raw: within("illuminance.lux_per_raw", il.lux_per_raw, f64::MAX)?,
+            lux_per_raw: lightseek_runtime::config::positive("illuminance.lux_per_raw", il.lux_per_raw)?,
             noise_rel: non_negative("illuminance.noise_rel", il.noise_rel)?,
             noise_abs_lx: non_negative("illuminance.noise_abs_lx", il.noise_abs_lx)?,
         };
         let robot = DriveLimits::TB3_BURGER;
         let c = &self.cmd_vel;
+        // The one "limits only tighten" rule; the wheels' limit is the robot's (no key).
+        let limits = DriveLimits {
+            max_linear_mps: c.max_linear_mps,
+            max_angular_radps: c.max_angular_radps,
+            max_wheel_radps: robot.max_wheel_radps,
+        };
+        limits
+            .check_tightens(&robot)
+            .map_err(|e| ConfigError::invalid(&format!("cmd_vel.{}", e.field), e.value, e.to_string()))?;
         let rules = GateRules {
-            limits: DriveLimits {
-                max_linear_mps: within("cmd_vel.max_linear_mps", c.max_linear_mps, robot.max_linear_mps)?,
-                max_angular_radps: within("cmd_vel.max_angular_radps", c.max_angular_radps, robot.max_angular_radps)?,
-                max_wheel_radps: robot.max_wheel_radps,
-            },
+            limits,
             geometry: DiffDriveGeometry::TB3_BURGER,
-            max_rate_hz: within("cmd_vel.max_rate_hz", c.max_rate_hz, 1000.0)?,
+            max_rate_hz: up_to("cmd_vel.max_rate_hz", c.max_rate_hz, 1000.0)?,
             burst: if (1..=100).contains(&c.burst) {
                 c.burst
             } else {
