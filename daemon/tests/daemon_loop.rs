@@ -5,7 +5,7 @@
 
 use lightseek_bus::payload::counters::daemon as d;
 use lightseek_bus::{CommandFlags, HealthState, LightSample, TelemetryFlags, WheelState};
-use lightseek_control::Control;
+use lightseek_control::{Control, LightReading, WheelReading};
 use lightseek_daemon::{DaemonConfig, DaemonLoop, Schedule};
 
 const PERIOD_NS: u64 = 10_000_000;
@@ -41,7 +41,8 @@ fn step_is_the_control_tick_with_the_inputs_since_the_last_tick() {
         wheels = new_wheels.or(wheels);
         let new_light: Vec<_> = new_light.into_iter().collect();
         let a = daemon.step(now, &new_light, new_wheels);
-        let mut b = control.tick(now, &new_light, wheels.as_ref());
+        let mut b =
+            control.tick(now, new_light.iter().map(LightReading::from), wheels.as_ref().map(WheelReading::from));
         // What the tick was handed is the daemon's to record (for replay), not the controller's.
         b.telemetry.set_tick_inputs(now, control.t0_ns(), &new_light, wheels.as_ref());
         assert_eq!(bits(&a.command), bits(&b.command), "tick {k}");

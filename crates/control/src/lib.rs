@@ -5,7 +5,9 @@
 //!
 //! - [`config`]: the `[controller]` section, [`ControllerConfig`] and the only way to a
 //!   [`ValidControllerConfig`];
-//! - [`tick`]: [`Control::tick`], newest inputs in, command and telemetry out;
+//! - [`reading`]: the tick's inputs, [`LightReading`] and [`WheelReading`], and their
+//!   conversions from the bus's payloads;
+//! - [`tick`]: [`Control::tick`], the readings since the last tick in, command and telemetry out;
 //! - [`presets`]: the shipped presets and a loader for their `[controller]`.
 //!
 //! Pure: no clock (time is a parameter), no allocation per tick, no I/O except reading a
@@ -13,9 +15,11 @@
 
 pub mod config;
 pub mod presets;
+pub mod reading;
 pub mod tick;
 pub mod track;
 
 pub use config::{ControllerConfig, ControllerConfigError, DriveConfig, ValidControllerConfig, seconds_to_ns};
 pub use presets::PresetError;
+pub use reading::{LightReading, WheelReading};
 pub use tick::{Control, ControlCounters, PlanarDemand, TickOutput};

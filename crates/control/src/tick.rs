@@ -6,13 +6,16 @@
 //! `odometry` (heading and the sensor point's track), `input` (new samples by `seq`, frozen and
 //! stale input), `estimator` (each sample measured at its read time, one step), `faults` (stop
 //! on stale input, a filter fault or an unusable demand, with `drive` mapping the demand) and
-//! `telemetry` (the bus's command and telemetry). Only the tick itself and `telemetry` know the
-//! bus's payloads: the stages before take plain readings.
+//! `telemetry` (the bus's command and telemetry). The inputs are domain readings
+//! ([`LightReading`], [`WheelReading`]; [`crate::reading`] alone turns the bus's payloads into
+//! them), so neither the tick nor a stage unpacks a payload; the bus's payloads appear only in
+//! the outputs ([`TickOutput`], built by `telemetry`, and [`Control::stop_command`]).
 
 use lightseek_core::{Esc, MeasurementModel, Pose};
-use lightseek_msg::{CommandFlags, EscTelemetry, LightFlags, LightSample, WheelCommand, WheelState};
+use lightseek_msg::{CommandFlags, EscTelemetry, WheelCommand};
 
 use crate::config::{DriveConfig, ValidControllerConfig};
+use crate::reading::{LightReading, WheelReading};
 
 mod drive;
 mod estimator;
@@ -23,8 +26,8 @@ mod telemetry;
 
 use estimator::estimate;
 use faults::{Decision, Estimate};
-use input::{InputWatch, Reading, fresh};
-use odometry::{Motion, WheelReading};
+use input::{InputWatch, fresh};
+use odometry::Motion;
 use telemetry::Frame;
 
 /// Counters for health reporting.
@@ -66,21 +69,6 @@ pub struct TickOutput {
     /// The demand's largest ratio to a drive limit (> 1: it was scaled down); 0 when the tick
     /// stopped or the drive has no limits (holonomic).
     pub demand_ratio: f64,
-}
-
-/// The bus's wheel state as the tick reads it.
-fn wheel_reading(w: &WheelState) -> WheelReading {
-    WheelReading { seq: w.seq, t_ns: w.t_ns, left_ticks: w.left_ticks, right_ticks: w.right_ticks }
-}
-
-/// The bus's light sample as the tick reads it.
-fn reading(s: &LightSample) -> Reading {
-    Reading {
-        seq: s.seq,
-        t_read_ns: s.t_read_ns,
-        value: s.value,
-        first_after_reset: s.flags.contains(LightFlags::FIRST_AFTER_RESET),
-    }
 }
 
 /// The control state between ticks.
@@ -139,17 +127,28 @@ impl Control {
         self.t0_ns
     }
 
-    /// Runs the tick that starts at `now_ns` with every light sample that arrived since the
+    /// Runs the tick that starts at `now_ns` with every light reading that arrived since the
     /// last tick (oldest first; repeats are recognised by `seq` and skipped) and the newest
-    /// wheel state. Each fresh sample goes through the estimator at its own time stamp, so a
+    /// wheel reading. Each fresh reading goes through the estimator at its own time stamp, so a
     /// sensor faster than the loop loses nothing.
     ///
-    /// The body is the stages in order (see the module's documentation); only here are the
-    /// bus's payloads unpacked.
-    pub fn tick(&mut self, now_ns: u64, light: &[LightSample], wheels: Option<&WheelState>) -> TickOutput {
+    /// `light` is anything that iterates the readings with a cloneable iterator: the tick walks
+    /// them twice (the staleness check first, then, unless stale, the estimator's feed), and a
+    /// clone replays them without a buffer. A caller holding the bus's samples passes
+    /// `samples.iter().map(LightReading::from)` (a clone is two pointers): the samples are
+    /// converted as the tick reads them, with no second buffer to fill and nothing allocated;
+    /// a test passes an array of readings.
+    ///
+    /// The body is the stages in order (see the module's documentation).
+    pub fn tick<L>(&mut self, now_ns: u64, light: L, wheels: Option<WheelReading>) -> TickOutput
+    where
+        L: IntoIterator<Item = LightReading>,
+        L::IntoIter: Clone,
+    {
         self.counters.ticks += 1;
-        let samples = || light.iter().map(reading);
-        let theta_rad = self.motion.advance(now_ns, wheels.map(wheel_reading));
+        let light = light.into_iter();
+        let samples = || light.clone();
+        let theta_rad = self.motion.advance(now_ns, wheels);
         // Staleness is decided before the estimator, which a stale tick does not feed: the
         // filters restart after the gap.
         let input = self.input.observe(samples(), self.esc.is_found(), now_ns);

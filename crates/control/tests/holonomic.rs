@@ -2,18 +2,14 @@
 //! stays zero, wheel states are ignored, and stale input stops it like the robot.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a panic is the failure report
 
-use lightseek_control::{Control, DriveConfig, presets};
-use lightseek_msg::{CommandFlags, LightSample, TelemetryFlags, WheelState};
+use lightseek_control::{Control, DriveConfig, LightReading, WheelReading, presets};
+use lightseek_msg::{CommandFlags, TelemetryFlags};
 
 const PERIOD_NS: u64 = 1_000_000;
 const SAMPLE_NS: u64 = 10_000_000;
 
-fn sample(seq: u64, t_ns: u64, value: f64) -> LightSample {
-    let mut s = LightSample::zeroed();
-    s.seq = seq;
-    s.t_read_ns = t_ns;
-    s.value = value;
-    s
+fn sample(seq: u64, t_ns: u64, value_raw: f64) -> LightReading {
+    LightReading { seq, t_read_ns: t_ns, value_raw, first_after_reset: false }
 }
 
 /// The seed's quadratic along a line, so the controller has something to climb.
@@ -39,10 +35,8 @@ fn the_planar_demand_is_the_command() {
             seq += 1;
             latest = Some(sample(seq, now, f(now)));
         }
-        let mut w = WheelState::zeroed();
-        w.seq = k;
-        w.left_ticks = (k * 100) as i32;
-        let out = c.tick(now, latest.as_slice(), Some(&w));
+        let w = WheelReading { seq: k, left_ticks: (k * 100) as i32, ..WheelReading::default() };
+        let out = c.tick(now, latest, Some(w));
         assert!(out.command.is_zero_speed(), "no wheels to command");
         assert_eq!(out.telemetry.theta_rad, 0.0, "wheel states are ignored");
         assert_eq!(out.demand_ratio, 0.0);
@@ -59,7 +53,7 @@ fn the_planar_demand_is_the_command() {
     // Silence: stale after 3 sample periods, and the demand is zero.
     let mut stale = false;
     for k in 2001..=2100_u64 {
-        let out = c.tick(k * PERIOD_NS, latest.as_slice(), None);
+        let out = c.tick(k * PERIOD_NS, latest, None);
         if out.telemetry.flags.contains(TelemetryFlags::STALE_INPUT) {
             stale = true;
             assert_eq!((out.planar.ux_mps, out.planar.uy_mps), (0.0, 0.0));
@@ -72,9 +66,9 @@ fn the_planar_demand_is_the_command() {
 fn a_nan_sample_stops_the_point_robot() {
     let mut c = holonomic();
     for k in 1..=50_u64 {
-        c.tick(k * SAMPLE_NS, &[sample(k, k * SAMPLE_NS, f(k * SAMPLE_NS))], None);
+        c.tick(k * SAMPLE_NS, [sample(k, k * SAMPLE_NS, f(k * SAMPLE_NS))], None);
     }
-    let out = c.tick(51 * SAMPLE_NS, &[sample(51, 51 * SAMPLE_NS, f64::NAN)], None);
+    let out = c.tick(51 * SAMPLE_NS, [sample(51, 51 * SAMPLE_NS, f64::NAN)], None);
     assert!(out.command.flags.contains(CommandFlags::FILTER_RESET));
     assert_eq!((out.planar.ux_mps, out.planar.uy_mps), (0.0, 0.0));
 }
@@ -87,7 +81,7 @@ fn a_diff_drive_reports_its_demand_ratio_and_saturation() {
     let mut saturated = false;
     for k in 1..=500_u64 {
         let now = k * 10_000_000;
-        let out = c.tick(now, &[sample(k, now, 100.0 + 20.0 * (now as f64 * 1e-9 * 0.7).sin())], None);
+        let out = c.tick(now, [sample(k, now, 100.0 + 20.0 * (now as f64 * 1e-9 * 0.7).sin())], None);
         let flagged = out.command.flags.contains(CommandFlags::SATURATED);
         assert_eq!(flagged, out.demand_ratio > 1.0, "tick {k}: ratio {}", out.demand_ratio);
         assert_eq!(flagged, out.telemetry.flags.contains(TelemetryFlags::SATURATED));

@@ -1,7 +1,8 @@
-//! The control tick allocates nothing: counted with a global allocator.
+//! The control tick allocates nothing, the conversion of the bus's payloads included: counted
+//! with a global allocator.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a panic is the failure report
 
-use lightseek_control::{Control, presets};
+use lightseek_control::{Control, LightReading, WheelReading, presets};
 use lightseek_msg::{LightSample, WheelState};
 use lightseek_testkit::{CountingAlloc, allocations_during};
 
@@ -29,7 +30,8 @@ fn tick_allocates_nothing() {
             wheels.seq += 1;
             wheels.left_ticks = wheels.left_ticks.wrapping_add(3);
             wheels.right_ticks = wheels.right_ticks.wrapping_add(5);
-            let out = c.tick(now, std::slice::from_ref(&light), Some(&wheels));
+            let readings = std::slice::from_ref(&light).iter().map(LightReading::from);
+            let out = c.tick(now, readings, Some(WheelReading::from(&wheels)));
             sum += out.command.left_radps + out.telemetry.a_x;
         }
     });

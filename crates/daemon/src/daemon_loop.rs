@@ -8,7 +8,7 @@ use lightseek_bus::payload::{counters, fault};
 use lightseek_bus::{
     CommandFlags, EscTelemetry, Health, HealthState, LightSample, ProcessKind, TelemetryFlags, WheelCommand, WheelState,
 };
-use lightseek_control::{Control, ControlCounters, TickOutput, ValidControllerConfig};
+use lightseek_control::{Control, ControlCounters, LightReading, TickOutput, ValidControllerConfig, WheelReading};
 
 use crate::valid::ValidDaemonConfig;
 
@@ -89,7 +89,9 @@ impl DaemonLoop {
             self.wheels = wheels;
         }
         self.see_light(light);
-        let mut out = self.control.tick(now_ns, light, self.wheels.as_ref());
+        // Converted as the tick reads them: no second buffer, nothing allocated.
+        let readings = light.iter().map(LightReading::from);
+        let mut out = self.control.tick(now_ns, readings, self.wheels.as_ref().map(WheelReading::from));
         // What the tick was handed, for recordings and replay (docs/bus.md, EscTelemetry).
         out.telemetry.set_tick_inputs(now_ns, self.control.t0_ns(), light, self.wheels.as_ref());
         let gone = self.light_gone_at_ns.is_some();

@@ -5,7 +5,7 @@
 //! So a run sees what the robot sees: sensor gaps and resets, stale and frozen input, the
 //! stop on stale input, saturation and the motor's command resolution.
 
-use lightseek_control::{Control, DriveConfig, TickOutput, seconds_to_ns};
+use lightseek_control::{Control, DriveConfig, LightReading, TickOutput, WheelReading, seconds_to_ns};
 use lightseek_core::{Design, Objective};
 use lightseek_emu::motor_path::applied_wheels;
 use lightseek_msg::{LightFlags, LightSample, WheelCommand, WheelState};
@@ -182,7 +182,8 @@ pub fn run_with(
             let tick = k / steps_per_tick;
             let now_ns = k * dt_ns;
             let wheels = wheel_state(world.plant(), tick + 1, now_ns);
-            let out = control.tick(now_ns, &light, wheels.as_ref());
+            let out =
+                control.tick(now_ns, light.iter().map(LightReading::from), wheels.as_ref().map(WheelReading::from));
             on_tick(&TickRecord { now_ns, light: &light, wheels, output: out });
             light.clear();
             peaks.record(&out);

@@ -4,7 +4,7 @@
 
 use lightseek_core::{Esc, EscFault, EscOutput, Measurement, TickFlags};
 
-use crate::tick::input::Reading;
+use crate::reading::LightReading;
 
 /// Seconds from `t0_ns` (the controller's t = 0) to `ns`; 0 before it.
 pub(crate) fn secs(ns: u64, t0_ns: u64) -> f64 {
@@ -17,7 +17,7 @@ pub(crate) fn secs(ns: u64, t0_ns: u64) -> f64 {
 /// reset, later samples re-anchor them, and the tick commands zero.
 pub(crate) fn estimate(
     esc: &mut Esc,
-    samples: impl Iterator<Item = Reading>,
+    samples: impl Iterator<Item = LightReading>,
     point_at: impl Fn(u64) -> Option<[f64; 2]>,
     t0_ns: u64,
     now_ns: u64,
@@ -28,7 +28,7 @@ pub(crate) fn estimate(
             // The device restarted: do not difference against samples from before.
             esc.reset_filters();
         }
-        let m = Measurement { t_s: secs(s.t_read_ns, t0_ns), value: s.value };
+        let m = Measurement { t_s: secs(s.t_read_ns, t0_ns), value: s.value_raw };
         match esc.measure_at(m, point_at(s.t_read_ns)) {
             Ok(o) => flags.gekf_updated |= o.gekf_updated,
             Err(EscFault) => flags.fault = true,
@@ -50,8 +50,8 @@ mod tests {
         presets::load_controller("seed-sim").unwrap().validate().unwrap().new_esc()
     }
 
-    fn reading(seq: u64, t_ms: u64, value: f64) -> Reading {
-        Reading { seq, t_read_ns: T0_NS + t_ms * 1_000_000, value, first_after_reset: false }
+    fn reading(seq: u64, t_ms: u64, value_raw: f64) -> LightReading {
+        LightReading { seq, t_read_ns: T0_NS + t_ms * 1_000_000, value_raw, first_after_reset: false }
     }
 
     #[test]

@@ -4,24 +4,15 @@
 //! (see [`FrozenCheck`]). A stale tick feeds the estimator nothing and commands zero.
 
 use crate::config::ValidControllerConfig;
-
-/// One light sample as the tick uses it (the bus's `LightSample`, unpacked).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub(crate) struct Reading {
-    /// Publisher sequence number: the same as the previous sample's means a repeat.
-    pub(crate) seq: u64,
-    /// When the sample was read: the estimator's time stamp for it.
-    pub(crate) t_read_ns: u64,
-    /// The raw sensor value.
-    pub(crate) value: f64,
-    /// The device restarted before this sample: do not difference it against earlier ones.
-    pub(crate) first_after_reset: bool,
-}
+use crate::reading::LightReading;
 
 /// The samples of `samples` that are new: each whose `seq` differs from the one before it
 /// (`last_seq` before the first). Both the bookkeeping here and the estimator's feed see the
 /// tick's samples through this one definition.
-pub(crate) fn fresh(samples: impl Iterator<Item = Reading>, mut last_seq: u64) -> impl Iterator<Item = Reading> {
+pub(crate) fn fresh(
+    samples: impl Iterator<Item = LightReading>,
+    mut last_seq: u64,
+) -> impl Iterator<Item = LightReading> {
     samples.filter(move |s| {
         let new = s.seq != last_seq;
         last_seq = s.seq;
@@ -77,14 +68,19 @@ impl InputWatch {
 
     /// Takes the tick's samples (oldest first) at `now_ns`; `found` (the controller stands at
     /// the source) turns the frozen check off.
-    pub(crate) fn observe(&mut self, samples: impl Iterator<Item = Reading>, found: bool, now_ns: u64) -> InputVerdict {
+    pub(crate) fn observe(
+        &mut self,
+        samples: impl Iterator<Item = LightReading>,
+        found: bool,
+        now_ns: u64,
+    ) -> InputVerdict {
         let seq_before = self.last_seq;
         let (mut n, mut t_sample_ns) = (0, 0);
         for s in fresh(samples, seq_before) {
             self.last_seq = s.seq;
             self.last_t_ns = Some(s.t_read_ns);
             n += 1;
-            self.frozen.see(s.value, s.t_read_ns);
+            self.frozen.see(s.value_raw, s.t_read_ns);
             t_sample_ns = s.t_read_ns;
         }
         let frozen = self.frozen.is_frozen(found, now_ns);
@@ -154,8 +150,8 @@ mod tests {
 
     const MS: u64 = 1_000_000;
 
-    fn reading(seq: u64, t_ms: u64, value: f64) -> Reading {
-        Reading { seq, t_read_ns: t_ms * MS, value, first_after_reset: false }
+    fn reading(seq: u64, t_ms: u64, value_raw: f64) -> LightReading {
+        LightReading { seq, t_read_ns: t_ms * MS, value_raw, first_after_reset: false }
     }
 
     /// 60 ms sample timeout, 1 s frozen, 5 s coarse below 50 steps.

@@ -5,21 +5,9 @@
 use lightseek_core::{Odometry, Pose};
 
 use crate::config::DriveConfig;
+use crate::reading::WheelReading;
 use crate::tick::PlanarDemand;
 use crate::track::PointTrack;
-
-/// One wheel-encoder reading as the tick uses it (the bus's `WheelState`, unpacked).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub(crate) struct WheelReading {
-    /// Publisher sequence number: a repeat of the last one is not a new reading.
-    pub(crate) seq: u64,
-    /// When the encoders were read; 0 if the publisher did not stamp it.
-    pub(crate) t_ns: u64,
-    /// Left encoder position in ticks (wrapping).
-    pub(crate) left_ticks: i32,
-    /// Right encoder position in ticks (wrapping).
-    pub(crate) right_ticks: i32,
-}
 
 /// What moves: wheels with odometry, or the point robot that goes where it is told.
 #[derive(Debug)]
