@@ -38,7 +38,7 @@ fn no_file_means_the_tb3_preset_at_100_hz() {
     assert_eq!(v.source(), &ControllerSource::Preset("tb3".into()));
     assert_eq!(v.rate_hz(), 100.0);
     assert_eq!(v.period_ns(), 10_000_000);
-    assert_eq!(v.names().prefix(), "lightseek");
+    assert_eq!(v.prefix().as_str(), "lightseek");
     assert_eq!(v.log_level(), "info");
     assert_eq!(v.start_mode(), StartMode::Paused, "the shipped default never drives off at boot");
     let c = v.controller();

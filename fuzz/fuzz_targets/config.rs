@@ -7,7 +7,7 @@ use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else { return };
-    if let Ok(cfg) = lightseek_runtime::config::parse_config::<lightseek_daemon::config::DaemonConfig>("fuzz", text) {
+    if let Ok(cfg) = lightseek_config::parse_config::<lightseek_daemon::config::DaemonConfig>("fuzz", text) {
         let _ = cfg.validate();
     }
     if let Ok(c) = lightseek_control::presets::parse_controller("fuzz", text) {

@@ -34,7 +34,7 @@ pub use iceoryx2;
 pub use events::EventSummary;
 pub use lightseek_msg::time;
 pub use lightseek_msg::{layout, payload};
-pub use names::{DEFAULT_PREFIX, Endpoint, PrefixError, ServiceNames};
+pub use names::{BusPrefix, DEFAULT_PREFIX, Endpoint, NameError, PrefixError, ServiceNames};
 pub use node::{Ipc, NodeError, create_node, create_waitset};
 pub use open::{BusOpenError, OpenError};
 pub use payload::{

@@ -19,51 +19,20 @@ use crate::payload::{
 };
 use crate::topic::Topic;
 
-/// The production prefix.
-pub const DEFAULT_PREFIX: &str = "lightseek";
-/// Longest accepted prefix, leaving room for the longest suffix within iceoryx2's 255 bytes.
-pub const MAX_PREFIX_LEN: usize = 128;
+pub use lightseek_config::prefix::{BusPrefix, DEFAULT_PREFIX, MAX_PREFIX_LEN, PrefixError, validate_prefix};
+
 /// Suffix of every topic's event service.
 pub const EVENT_SUFFIX: &str = "event";
 
-/// Why a prefix was rejected.
+/// Why the names under a prefix could not be made: the prefix breaks our rule
+/// ([`validate_prefix`], lightseek-config's), or iceoryx2 refused a derived name (should not
+/// happen for a prefix the rule accepts).
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-pub enum PrefixError {
-    /// The prefix is empty.
-    #[error("service prefix is empty")]
-    Empty,
-    /// The prefix is longer than [`MAX_PREFIX_LEN`].
-    #[error("service prefix {prefix:?} is {len} bytes long, at most {max} are allowed")]
-    TooLong {
-        /// The rejected prefix.
-        prefix: String,
-        /// Its length in bytes.
-        len: usize,
-        /// The limit.
-        max: usize,
-    },
-    /// The prefix contains a character outside `[A-Za-z0-9_.-/]`.
-    #[error(
-        "service prefix {prefix:?} has invalid character {ch:?} at byte {index} \
-         (allowed: ASCII letters, digits, '-', '_', '.', and '/' between segments)"
-    )]
-    InvalidChar {
-        /// The rejected prefix.
-        prefix: String,
-        /// The offending character.
-        ch: char,
-        /// Its byte index.
-        index: usize,
-    },
-    /// The prefix has a leading, trailing or doubled '/'.
-    #[error("service prefix {prefix:?} has an empty segment at byte {index} (leading, trailing or doubled '/')")]
-    EmptySegment {
-        /// The rejected prefix.
-        prefix: String,
-        /// Byte index where the empty segment starts.
-        index: usize,
-    },
-    /// iceoryx2 rejected a derived service name (should not happen for a valid prefix).
+pub enum NameError {
+    /// The prefix breaks the rule.
+    #[error(transparent)]
+    Prefix(#[from] PrefixError),
+    /// iceoryx2 rejected a derived service name.
     #[error("service name {name:?} rejected by iceoryx2: {source}")]
     Iceoryx {
         /// The rejected name.
@@ -71,32 +40,6 @@ pub enum PrefixError {
         /// The iceoryx2 error.
         source: ServiceNameError,
     },
-}
-
-/// Checks a prefix: non-empty, at most [`MAX_PREFIX_LEN`] bytes, segments of
-/// `[A-Za-z0-9_.-]` separated by single '/'.
-pub fn validate_prefix(prefix: &str) -> Result<(), PrefixError> {
-    if prefix.is_empty() {
-        return Err(PrefixError::Empty);
-    }
-    if prefix.len() > MAX_PREFIX_LEN {
-        return Err(PrefixError::TooLong { prefix: prefix.to_owned(), len: prefix.len(), max: MAX_PREFIX_LEN });
-    }
-    let mut segment_start = 0;
-    for (index, ch) in prefix.char_indices() {
-        if ch == '/' {
-            if index == segment_start {
-                return Err(PrefixError::EmptySegment { prefix: prefix.to_owned(), index });
-            }
-            segment_start = index + 1;
-        } else if !(ch.is_ascii_alphanumeric() || matches!(ch, '-' | '_' | '.')) {
-            return Err(PrefixError::InvalidChar { prefix: prefix.to_owned(), ch, index });
-        }
-    }
-    if segment_start == prefix.len() {
-        return Err(PrefixError::EmptySegment { prefix: prefix.to_owned(), index: segment_start });
-    }
-    Ok(())
 }
 
 /// The two service names of one topic, typed by its payload.
@@ -107,7 +50,7 @@ pub struct Endpoint<T: Topic> {
 }
 
 impl<T: Topic> Endpoint<T> {
-    fn new(base: &str) -> Result<Self, PrefixError> {
+    fn new(base: &str) -> Result<Self, NameError> {
         Ok(Self {
             data: service_name(base)?,
             event: service_name(&format!("{base}/{EVENT_SUFFIX}"))?,
@@ -144,8 +87,8 @@ impl<T: Topic> fmt::Debug for Endpoint<T> {
     }
 }
 
-fn service_name(name: &str) -> Result<ServiceName, PrefixError> {
-    ServiceName::new(name).map_err(|source| PrefixError::Iceoryx { name: name.to_owned(), source })
+fn service_name(name: &str) -> Result<ServiceName, NameError> {
+    ServiceName::new(name).map_err(|source| NameError::Iceoryx { name: name.to_owned(), source })
 }
 
 /// All service names under one prefix.
@@ -169,8 +112,13 @@ static UNIQUE_COUNTER: AtomicU64 = AtomicU64::new(0);
 
 impl ServiceNames {
     /// Names under `prefix` (validated with [`validate_prefix`]).
-    pub fn new(prefix: &str) -> Result<Self, PrefixError> {
-        validate_prefix(prefix)?;
+    pub fn new(prefix: &str) -> Result<Self, NameError> {
+        Self::from_prefix(&BusPrefix::new(prefix)?)
+    }
+
+    /// Names under a prefix the rule already accepted (a validated config's).
+    pub fn from_prefix(prefix: &BusPrefix) -> Result<Self, NameError> {
+        let prefix = prefix.as_str();
         let health = ProcessKind::ALL.map(|kind| Endpoint::new(&format!("{prefix}/health/{}", kind.service_segment())));
         let [a, b, c, d] = health;
         Ok(Self {
@@ -189,13 +137,13 @@ impl ServiceNames {
     }
 
     /// Names under [`DEFAULT_PREFIX`].
-    pub fn with_default_prefix() -> Result<Self, PrefixError> {
+    pub fn with_default_prefix() -> Result<Self, NameError> {
         Self::new(DEFAULT_PREFIX)
     }
 
     /// Names under `<base>-<pid>-<n>`, distinct for every call in this process and from other
     /// processes: for tests that share /dev/shm and run in parallel.
-    pub fn unique(base: &str) -> Result<Self, PrefixError> {
+    pub fn unique(base: &str) -> Result<Self, NameError> {
         let n = UNIQUE_COUNTER.fetch_add(1, Ordering::Relaxed);
         Self::new(&format!("{base}-{}-{n}", std::process::id()))
     }
@@ -330,27 +278,11 @@ mod tests {
     }
 
     #[test]
-    fn bad_prefixes_are_named() {
-        assert_eq!(validate_prefix(""), Err(PrefixError::Empty));
+    fn a_bad_prefix_is_the_rules_error() {
         assert_eq!(
-            validate_prefix("light seek"),
-            Err(PrefixError::InvalidChar { prefix: "light seek".into(), ch: ' ', index: 5 })
+            ServiceNames::new("a//b").err(),
+            Some(NameError::Prefix(PrefixError::EmptySegment { prefix: "a//b".into(), index: 2 }))
         );
-        assert_eq!(
-            validate_prefix("lightseek/"),
-            Err(PrefixError::EmptySegment { prefix: "lightseek/".into(), index: 10 })
-        );
-        assert_eq!(
-            validate_prefix("/lightseek"),
-            Err(PrefixError::EmptySegment { prefix: "/lightseek".into(), index: 0 })
-        );
-        assert_eq!(validate_prefix("a//b"), Err(PrefixError::EmptySegment { prefix: "a//b".into(), index: 2 }));
-        assert!(matches!(validate_prefix("lüx"), Err(PrefixError::InvalidChar { ch: 'ü', index: 1, .. })));
-        let long = "x".repeat(MAX_PREFIX_LEN + 1);
-        assert!(matches!(validate_prefix(&long), Err(PrefixError::TooLong { len: 129, max: 128, .. })));
-        assert!(validate_prefix(&"x".repeat(MAX_PREFIX_LEN)).is_ok());
-        let msg = PrefixError::InvalidChar { prefix: "a b".into(), ch: ' ', index: 1 }.to_string();
-        assert!(msg.contains("\"a b\"") && msg.contains("' '") && msg.contains("byte 1"), "{msg}");
     }
 
     #[test]

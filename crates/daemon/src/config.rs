@@ -11,10 +11,9 @@
 
 use std::path::PathBuf;
 
+use lightseek_config::{BusSection, LogLevel, NonNegative, Positive, RtSettings};
 use lightseek_control::ControllerConfig;
 use lightseek_core::Design;
-use lightseek_runtime::config::{BusSection, LogLevel, NonNegative, Positive};
-use lightseek_runtime::rt::RtSettings;
 use serde::{Deserialize, Serialize};
 
 /// The preset used when the file names neither a preset nor a `[controller]`.
@@ -82,6 +81,7 @@ impl Default for DaemonConfig {
     }
 }
 
+#[cfg(feature = "process")]
 impl lightseek_runtime::config::CommonSection for DaemonConfig {
     /// lightseekd applies its `[rt]` itself, once its ports are open, and logs what it got.
     fn skeleton_rt(&self) -> Option<RtSettings> {

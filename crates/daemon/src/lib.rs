@@ -14,25 +14,46 @@
 //! - [`ports`]: [`DaemonPorts`], the non-blocking I/O the node asks of its host;
 //! - [`mod@run`]: the real host: iceoryx2 ports, CLOCK_MONOTONIC, the waits;
 //! - [`process`]: [`Lightseekd`], the daemon on the runtime's process skeleton.
+//!
+//! Everything but [`config`] and [`valid`] needs the bus or the runtime and sits behind the
+//! default feature `process`: with `default-features = false` the crate is the config and its
+//! validation only (lightseek-config and lightseek-control, no iceoryx2), what the fuzz
+//! targets link.
 
 pub mod config;
+#[cfg(feature = "process")]
 pub mod daemon_loop;
+#[cfg(feature = "process")]
 pub mod mode;
+#[cfg(feature = "process")]
 pub mod node;
+#[cfg(feature = "process")]
 pub mod phase_lock;
+#[cfg(feature = "process")]
 pub mod ports;
+#[cfg(feature = "process")]
 pub mod process;
+#[cfg(feature = "process")]
 pub mod run;
+#[cfg(feature = "process")]
 pub mod schedule;
 pub mod valid;
 
 pub use config::{Cli, DaemonConfig, StartMode};
+#[cfg(feature = "process")]
 pub use daemon_loop::DaemonLoop;
+#[cfg(feature = "process")]
 pub use mode::{Effect, ManualRefusals, ManualVerdict, ModeMachine, SenderId};
+#[cfg(feature = "process")]
 pub use node::DaemonNode;
+#[cfg(feature = "process")]
 pub use phase_lock::PhaseLock;
+#[cfg(feature = "process")]
 pub use ports::DaemonPorts;
+#[cfg(feature = "process")]
 pub use process::Lightseekd;
+#[cfg(feature = "process")]
 pub use run::{BusError, DaemonError, run};
+#[cfg(feature = "process")]
 pub use schedule::Schedule;
 pub use valid::{ControllerSource, DaemonConfigError, ValidDaemonConfig};

@@ -9,9 +9,9 @@ use std::time::Duration;
 use lightseek_bus::iceoryx2::node::Node;
 use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
 use lightseek_bus::{
-    Drained, EscTelemetry, EventSummary, Health, Ipc, LightSample, ManualCommand, ModeRequest, ModeState, NodeError,
-    OpenError, ProcessKind, ReceiveError, SendError, ServiceNames, TopicPublisher, TopicSubscriber, WheelCommand,
-    WheelState, create_node,
+    Drained, EscTelemetry, EventSummary, Health, Ipc, LightSample, ManualCommand, ModeRequest, ModeState, NameError,
+    NodeError, OpenError, ProcessKind, ReceiveError, SendError, ServiceNames, TopicPublisher, TopicSubscriber,
+    WheelCommand, WheelState, create_node,
 };
 use lightseek_runtime::clock::monotonic_ns;
 use lightseek_runtime::{Exit, ExitReason, Shutdown, Systemd, Wake, rt, sleep_until_ns};
@@ -26,6 +26,10 @@ use crate::valid::ValidDaemonConfig;
 /// caught by validation, before this.)
 #[derive(Debug, thiserror::Error)]
 pub enum DaemonError {
+    /// iceoryx2 refused a service name under the validated `bus.prefix` (the prefix passed our
+    /// rule, so this should not happen).
+    #[error("the bus's service names under `bus.prefix`: {0}")]
+    Names(#[from] NameError),
     /// The iceoryx2 node could not be created.
     #[error("creating the iceoryx2 node: {0}")]
     Node(#[from] NodeError),
@@ -194,7 +198,8 @@ impl DaemonPorts for Ports {
 /// loop between ticks only, so every tick begun sends its command.
 pub fn run(cfg: &ValidDaemonConfig, shutdown: &Shutdown, systemd: &mut Systemd) -> Result<(), DaemonError> {
     let mut daemon = DaemonNode::new(cfg, monotonic_ns());
-    let mut ports = open_ports(cfg.names())?;
+    let names = ServiceNames::from_prefix(cfg.prefix())?;
+    let mut ports = open_ports(&names)?;
     let report = rt::apply(cfg.rt());
     for w in &report.warnings {
         warn!("{w}");
@@ -205,7 +210,7 @@ pub fn run(cfg: &ValidDaemonConfig, shutdown: &Shutdown, systemd: &mut Systemd) 
     }
     info!(
         controller = %cfg.source(), rate_hz = cfg.rate_hz(), preset_dt_s = ?cfg.tuned_dt_s(),
-        prefix = %cfg.names().prefix(),
+        prefix = %cfg.prefix(),
         start_mode = ?cfg.start_mode(),
         fifo = report.fifo, mlocked = report.mlocked, pinned = report.pinned,
         "lightseekd running"

@@ -16,12 +16,10 @@
 //! - `design`, when given, replaces `controller.esc.design`;
 //! - a command-line flag wins over the file's key.
 
-use lightseek_bus::ServiceNames;
+use lightseek_config::{BusPrefix, ConfigError, LogLevel, RtSettings};
 use lightseek_control::{
     ControllerConfig, ControllerConfigError, PresetError, ValidControllerConfig, presets, seconds_to_ns,
 };
-use lightseek_runtime::config::LogLevel;
-use lightseek_runtime::rt::RtSettings;
 
 use crate::config::{DEFAULT_PRESET, DaemonConfig, StartMode};
 
@@ -29,9 +27,9 @@ use crate::config::{DEFAULT_PRESET, DaemonConfig, StartMode};
 #[derive(Debug, thiserror::Error)]
 pub enum DaemonConfigError {
     /// A daemon-level key (`rate_hz`, `preset`) or one every process shares (`bus.prefix`,
-    /// `rt.fifo_priority`) breaks its rule: the runtime's one config error, naming the key.
+    /// `rt.fifo_priority`) breaks its rule: the one config error, naming the key.
     #[error(transparent)]
-    Invalid(lightseek_runtime::ConfigError),
+    Invalid(ConfigError),
     /// Both a preset and a `[controller]` table: which one is meant is unclear.
     #[error(
         "`preset` = {preset:?} and a `[controller]` table are both given: name a preset or write the \
@@ -91,16 +89,16 @@ impl DaemonConfigError {
     }
 
     fn invalid(key: &str, value: impl std::fmt::Display, rule: impl Into<String>) -> Self {
-        DaemonConfigError::Invalid(lightseek_runtime::ConfigError::invalid(key, value, rule))
+        DaemonConfigError::Invalid(ConfigError::invalid(key, value, rule))
     }
 }
 
-impl From<DaemonConfigError> for lightseek_runtime::ConfigError {
+impl From<DaemonConfigError> for ConfigError {
     /// The skeleton's one config error: the key to fix and the message as written here.
     fn from(e: DaemonConfigError) -> Self {
         match e {
             DaemonConfigError::Invalid(e) => e,
-            e => lightseek_runtime::ConfigError::rule(e.key(), e.to_string()),
+            e => ConfigError::rule(e.key(), e.to_string()),
         }
     }
 }
@@ -132,7 +130,7 @@ pub struct ValidDaemonConfig {
     period_ns: u64,
     tuned_dt_s: Option<f64>,
     start_mode: StartMode,
-    names: ServiceNames,
+    prefix: BusPrefix,
     rt: RtSettings,
     log_level: LogLevel,
 }
@@ -176,9 +174,10 @@ impl ValidDaemonConfig {
         self
     }
 
-    /// The bus services under the configured prefix.
-    pub fn names(&self) -> &ServiceNames {
-        &self.names
+    /// The bus's service-name prefix, checked by its rule (the bus's names under it are made
+    /// where the bus is opened, so validating needs no transport).
+    pub fn prefix(&self) -> &BusPrefix {
+        &self.prefix
     }
 
     /// Real-time settings to apply.
@@ -202,7 +201,7 @@ impl DaemonConfig {
         }
         // sample_timeout_ms and frozen_timeout_ms are Positive and NonNegative: checked as read.
         self.rt.check().map_err(DaemonConfigError::Invalid)?;
-        let names = self.bus.service_names().map_err(DaemonConfigError::Invalid)?;
+        let prefix = self.bus.checked_prefix().map_err(DaemonConfigError::Invalid)?;
 
         let (source, controller) = self.controller_source()?;
         let source_name = source.to_string();
@@ -229,7 +228,7 @@ impl DaemonConfig {
             period_ns,
             tuned_dt_s,
             start_mode: self.start_mode,
-            names,
+            prefix,
             rt: self.rt,
             log_level: self.log_level.clone(),
         })

@@ -183,7 +183,7 @@ impl Config {
         if self.reconnect_after_failed_cycles == 0 {
             return Err(ConfigError::invalid("reconnect_after_failed_cycles", 0, "must be >= 1"));
         }
-        let names = self.bus.service_names()?;
+        let names = lightseek_runtime::config::service_names(&self.bus)?;
         // A config may tighten the robot's limits, never widen them: the one rule.
         let limits = DriveLimits {
             max_linear_mps: self.limits.max_linear_mps,

@@ -182,7 +182,7 @@ fn mb(key: &str, value: f64) -> Result<u64, ConfigError> {
 
 /// Validates a config: sizes, prefix, live address.
 pub fn validate(config: RecordConfig) -> Result<ValidRecordConfig, ConfigError> {
-    let names = config.bus.service_names()?;
+    let names = lightseek_runtime::config::service_names(&config.bus)?;
     let log_level = lightseek_runtime::config::LogLevel::new(&config.log_level)?.into();
     let max_file_bytes = mb("max_file_mb", config.max_file_mb)?;
     let max_total_bytes = mb("max_total_mb", config.max_total_mb)?;

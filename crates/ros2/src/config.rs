@@ -279,7 +279,7 @@ impl Config {
     /// Validates; `env_domain_id` is `ROS_DOMAIN_ID` from the environment, used when
     /// `ros.domain_id` is unset.
     pub fn validate(self, env_domain_id: Option<&str>) -> Result<Valid, ConfigError> {
-        let bus = self.bus.service_names()?;
+        let bus = lightseek_runtime::config::service_names(&self.bus)?;
         let log_level = lightseek_runtime::config::LogLevel::new(&self.log_level)?;
         let domain_id = match (self.ros.domain_id, env_domain_id) {
             (Some(d), _) => d,

@@ -109,3 +109,31 @@ fn log_level_has_one_rule_for_every_process() {
     assert!(toml::from_str::<File>("log_level = \"loud\"").unwrap_err().to_string().contains("`log_level`"));
     assert_eq!(LogLevel::default().as_str(), "info");
 }
+
+#[test]
+fn every_log_level_the_config_accepts_tracing_accepts() {
+    use lightseek_runtime::config::LogLevel;
+    // lightseek-config checks log_level without tracing: what it accepts, EnvFilter must too.
+    let accepted = [
+        "info",
+        "OFF",
+        "trace",
+        "info,rustdds=error",
+        "motor_bridge=trace",
+        "lightseekd=debug,iceoryx2=warn",
+        "lightseek_bus::port=trace",
+        "ros2-bridge=info",
+        "a.b=warn",
+        "warn,,info",
+        " debug , x=error ",
+    ];
+    for given in accepted {
+        let level = LogLevel::new(given).unwrap_or_else(|e| panic!("{given:?}: {e}"));
+        assert!(tracing_subscriber::EnvFilter::try_new(level.as_str()).is_ok(), "{given:?} -> {level}");
+    }
+    for refused in
+        ["", ",", "loud", "infoo", "[[[", "info,lightseekd", "lightseekd=loud", "=info", "a b=info", "x=info=debug"]
+    {
+        assert!(LogLevel::new(refused).is_err(), "{refused:?} accepted");
+    }
+}

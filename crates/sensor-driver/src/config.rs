@@ -229,7 +229,7 @@ impl Settings {
                 format!("must be <= serial.reconnect_max_ms ({})", serial.reconnect_max_ms),
             ));
         }
-        let names = config.bus.service_names()?;
+        let names = lightseek_runtime::config::service_names(&config.bus)?;
         let parser = ParserConfig::new(config.parser.max_value).map_err(|_| {
             ConfigError::invalid("parser.max_value", config.parser.max_value, "must be finite and >= 0")
         })?;
