@@ -4,7 +4,8 @@
 //! [`ControllerConfig`] is plain data as written in TOML; [`ControllerConfig::validate`] is the
 //! only way to get a [`ValidControllerConfig`], which is what [`crate::Control`] runs on.
 
-use lightseek_core::{ControllerParams, Esc, EscParams, GekfParams, ParamError};
+use lightseek_config::InvalidValue;
+use lightseek_core::{ControllerParams, Esc, EscParams, GekfParams};
 use lightseek_tb3::{DiffDriveGeometry, DriveLimits, TICKS_PER_REV};
 use serde::{Deserialize, Serialize};
 
@@ -115,35 +116,13 @@ impl Default for DriveConfig {
     }
 }
 
-/// A `[controller]` value that breaks a rule; `key` is the dotted TOML key
-/// (`controller.esc.c`, `controller.drive.limits.max_linear_mps`).
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("invalid `{key}` = {value}: {rule}")]
-pub struct ControllerConfigError {
-    /// Dotted TOML key from the file's root.
-    pub key: String,
-    /// The offending value, formatted.
-    pub value: String,
-    /// The rule it broke.
-    pub rule: String,
-}
+/// A `[controller]` value that breaks a rule: the one config error's [`InvalidValue`], whose
+/// key is the dotted TOML key from the file's root (`controller.esc.c`,
+/// `controller.drive.limits.max_linear_mps`). The name is kept for the callers.
+pub type ControllerConfigError = InvalidValue;
 
-impl ControllerConfigError {
-    fn new(key: &str, value: impl std::fmt::Display, rule: impl Into<String>) -> Self {
-        ControllerConfigError { key: key.to_owned(), value: value.to_string(), rule: rule.into() }
-    }
-}
-
-impl From<ParamError> for ControllerConfigError {
-    /// Core names parameters relative to the controller (`esc.c`); the file has them under
-    /// `[controller]`.
-    fn from(e: ParamError) -> Self {
-        ControllerConfigError { key: format!("controller.{}", e.param), value: e.value, rule: e.rule }
-    }
-}
-
-fn positive(key: &str, v: f64) -> Result<f64, ControllerConfigError> {
-    if v.is_finite() && v > 0.0 { Ok(v) } else { Err(ControllerConfigError::new(key, v, "must be finite and > 0")) }
+fn positive(key: &str, v: f64) -> Result<f64, InvalidValue> {
+    if v.is_finite() && v > 0.0 { Ok(v) } else { Err(InvalidValue::new(key, v, "must be finite and > 0")) }
 }
 
 /// Seconds to nanoseconds on the controller's clock (rounded), the one conversion every caller
@@ -165,26 +144,27 @@ impl ControllerConfig {
 
     /// Checks every rule (core's for timing, ESC and GEKF; the drive's here) and returns the
     /// only value [`crate::Control`] accepts.
-    pub fn validate(&self) -> Result<ValidControllerConfig, ControllerConfigError> {
-        // Core validates dt_s, sample_period_s, esc.* and gekf.*; building the Esc runs it.
+    pub fn validate(&self) -> Result<ValidControllerConfig, InvalidValue> {
+        // Core validates dt_s, sample_period_s, esc.* and gekf.* (naming them under
+        // `controller.`); building the Esc runs it.
         let esc = Esc::new(self.params())?;
         let sample_timeout_s = positive("controller.sample_timeout_s", self.effective_sample_timeout_s())?;
         if !(self.frozen_timeout_s.is_finite() && self.frozen_timeout_s >= 0.0) {
-            return Err(ControllerConfigError::new(
+            return Err(InvalidValue::new(
                 "controller.frozen_timeout_s",
                 self.frozen_timeout_s,
                 "must be finite and >= 0 (0 = off)",
             ));
         }
         if !(self.frozen_coarse_steps.is_finite() && self.frozen_coarse_steps >= 0.0) {
-            return Err(ControllerConfigError::new(
+            return Err(InvalidValue::new(
                 "controller.frozen_coarse_steps",
                 self.frozen_coarse_steps,
                 "must be finite and >= 0 (0 = off)",
             ));
         }
         if !(self.frozen_coarse_timeout_s.is_finite() && self.frozen_coarse_timeout_s >= 0.0) {
-            return Err(ControllerConfigError::new(
+            return Err(InvalidValue::new(
                 "controller.frozen_coarse_timeout_s",
                 self.frozen_coarse_timeout_s,
                 "must be finite and >= 0",
@@ -202,7 +182,7 @@ impl ControllerConfig {
     }
 }
 
-fn validate_drive(drive: &DriveConfig) -> Result<(), ControllerConfigError> {
+fn validate_drive(drive: &DriveConfig) -> Result<(), InvalidValue> {
     let DriveConfig::DiffDrive { geometry, limits, ticks_per_rev } = drive else { return Ok(()) };
     for (key, v) in [
         ("controller.drive.geometry.wheel_radius_m", geometry.wheel_radius_m),
@@ -212,11 +192,11 @@ fn validate_drive(drive: &DriveConfig) -> Result<(), ControllerConfigError> {
         positive(key, v)?;
     }
     // Each may tighten the Burger's, never widen it: the one rule.
-    limits.check_tightens(&DriveLimits::TB3_BURGER).map_err(|e| {
-        ControllerConfigError::new(&format!("controller.drive.limits.{}", e.field), e.value, e.to_string())
-    })?;
+    limits
+        .check_tightens(&DriveLimits::TB3_BURGER)
+        .map_err(|e| InvalidValue::new(&format!("controller.drive.limits.{}", e.field), e.value, e.to_string()))?;
     if *ticks_per_rev == 0 {
-        return Err(ControllerConfigError::new("controller.drive.ticks_per_rev", 0, "must be >= 1"));
+        return Err(InvalidValue::new("controller.drive.ticks_per_rev", 0, "must be >= 1"));
     }
     Ok(())
 }

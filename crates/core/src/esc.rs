@@ -9,10 +9,12 @@
 //! (GEKF), or decaying (`J = 0`). The output is the planar velocity of the sensor point; the
 //! controller needs only the measurements and time, never the position.
 
+use lightseek_config::InvalidValue;
+
 use crate::filters::{HighPass, LowPass};
 use crate::gekf::{DitherGains, Gekf, Observation, UpdateOutcome};
 use crate::homing::{Approach, Finish, FinishEvent, NoiseScale, approach_velocity, dither_target};
-use crate::params::{ControllerParams, Design, Objective, ParamError};
+use crate::params::{ControllerParams, Design, Objective};
 use crate::stall::Stall;
 
 /// One measurement of the objective, stamped on the controller's clock.
@@ -114,7 +116,7 @@ pub struct Esc {
 
 impl Esc {
     /// Builds the controller; invalid parameters are refused with the rule they broke.
-    pub fn new(params: ControllerParams) -> Result<Self, ParamError> {
+    pub fn new(params: ControllerParams) -> Result<Self, InvalidValue> {
         params.validate()?;
         let e = &params.esc;
         Ok(Esc {

@@ -21,5 +21,5 @@ pub use kinematics::{DiffDriveGeometry, DriveCommand, DriveLimits, Twist, WheelS
 pub use odometry::{Odometry, Pose, wrap_angle};
 pub use params::{
     ControllerParams, Design, EscParams, GekfParams, HomingParams, HpfInit, HpfParams, MeasurementModel, Objective,
-    ParamError, StateNoise,
+    StateNoise, TABLE,
 };

@@ -4,6 +4,7 @@
 //! checks each rule and names the parameter that broke it, so nothing invalid reaches the
 //! control law.
 
+use lightseek_config::InvalidValue;
 use serde::{Deserialize, Serialize};
 
 /// How the dither amplitudes `a_x`, `a_y` evolve.
@@ -317,58 +318,57 @@ pub struct ControllerParams {
 /// change below 0.63 rad.
 pub const MIN_SAMPLES_PER_PERIOD: f64 = 10.0;
 
-/// The rule a parameter broke.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("invalid parameter `{param}` = {value}: {rule}")]
-pub struct ParamError {
-    /// Dotted path of the parameter, as in the TOML preset.
-    pub param: &'static str,
-    /// The offending value, formatted.
-    pub value: String,
-    /// What the value must satisfy.
-    pub rule: String,
+/// The table core's parameters sit in, in every file that holds them (a preset, lightseekd's
+/// config): the keys [`ControllerParams::validate`] names start with it.
+pub const TABLE: &str = "controller";
+
+/// `value` of the parameter at `param` (relative to [`TABLE`]) breaks `rule`; the error names the
+/// full dotted key.
+fn invalid(param: &str, value: impl std::fmt::Display, rule: impl Into<String>) -> InvalidValue {
+    InvalidValue::new(&format!("{TABLE}.{param}"), value, rule)
 }
 
-fn finite(param: &'static str, v: f64) -> Result<f64, ParamError> {
-    if v.is_finite() { Ok(v) } else { Err(ParamError { param, value: v.to_string(), rule: "must be finite".into() }) }
+fn finite(param: &str, v: f64) -> Result<f64, InvalidValue> {
+    if v.is_finite() { Ok(v) } else { Err(invalid(param, v, "must be finite")) }
 }
 
-fn positive(param: &'static str, v: f64) -> Result<f64, ParamError> {
+fn positive(param: &str, v: f64) -> Result<f64, InvalidValue> {
     finite(param, v)?;
-    if v > 0.0 { Ok(v) } else { Err(ParamError { param, value: v.to_string(), rule: "must be > 0".into() }) }
+    if v > 0.0 { Ok(v) } else { Err(invalid(param, v, "must be > 0")) }
 }
 
-fn non_negative(param: &'static str, v: f64) -> Result<f64, ParamError> {
+fn non_negative(param: &str, v: f64) -> Result<f64, InvalidValue> {
     finite(param, v)?;
-    if v >= 0.0 { Ok(v) } else { Err(ParamError { param, value: v.to_string(), rule: "must be >= 0".into() }) }
+    if v >= 0.0 { Ok(v) } else { Err(invalid(param, v, "must be >= 0")) }
 }
 
 impl ControllerParams {
-    /// Checks every rule; the first violation is returned, naming the parameter.
-    pub fn validate(&self) -> Result<(), ParamError> {
+    /// Checks every rule; the first violation is returned, naming the parameter by its dotted
+    /// key from the file's root (`controller.esc.c`).
+    pub fn validate(&self) -> Result<(), InvalidValue> {
         let e = &self.esc;
         let omega = positive("esc.omega_radps", e.omega_radps)?;
         let period_s = std::f64::consts::TAU / omega;
         for (param, v) in [("dt_s", self.dt_s), ("sample_period_s", self.sample_period_s)] {
             positive(param, v)?;
             if v * MIN_SAMPLES_PER_PERIOD > period_s {
-                return Err(ParamError {
+                return Err(invalid(
                     param,
-                    value: v.to_string(),
-                    rule: format!(
+                    v,
+                    format!(
                         "must be much smaller than the dither period 2 pi / omega = {period_s:.4} s \
                          (at most {:.4} s, {MIN_SAMPLES_PER_PERIOD} per period)",
                         period_s / MIN_SAMPLES_PER_PERIOD
                     ),
-                });
+                ));
             }
         }
         if self.sample_period_s < self.dt_s {
-            return Err(ParamError {
-                param: "sample_period_s",
-                value: self.sample_period_s.to_string(),
-                rule: format!("must be >= dt_s = {} (one sample per tick at most)", self.dt_s),
-            });
+            return Err(invalid(
+                "sample_period_s",
+                self.sample_period_s,
+                format!("must be >= controller.dt_s = {} (one sample per tick at most)", self.dt_s),
+            ));
         }
         positive("esc.c", e.c)?;
         positive("esc.a0[0]", e.a0[0])?;
@@ -380,11 +380,7 @@ impl ControllerParams {
         positive("esc.a_max", e.a_max)?;
         for (param, a0) in [("esc.a0[0]", e.a0[0]), ("esc.a0[1]", e.a0[1])] {
             if a0 > e.a_max {
-                return Err(ParamError {
-                    param,
-                    value: a0.to_string(),
-                    rule: format!("must be <= esc.a_max = {}", e.a_max),
-                });
+                return Err(invalid(param, a0, format!("must be <= controller.esc.a_max = {}", e.a_max)));
             }
         }
         if e.hpf.enabled {
@@ -400,11 +396,7 @@ impl ControllerParams {
         }
         match (e.design, &e.homing) {
             (d, None) if d.is_homing() => {
-                return Err(ParamError {
-                    param: "esc.homing",
-                    value: "none".into(),
-                    rule: "design = \"homing\" needs an [esc.homing] table".into(),
-                });
+                return Err(invalid("esc.homing", "none", "design = \"homing\" needs a [controller.esc.homing] table"));
             }
             (_, Some(h)) => {
                 positive("esc.homing.speed_mps", h.speed_mps)?;
@@ -421,22 +413,22 @@ impl ControllerParams {
                 non_negative("esc.homing.resume_min_change", h.resume_min_change)?;
                 non_negative("esc.homing.noise_adapt_tau_s", h.noise_adapt_tau_s)?;
                 if !(h.noise_prior.is_finite() && h.noise_prior >= 1.0) {
-                    return Err(ParamError {
-                        param: "esc.homing.noise_prior",
-                        value: h.noise_prior.to_string(),
-                        rule: "must be >= 1 (a multiple of the model's noise, which is the floor)".into(),
-                    });
+                    return Err(invalid(
+                        "esc.homing.noise_prior",
+                        h.noise_prior,
+                        "must be >= 1 (a multiple of the model's noise, which is the floor)",
+                    ));
                 }
                 non_negative("esc.homing.noise_prior_s", h.noise_prior_s)?;
                 non_negative("esc.homing.reference_hold_s", h.reference_hold_s)?;
                 non_negative("esc.homing.stall_radius_m", h.stall_radius_m)?;
                 non_negative("esc.homing.stall_hold_s", h.stall_hold_s)?;
                 if h.stall_radius_m > 0.0 && h.stall_hold_s <= 0.0 {
-                    return Err(ParamError {
-                        param: "esc.homing.stall_hold_s",
-                        value: h.stall_hold_s.to_string(),
-                        rule: "the still finish (stall_radius_m > 0) needs stall_hold_s > 0".into(),
-                    });
+                    return Err(invalid(
+                        "esc.homing.stall_hold_s",
+                        h.stall_hold_s,
+                        "the still finish (stall_radius_m > 0) needs stall_hold_s > 0",
+                    ));
                 }
             }
             (_, None) => {}
@@ -446,15 +438,11 @@ impl ControllerParams {
         non_negative("gekf.q", g.q)?;
         positive("gekf.r", g.r)?;
         if g.n_substeps == 0 {
-            return Err(ParamError { param: "gekf.n_substeps", value: "0".into(), rule: "must be >= 1".into() });
+            return Err(invalid("gekf.n_substeps", "0", "must be >= 1"));
         }
         positive("gekf.p_max", g.p_max)?;
         if g.p_max <= g.p0 {
-            return Err(ParamError {
-                param: "gekf.p_max",
-                value: g.p_max.to_string(),
-                rule: format!("must be > gekf.p0 = {}", g.p0),
-            });
+            return Err(invalid("gekf.p_max", g.p_max, format!("must be > controller.gekf.p0 = {}", g.p0)));
         }
         if let Some(n) = &g.state_noise {
             positive("gekf.state_noise.p0_grad", n.p0_grad)?;
@@ -468,21 +456,17 @@ impl ControllerParams {
             non_negative("gekf.state_noise.noise_abs", n.noise_abs)?;
             for (param, v) in [("gekf.state_noise.p0_grad", n.p0_grad), ("gekf.state_noise.p0_f", n.p0_f)] {
                 if v >= g.p_max {
-                    return Err(ParamError {
-                        param,
-                        value: v.to_string(),
-                        rule: format!("must be < gekf.p_max = {}", g.p_max),
-                    });
+                    return Err(invalid(param, v, format!("must be < controller.gekf.p_max = {}", g.p_max)));
                 }
             }
         }
         let frac = positive("gekf.max_interval_fraction", g.max_interval_fraction)?;
         if frac > 0.5 {
-            return Err(ParamError {
-                param: "gekf.max_interval_fraction",
-                value: frac.to_string(),
-                rule: "must be <= 0.5 (K = (2/sqrt w) sin(w dt/2) loses meaning beyond half a period)".into(),
-            });
+            return Err(invalid(
+                "gekf.max_interval_fraction",
+                frac,
+                "must be <= 0.5 (K = (2/sqrt w) sin(w dt/2) loses meaning beyond half a period)",
+            ));
         }
         Ok(())
     }

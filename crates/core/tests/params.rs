@@ -7,8 +7,10 @@ fn rejects(param: &str, mutate: impl FnOnce(&mut ControllerParams)) {
     let mut p = ControllerParams::seed_sim();
     mutate(&mut p);
     let err = p.validate().expect_err(&format!("{param} should be rejected"));
-    assert_eq!(err.param, param, "wrong parameter named: {err}");
-    assert!(err.to_string().contains(param), "message must name the parameter: {err}");
+    // The key from the file's root: core's parameters sit in `[controller]`.
+    let key = format!("controller.{param}");
+    assert_eq!(err.key, key, "wrong parameter named: {err}");
+    assert!(err.to_string().contains(&format!("`{key}`")), "message must name the parameter: {err}");
     assert!(Esc::new(p).is_err(), "Esc::new must refuse what validate refuses");
 }
 

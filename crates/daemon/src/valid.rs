@@ -16,10 +16,8 @@
 //! - `design`, when given, replaces `controller.esc.design`;
 //! - a command-line flag wins over the file's key.
 
-use lightseek_config::{BusPrefix, ConfigError, LogLevel, RtSettings};
-use lightseek_control::{
-    ControllerConfig, ControllerConfigError, PresetError, ValidControllerConfig, presets, seconds_to_ns,
-};
+use lightseek_config::{BusPrefix, ConfigError, InvalidValue, LogLevel, RtSettings};
+use lightseek_control::{ControllerConfig, PresetError, ValidControllerConfig, presets, seconds_to_ns};
 
 use crate::config::{DEFAULT_PRESET, DaemonConfig, StartMode};
 
@@ -49,7 +47,7 @@ pub enum DaemonConfigError {
         /// `preset `tb3`` or `[controller]`: where the controller came from.
         source_name: String,
         /// The rule it broke.
-        error: ControllerConfigError,
+        error: InvalidValue,
     },
     /// `rate_hz` and the inline `[controller]`'s `dt_s` both set the loop period, and disagree.
     #[error(
@@ -260,11 +258,11 @@ impl DaemonConfig {
         let Some(rate_hz) = self.rate_hz else {
             let dt_s = controller.dt_s;
             if !(dt_s.is_finite() && (1e-3..=1.0).contains(&dt_s)) {
-                let error = ControllerConfigError {
-                    key: "controller.dt_s".to_owned(),
-                    value: dt_s.to_string(),
-                    rule: "the loop period (no `rate_hz` given) must be within 0.001..=1 s (1..=1000 Hz)".to_owned(),
-                };
+                let error = InvalidValue::new(
+                    "controller.dt_s",
+                    dt_s,
+                    "the loop period (no `rate_hz` given) must be within 0.001..=1 s (1..=1000 Hz)",
+                );
                 return Err(DaemonConfigError::Controller { source_name: source.to_string(), error });
             }
             let period_ns = seconds_to_ns(dt_s);

@@ -6,7 +6,7 @@
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
-use crate::validate::{ConfigError, finite, non_negative, positive};
+use crate::validate::{ConfigError, finite, non_negative, out_of_range, positive};
 
 /// One waypoint of a moving source: at `t_s` the source is at (`x_m`, `y_m`).
 ///
@@ -81,7 +81,7 @@ impl SourcePath {
             }
             SourcePath::Waypoints { points, .. } => {
                 if points.is_empty() {
-                    return Err(ConfigError::Empty { field: "points".to_owned() });
+                    return Err(ConfigError::new("points", "[]", "must have at least one entry"));
                 }
                 let mut previous_t_s = f64::NEG_INFINITY;
                 for (i, w) in points.iter().enumerate() {
@@ -89,7 +89,11 @@ impl SourcePath {
                     finite(&format!("points[{i}].x_m"), w.x_m)?;
                     finite(&format!("points[{i}].y_m"), w.y_m)?;
                     if w.t_s <= previous_t_s {
-                        return Err(ConfigError::NotIncreasing { field: format!("points[{i}].t_s"), value: w.t_s });
+                        return Err(ConfigError::new(
+                            &format!("points[{i}].t_s"),
+                            w.t_s,
+                            "must be later than the previous entry's",
+                        ));
                     }
                     previous_t_s = w.t_s;
                 }
@@ -201,11 +205,7 @@ impl InverseSquareField {
         positive("peak_lx", peak_lx)?;
         finite("ambient_fraction", ambient_fraction)?;
         if !(0.0..1.0).contains(&ambient_fraction) {
-            return Err(ConfigError::OutOfRange {
-                field: "ambient_fraction".to_owned(),
-                value: ambient_fraction,
-                range: "[0, 1)",
-            });
+            return Err(out_of_range("ambient_fraction", ambient_fraction, "[0, 1)"));
         }
         positive("height_m", height_m)?;
         let ambient = peak_lx * ambient_fraction;

@@ -113,7 +113,7 @@ impl Tb3PlantParams {
         positive("max_wheel_radps", self.max_wheel_radps)?;
         non_negative("lag_tau_s", self.lag_tau_s)?;
         if self.ticks_per_rev == 0 {
-            return Err(ConfigError::NotPositive { field: "ticks_per_rev".to_owned(), value: 0.0 });
+            return Err(ConfigError::new("ticks_per_rev", 0, "must be positive"));
         }
         Ok(())
     }

@@ -182,12 +182,11 @@ impl LightSensorModel {
         // One sample is produced per period and stays pending for `latency_s`.
         let max_latency_s = (PENDING_CAPACITY - 2) as f64 * self.period_s;
         if self.latency_s > max_latency_s {
-            return Err(ConfigError::AboveMaximum {
-                field: "latency_s".to_owned(),
-                value: self.latency_s,
-                max: max_latency_s,
-                reason: "the pending-reading buffer holds 62 sample periods",
-            });
+            return Err(ConfigError::new(
+                "latency_s",
+                self.latency_s,
+                format!("must be at most {max_latency_s} (the pending-reading buffer holds 62 sample periods)"),
+            ));
         }
         non_negative("noise_rel", self.noise_rel)?;
         non_negative("noise_abs", self.noise_abs)?;
@@ -202,12 +201,7 @@ impl LightSensorModel {
             if let Some(min) = self.min_value
                 && max < min
             {
-                return Err(ConfigError::BelowMinimum {
-                    field: "max_value".to_owned(),
-                    value: max,
-                    min,
-                    reason: "min_value",
-                });
+                return Err(ConfigError::new("max_value", max, format!("must be at least {min} (min_value)")));
             }
         }
         Ok(())

@@ -131,12 +131,11 @@ impl WorldConfig {
         self.sensor.validate().map_err(|e| e.within("sensor"))?;
         // A sensor faster than the physics clock would silently lose samples.
         if self.sensor.period_s + 1e-12 < self.dt_s {
-            return Err(ConfigError::BelowMinimum {
-                field: "sensor.period_s".to_owned(),
-                value: self.sensor.period_s,
-                min: self.dt_s,
-                reason: "dt_s, one sample per physics step at most",
-            });
+            return Err(ConfigError::new(
+                "sensor.period_s",
+                self.sensor.period_s,
+                format!("must be at least {} (dt_s, one sample per physics step at most)", self.dt_s),
+            ));
         }
         Ok(())
     }

@@ -131,11 +131,11 @@ fn field_peak_follows_a_moving_source() {
 fn validation_names_the_field_and_rule() {
     let mut q = QuadraticField::seed_phase1();
     q.kx = 0.0;
-    assert_eq!(q.validate(), Err(ConfigError::NotPositive { field: "kx".into(), value: 0.0 }));
+    assert_eq!(q.validate(), Err(ConfigError::new("kx", 0.0, "must be positive")));
     q.kx = 1.0;
     q.peak = f64::NAN;
     let e = q.validate().unwrap_err();
-    assert!(matches!(e, ConfigError::NonFinite { .. }));
+    assert_eq!(e.rule, "must be finite");
     assert_eq!(e.field(), "peak");
 
     let mut i = InverseSquareField::from_peak(1000.0, 0.0, 0.5, SourcePath::fixed(0.0, 0.0)).unwrap();
@@ -144,14 +144,12 @@ fn validation_names_the_field_and_rule() {
     assert_eq!(i.validate().unwrap_err().field(), "height_m");
     i.height_m = 0.5;
     i.ambient = -1.0;
-    assert_eq!(i.validate(), Err(ConfigError::Negative { field: "ambient".into(), value: -1.0 }));
-    assert!(matches!(
-        InverseSquareField::from_peak(1000.0, 1.0, 0.5, SourcePath::fixed(0.0, 0.0)),
-        Err(ConfigError::OutOfRange { .. })
-    ));
+    assert_eq!(i.validate(), Err(ConfigError::new("ambient", -1.0, "must not be negative")));
+    let e = InverseSquareField::from_peak(1000.0, 1.0, 0.5, SourcePath::fixed(0.0, 0.0)).unwrap_err();
+    assert_eq!(e, ConfigError::new("ambient_fraction", 1, "must be in [0, 1)"));
 
     let empty = SourcePath::Waypoints { mode: WaypointMode::Jump, points: vec![] };
-    assert_eq!(empty.validate(), Err(ConfigError::Empty { field: "points".into() }));
+    assert_eq!(empty.validate(), Err(ConfigError::new("points", "[]", "must have at least one entry")));
     assert_eq!(empty.position(3.0), Vector2::zeros());
 
     q.peak = 10.0;
@@ -161,8 +159,8 @@ fn validation_names_the_field_and_rule() {
     };
     let e = Field::from(q).validate().unwrap_err();
     assert_eq!(e.field(), "source.points[1].t_s");
-    assert!(matches!(e, ConfigError::NotIncreasing { .. }));
-    assert_eq!(e.to_string(), "`source.points[1].t_s` must be later than the previous entry's, got 1");
+    assert_eq!(e.rule, "must be later than the previous entry's");
+    assert_eq!(e.to_string(), "invalid config: `source.points[1].t_s` = 1: must be later than the previous entry's");
 }
 
 #[test]

@@ -67,18 +67,18 @@ fn every_rule_names_its_key() {
             "heading_deg = 400.0\n[[robots]]\nid = 2",
             "`robots[0].heading_deg`",
         ),
-        ("id = 7", "id = 2", "`robots[2].id` = 2 is already the id of `robots[1]`"),
-        ("id = 7", "id = 0", "`robots[2].id` must be 1-65535"),
-        ("y_m = 0.0", "y_m = nan", "`robots[1].y_m` must be finite"),
+        ("id = 7", "id = 2", "`robots[2].id` = 2: is already the id of `robots[1]`"),
+        ("id = 7", "id = 0", "`robots[2].id` = 0: must be 1-65535"),
+        ("y_m = 0.0", "y_m = nan", "`robots[1].y_m` = NaN: must be finite"),
         ("y_m = 0.0", "y_m = -0.3", "`robots[1]` overlaps `robots[0]`"),
-        ("wheel_radius = 0.02", "wheel_radius = 0.3", "`sim_error.wheel_radius` must be in [0, 0.2]"),
+        ("wheel_radius = 0.02", "wheel_radius = 0.3", "`sim_error.wheel_radius` = 0.3: must be in [0, 0.2]"),
         ("start_heading_rad = 0.05", "start_heading_rad = -0.05", "`sim_error.start_heading_rad`"),
-        ("seed = 3", "seed = 3\nduration_s = 0.0", "`duration_s` must be positive"),
+        ("seed = 3", "seed = 3\nduration_s = 0.0", "`duration_s` = 0: must be positive"),
         ("seed = 3", "seed = 3\nspeed = 1", "unknown field `speed`"),
         (
             "wheel_radius = 0.02",
             "wheel_radius = 0.02\nsensor_gain = 0.6",
-            "`sim_error.sensor_gain` must be in [0, 0.5]",
+            "`sim_error.sensor_gain` = 0.6: must be in [0, 0.5]",
         ),
         ("wheel_radius = 0.02", "wheel_radius = 0.02\nsensor_offset_lx = -1", "`sim_error.sensor_offset_lx`"),
     ];
@@ -87,7 +87,7 @@ fn every_rule_names_its_key() {
         assert!(got.contains(want), "{to}: {got}");
     }
     let none = LINE.split("[[robots]]").next().unwrap().to_owned() + "robots = []\n";
-    assert!(field_of(FleetConfig::from_toml_str(&none).unwrap_err()).contains("`robots` must have at least one"));
+    assert!(field_of(FleetConfig::from_toml_str(&none).unwrap_err()).contains("`robots` = []: must have at least one"));
 }
 
 #[test]

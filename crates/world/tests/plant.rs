@@ -217,13 +217,13 @@ fn sensor_point_sits_ahead_of_the_axle() {
 #[test]
 fn bad_params_are_named() {
     let bad = Tb3PlantParams { wheel_radius_m: 0.0, ..Tb3PlantParams::default() };
-    assert_eq!(bad.validate(), Err(ConfigError::NotPositive { field: "wheel_radius_m".into(), value: 0.0 }));
+    assert_eq!(bad.validate(), Err(ConfigError::new("wheel_radius_m", 0.0, "must be positive")));
     let bad = Tb3PlantParams { lag_tau_s: -0.1, ..Tb3PlantParams::default() };
     assert_eq!(bad.validate().unwrap_err().field(), "lag_tau_s");
     let bad = Tb3PlantParams { ticks_per_rev: 0, ..Tb3PlantParams::default() };
     assert_eq!(bad.validate().unwrap_err().field(), "ticks_per_rev");
     let bad = Tb3PlantParams { max_wheel_radps: f64::INFINITY, ..Tb3PlantParams::default() };
-    assert!(matches!(bad.validate(), Err(ConfigError::NonFinite { .. })));
+    assert_eq!(bad.validate().unwrap_err().rule, "must be finite");
     let e = Tb3Plant::new(Tb3PlantParams::default(), Pose::new(0.0, f64::NAN, 0.0)).unwrap_err();
     assert_eq!(e.field(), "y_m");
 }

@@ -184,15 +184,15 @@ fn clamping_to_a_configured_range() {
 #[test]
 fn bad_models_are_named() {
     let bad = LightSensorModel::ideal(0.0);
-    assert_eq!(bad.validate(), Err(ConfigError::NotPositive { field: "period_s".into(), value: 0.0 }));
+    assert_eq!(bad.validate(), Err(ConfigError::new("period_s", 0.0, "must be positive")));
     let bad = LightSensorModel { noise_rel: -0.1, ..LightSensorModel::default() };
     assert_eq!(bad.validate().unwrap_err().field(), "noise_rel");
     let bad = LightSensorModel { latency_s: 1.0, ..LightSensorModel::ideal(0.01) };
-    assert!(matches!(bad.validate(), Err(ConfigError::AboveMaximum { .. })));
+    assert!(bad.validate().unwrap_err().rule.starts_with("must be at most"));
     let bad = LightSensorModel { min_value: Some(5.0), max_value: Some(1.0), ..LightSensorModel::default() };
     assert_eq!(bad.validate().unwrap_err().field(), "max_value");
     let bad = LightSensorModel { quantum: f64::NAN, ..LightSensorModel::default() };
-    assert!(matches!(LightSensor::new(bad), Err(ConfigError::NonFinite { .. })));
+    assert_eq!(LightSensor::new(bad).unwrap_err().rule, "must be finite");
 }
 
 #[test]

@@ -149,7 +149,7 @@ fn config_errors_carry_the_full_key() {
 
     let mut c = seed_world();
     c.field = Field::from(QuadraticField { ky: -3.0, ..QuadraticField::seed_phase1() });
-    assert_eq!(c.validate(), Err(ConfigError::NotPositive { field: "field.ky".into(), value: -3.0 }));
+    assert_eq!(c.validate(), Err(ConfigError::new("field.ky", -3.0, "must be positive")));
 
     let mut c = tb3_world();
     if let PlantConfig::Tb3 { params, .. } = &mut c.plant {
@@ -164,7 +164,7 @@ fn config_errors_carry_the_full_key() {
     let mut c = seed_world();
     c.sensor.period_s = 0.0005;
     let e = c.validate().unwrap_err();
-    assert!(matches!(e, ConfigError::BelowMinimum { .. }));
+    assert!(e.rule.starts_with("must be at least"), "{e}");
     assert_eq!(e.field(), "sensor.period_s");
 }
 

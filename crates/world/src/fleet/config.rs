@@ -3,13 +3,12 @@
 //! and, for the simulator only, how wrong the wheels and the tape are. Every rule names the
 //! key it checks (`robots[2].heading_deg`).
 
+use lightseek_config::{ConfigError, InvalidValue, parse_config};
 use lightseek_tb3::{Pose, SENSOR_OFFSET_M};
 use serde::{Deserialize, Serialize};
-use thiserror::Error;
 
 use super::separation::bodies_overlap;
 use crate::plant::axle_pose_for_sensor_at;
-use crate::validate::ConfigError;
 use crate::world::PoseReference;
 
 /// Largest wheel-radius error accepted: beyond it the wheels are not a TB3's.
@@ -99,52 +98,22 @@ pub struct FleetConfig {
     pub sim_error: SimError,
 }
 
-/// Why a fleet file was refused.
-#[derive(Debug, Clone, PartialEq, Error)]
-pub enum FleetConfigError {
-    /// Not TOML, or not this shape (unknown key, wrong type).
-    #[error("fleet file: {0}")]
-    Parse(String),
-    /// A value broke its rule.
-    #[error(transparent)]
-    Invalid(#[from] ConfigError),
-    /// Id 0 is reserved (no robot).
-    #[error("`{field}` must be 1-65535, got 0")]
-    ZeroId {
-        /// The key.
-        field: String,
-    },
-    /// Two robots share an id.
-    #[error("`{field}` = {id} is already the id of `{first}`")]
-    DuplicateId {
-        /// The key of the second use.
-        field: String,
-        /// The id.
-        id: u16,
-        /// The first robot with it.
-        first: String,
-    },
-    /// Two robots would stand inside each other.
-    #[error("`{field}` overlaps `{other}`: bodies {distance_m:.3} m apart, at least {min_m:.3} m needed")]
-    Overlap {
-        /// The later robot's key.
-        field: String,
-        /// The robot it overlaps.
-        other: String,
-        /// Distance between the body centres.
-        distance_m: f64,
-        /// Two body radii.
-        min_m: f64,
-    },
+/// Why a fleet file was refused: the one config error, naming the key (a value that does not
+/// parse by its dotted path, a broken rule as an [`InvalidValue`], two robots that overlap as a
+/// rule over both).
+pub type FleetConfigError = ConfigError;
+
+fn finite(field: String, value: f64) -> Result<(), InvalidValue> {
+    if value.is_finite() { Ok(()) } else { Err(InvalidValue::new(&field, value, "must be finite")) }
 }
 
-fn finite(field: String, value: f64) -> Result<(), ConfigError> {
-    if value.is_finite() { Ok(()) } else { Err(ConfigError::NonFinite { field, value }) }
-}
-
-fn within(field: String, value: f64, max: f64, range: &'static str) -> Result<(), ConfigError> {
+fn within(field: String, value: f64, max: f64, range: &'static str) -> Result<(), InvalidValue> {
     finite(field.clone(), value)?;
-    if (0.0..=max).contains(&value) { Ok(()) } else { Err(ConfigError::OutOfRange { field, value, range }) }
+    if (0.0..=max).contains(&value) {
+        Ok(())
+    } else {
+        Err(InvalidValue::new(&field, value, format!("must be in {range}")))
+    }
 }
 
 impl FleetConfig {
@@ -154,7 +123,7 @@ impl FleetConfig {
     /// # Errors
     /// Not a fleet file, or a rule broken (the error names the key).
     pub fn from_toml_str(text: &str) -> Result<Self, FleetConfigError> {
-        let config: FleetConfig = toml::from_str(text).map_err(|e| FleetConfigError::Parse(e.to_string()))?;
+        let config: FleetConfig = parse_config("fleet", text)?;
         config.validate(SENSOR_OFFSET_M)?;
         Ok(config)
     }
@@ -169,41 +138,34 @@ impl FleetConfig {
         if let Some(d) = self.duration_s {
             finite("duration_s".into(), d)?;
             if d <= 0.0 {
-                return Err(ConfigError::NotPositive { field: "duration_s".into(), value: d }.into());
+                return Err(InvalidValue::new("duration_s", d, "must be positive").into());
             }
         }
         if self.robots.is_empty() {
-            return Err(ConfigError::Empty { field: "robots".into() }.into());
+            return Err(InvalidValue::new("robots", "[]", "must have at least one entry").into());
         }
         for (i, r) in self.robots.iter().enumerate() {
             let key = |k: &str| format!("robots[{i}].{k}");
             if r.id == 0 {
-                return Err(FleetConfigError::ZeroId { field: key("id") });
+                return Err(InvalidValue::new(&key("id"), 0, "must be 1-65535").into());
             }
             if let Some(j) = self.robots[..i].iter().position(|o| o.id == r.id) {
-                return Err(FleetConfigError::DuplicateId {
-                    field: key("id"),
-                    id: r.id,
-                    first: format!("robots[{j}]"),
-                });
+                return Err(InvalidValue::new(&key("id"), r.id, format!("is already the id of `robots[{j}]`")).into());
             }
             finite(key("x_m"), r.x_m)?;
             finite(key("y_m"), r.y_m)?;
             finite(key("heading_deg"), r.heading_deg)?;
             if r.heading_deg.abs() > 360.0 {
-                let e =
-                    ConfigError::OutOfRange { field: key("heading_deg"), value: r.heading_deg, range: "[-360, 360]" };
-                return Err(e.into());
+                return Err(InvalidValue::new(&key("heading_deg"), r.heading_deg, "must be in [-360, 360]").into());
             }
             let pose = r.axle_pose(sensor_offset_m);
             for (j, o) in self.robots[..i].iter().enumerate() {
                 if let Some((distance_m, min_m)) = bodies_overlap(&pose, &o.axle_pose(sensor_offset_m)) {
-                    return Err(FleetConfigError::Overlap {
-                        field: format!("robots[{i}]"),
-                        other: format!("robots[{j}]"),
-                        distance_m,
-                        min_m,
-                    });
+                    let robot = format!("robots[{i}]");
+                    let message = format!(
+                        "`{robot}` overlaps `robots[{j}]`: bodies {distance_m:.3} m apart, at least {min_m:.3} m needed"
+                    );
+                    return Err(ConfigError::rule(&robot, message));
                 }
             }
         }
