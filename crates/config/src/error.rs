@@ -25,11 +25,6 @@ impl InvalidValue {
         &self.key
     }
 
-    /// The dotted key, under the name the world's callers use.
-    pub fn field(&self) -> &str {
-        &self.key
-    }
-
     /// Prefixes the key with the table it sits in (`kx` inside `field` becomes `field.kx`), so
     /// a nested section's check reports the key from the file's root.
     #[must_use]
@@ -60,8 +55,10 @@ pub enum ConfigError {
         path: String,
         /// The dotted key of the value that did not parse.
         key: String,
-        /// toml's error, with the line (boxed: it is large, the `Ok` paths are not).
-        error: Box<toml::de::Error>,
+        /// The parser's error, with the line (toml's, boxed: it is large and the `Ok` paths
+        /// are not; behind `dyn` so the error type does not need the parser: the crates that
+        /// only validate build without it).
+        error: Box<dyn std::error::Error + Send + Sync>,
     },
     /// A value parsed but breaks a rule.
     #[error(transparent)]

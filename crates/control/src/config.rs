@@ -116,11 +116,6 @@ impl Default for DriveConfig {
     }
 }
 
-/// A `[controller]` value that breaks a rule: the one config error's [`InvalidValue`], whose
-/// key is the dotted TOML key from the file's root (`controller.esc.c`,
-/// `controller.drive.limits.max_linear_mps`). The name is kept for the callers.
-pub type ControllerConfigError = InvalidValue;
-
 fn positive(key: &str, v: f64) -> Result<f64, InvalidValue> {
     if v.is_finite() && v > 0.0 { Ok(v) } else { Err(InvalidValue::new(key, v, "must be finite and > 0")) }
 }

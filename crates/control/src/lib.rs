@@ -19,7 +19,7 @@ pub mod reading;
 pub mod tick;
 pub mod track;
 
-pub use config::{ControllerConfig, ControllerConfigError, DriveConfig, ValidControllerConfig, seconds_to_ns};
+pub use config::{ControllerConfig, DriveConfig, ValidControllerConfig, seconds_to_ns};
 pub use presets::PresetError;
 pub use reading::{LightReading, WheelReading};
 pub use tick::{Control, ControlCounters, PlanarDemand, TickOutput};

@@ -2,7 +2,8 @@
 //! Burger's but never widen them, and the defaults are the Burger and 3 sample periods.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a panic is the failure report
 
-use lightseek_control::{ControllerConfig, ControllerConfigError, DriveConfig, presets};
+use lightseek_config::InvalidValue;
+use lightseek_control::{ControllerConfig, DriveConfig, presets};
 use lightseek_tb3::{DiffDriveGeometry, DriveLimits};
 
 /// A file that holds only `[controller]`: the tb3 gains, no drive section.
@@ -38,7 +39,7 @@ fn inline() -> ControllerConfig {
 }
 
 fn err_key(cfg: &ControllerConfig) -> String {
-    let e: ControllerConfigError = cfg.validate().unwrap_err();
+    let e: InvalidValue = cfg.validate().unwrap_err();
     assert!(e.to_string().contains(&e.key), "{e}");
     e.key
 }

@@ -1,6 +1,6 @@
 //! [`DaemonConfig::validate`]: the daemon's keys checked, the controller resolved (preset or
 //! `[controller]`), the daemon-level overrides applied, the controller validated. The result,
-//! [`ValidDaemonConfig`], is what [`crate::run()`] takes; nothing else builds one.
+//! [`ValidDaemonConfig`], is what `run()` takes (feature `process`); nothing else builds one.
 //!
 //! Which value wins, for each controller setting the daemon also has a key for:
 //! - the loop period has one source: `rate_hz` when given (file or `--rate-hz`), else the

@@ -6,9 +6,9 @@
 //! the wheels see. The shipped presets (`presets/` at the repository root) are compiled into
 //! `lightseek-control`; a path to another TOML file works too.
 
-use lightseek_control::{ControllerConfig, ControllerConfigError, DriveConfig, ValidControllerConfig};
+use lightseek_control::{ControllerConfig, DriveConfig, ValidControllerConfig};
 use lightseek_tb3::MotorKind;
-use lightseek_world::{ConfigError, PlantConfig, WorldConfig};
+use lightseek_world::{InvalidValue, PlantConfig, WorldConfig};
 use serde::{Deserialize, Serialize};
 
 /// One scenario: the controller the robot would run and the world it runs in.
@@ -45,21 +45,17 @@ pub enum PresetError {
     /// Not a built-in name, or its file cannot be read.
     #[error(transparent)]
     Source(#[from] lightseek_control::PresetError),
-    /// Not TOML, a missing table, or an unknown key (the parser's message names it).
-    #[error("preset {name}: {source}")]
-    Parse {
-        /// The preset's name or path.
-        name: String,
-        /// The parser's message, with the key and line.
-        source: Box<toml::de::Error>,
-    },
+    /// Not TOML, a missing table, or an unknown key: the one config error, naming the
+    /// preset, the dotted key (`world.sensor.period_s`) and the line.
+    #[error(transparent)]
+    Parse(lightseek_config::ConfigError),
     /// A `[controller]` value breaks a rule (the source names the dotted key).
     #[error("preset {name}: {source}")]
     Controller {
         /// The preset's name.
         name: String,
         /// The controller's own validation error.
-        source: ControllerConfigError,
+        source: InvalidValue,
     },
     /// The run itself failed (a process's configuration refused, an emulator fault).
     #[error("preset {name}: the run failed: {message}")]
@@ -90,8 +86,7 @@ impl Preset {
 
     /// Parses and validates; `name` is used in error messages only.
     pub fn parse(name: &str, text: &str) -> Result<Preset, PresetError> {
-        let preset: Preset =
-            toml::from_str(text).map_err(|e| PresetError::Parse { name: name.to_owned(), source: Box::new(e) })?;
+        let preset: Preset = lightseek_config::parse_config(name, text).map_err(PresetError::Parse)?;
         preset.validate()?;
         Ok(preset)
     }
@@ -142,9 +137,9 @@ impl Preset {
     }
 
     /// A world model's validation error, its key placed under `world`.
-    pub fn world_error(&self, e: ConfigError) -> PresetError {
+    pub fn world_error(&self, e: InvalidValue) -> PresetError {
         let e = e.within("world");
-        self.invalid(e.field(), e.to_string())
+        self.invalid(e.key(), e.to_string())
     }
 
     /// Replaces the noise seed of the world's sensor (sweeps and tb3-sim vary it).

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use clap::Parser;
-use lightseek_bus::names::validate_prefix;
+use lightseek_config::validate_prefix;
 use lightseek_runtime::ConfigError;
 use lightseek_tb3::MotorKind;
 use serde::Deserialize;

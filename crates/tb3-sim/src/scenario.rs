@@ -3,7 +3,7 @@
 //! start heading optionally replaced.
 
 use lightseek_sim::{Preset, PresetError};
-use lightseek_world::{ConfigError, PlantConfig, Tb3PlantParams, World};
+use lightseek_world::{InvalidValue, PlantConfig, Tb3PlantParams, World};
 
 /// Why the preset cannot drive the simulator.
 #[derive(Debug, thiserror::Error)]
@@ -23,7 +23,7 @@ pub enum ScenarioError {
         /// The preset's name.
         name: String,
         /// The world's validation error, key under `world`.
-        source: ConfigError,
+        source: InvalidValue,
     },
 }
 

@@ -6,7 +6,7 @@
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
-use crate::validate::{ConfigError, finite, non_negative, out_of_range, positive};
+use crate::validate::{InvalidValue, finite, non_negative, out_of_range, positive};
 
 /// One waypoint of a moving source: at `t_s` the source is at (`x_m`, `y_m`).
 ///
@@ -73,7 +73,7 @@ impl SourcePath {
     }
 
     /// Checks finiteness, a non-empty waypoint list and strictly increasing times.
-    pub fn validate(&self) -> Result<(), ConfigError> {
+    pub fn validate(&self) -> Result<(), InvalidValue> {
         match self {
             SourcePath::Fixed { x_m, y_m } => {
                 finite("x_m", *x_m)?;
@@ -81,7 +81,7 @@ impl SourcePath {
             }
             SourcePath::Waypoints { points, .. } => {
                 if points.is_empty() {
-                    return Err(ConfigError::new("points", "[]", "must have at least one entry"));
+                    return Err(InvalidValue::new("points", "[]", "must have at least one entry"));
                 }
                 let mut previous_t_s = f64::NEG_INFINITY;
                 for (i, w) in points.iter().enumerate() {
@@ -89,7 +89,7 @@ impl SourcePath {
                     finite(&format!("points[{i}].x_m"), w.x_m)?;
                     finite(&format!("points[{i}].y_m"), w.y_m)?;
                     if w.t_s <= previous_t_s {
-                        return Err(ConfigError::new(
+                        return Err(InvalidValue::new(
                             &format!("points[{i}].t_s"),
                             w.t_s,
                             "must be later than the previous entry's",
@@ -156,7 +156,7 @@ impl QuadraticField {
     }
 
     /// Checks every value, naming the key.
-    pub fn validate(&self) -> Result<(), ConfigError> {
+    pub fn validate(&self) -> Result<(), InvalidValue> {
         finite("peak", self.peak)?;
         positive("kx", self.kx)?;
         positive("ky", self.ky)?;
@@ -201,7 +201,7 @@ impl InverseSquareField {
         ambient_fraction: f64,
         height_m: f64,
         source: SourcePath,
-    ) -> Result<Self, ConfigError> {
+    ) -> Result<Self, InvalidValue> {
         positive("peak_lx", peak_lx)?;
         finite("ambient_fraction", ambient_fraction)?;
         if !(0.0..1.0).contains(&ambient_fraction) {
@@ -215,7 +215,7 @@ impl InverseSquareField {
     }
 
     /// Checks every value, naming the key.
-    pub fn validate(&self) -> Result<(), ConfigError> {
+    pub fn validate(&self) -> Result<(), InvalidValue> {
         positive("power", self.power)?;
         positive("height_m", self.height_m)?;
         non_negative("ambient", self.ambient)?;
@@ -249,7 +249,7 @@ pub enum Field {
 
 impl Field {
     /// Checks the field's values, keys relative to the field.
-    pub fn validate(&self) -> Result<(), ConfigError> {
+    pub fn validate(&self) -> Result<(), InvalidValue> {
         match self {
             Field::Quadratic(q) => q.validate(),
             Field::InverseSquare(i) => i.validate(),

@@ -19,7 +19,7 @@ pub use plant::{HolonomicPoint, Tb3Plant, Tb3PlantParams, axle_pose_for_sensor_a
 pub use sensor::{
     BH1750_LOW_RES_STEP_LX, DEFAULT_DRIFT_TAU_S, LightSensor, LightSensorModel, PENDING_CAPACITY, SensorReading,
 };
-pub use validate::{ConfigError, InvalidValue};
+pub use validate::InvalidValue;
 pub use world::{
     DEFAULT_DT_S, GroundTruth, Plant, PlantCommand, PlantConfig, PoseReference, StepError, World, WorldConfig,
 };

@@ -11,10 +11,10 @@ use lightseek_tb3::{
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
-use crate::validate::{ConfigError, finite, non_negative, positive};
+use crate::validate::{InvalidValue, finite, non_negative, positive};
 
 /// Rejects a pose with a NaN or infinite coordinate, naming the coordinate.
-pub(crate) fn validate_pose(pose: &Pose) -> Result<(), ConfigError> {
+pub(crate) fn validate_pose(pose: &Pose) -> Result<(), InvalidValue> {
     finite("x_m", pose.x_m)?;
     finite("y_m", pose.y_m)?;
     finite("theta_rad", pose.theta_rad)?;
@@ -106,14 +106,14 @@ impl Default for Tb3PlantParams {
 
 impl Tb3PlantParams {
     /// Checks every physical parameter, naming the key that broke a rule.
-    pub fn validate(&self) -> Result<(), ConfigError> {
+    pub fn validate(&self) -> Result<(), InvalidValue> {
         positive("wheel_radius_m", self.wheel_radius_m)?;
         positive("wheel_separation_m", self.wheel_separation_m)?;
         non_negative("sensor_offset_m", self.sensor_offset_m)?;
         positive("max_wheel_radps", self.max_wheel_radps)?;
         non_negative("lag_tau_s", self.lag_tau_s)?;
         if self.ticks_per_rev == 0 {
-            return Err(ConfigError::new("ticks_per_rev", 0, "must be positive"));
+            return Err(InvalidValue::new("ticks_per_rev", 0, "must be positive"));
         }
         Ok(())
     }
@@ -144,7 +144,7 @@ pub struct Tb3Plant {
 
 impl Tb3Plant {
     /// A robot at rest at `pose`, wheel angles zero.
-    pub fn new(params: Tb3PlantParams, pose: Pose) -> Result<Self, ConfigError> {
+    pub fn new(params: Tb3PlantParams, pose: Pose) -> Result<Self, InvalidValue> {
         params.validate()?;
         validate_pose(&pose)?;
         Ok(Tb3Plant {

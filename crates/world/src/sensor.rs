@@ -14,7 +14,7 @@ use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
 use crate::drift::AmbientDrift;
-use crate::validate::{ConfigError, finite, non_negative, positive};
+use crate::validate::{InvalidValue, finite, non_negative, positive};
 
 /// The BH1750's step in low-resolution mode (datasheet: 4 lx).
 pub const BH1750_LOW_RES_STEP_LX: f64 = 4.0;
@@ -175,14 +175,14 @@ impl LightSensorModel {
     }
 
     /// Checks every value, naming the key.
-    pub fn validate(&self) -> Result<(), ConfigError> {
+    pub fn validate(&self) -> Result<(), InvalidValue> {
         positive("period_s", self.period_s)?;
         non_negative("phase_s", self.phase_s)?;
         non_negative("latency_s", self.latency_s)?;
         // One sample is produced per period and stays pending for `latency_s`.
         let max_latency_s = (PENDING_CAPACITY - 2) as f64 * self.period_s;
         if self.latency_s > max_latency_s {
-            return Err(ConfigError::new(
+            return Err(InvalidValue::new(
                 "latency_s",
                 self.latency_s,
                 format!("must be at most {max_latency_s} (the pending-reading buffer holds 62 sample periods)"),
@@ -201,7 +201,7 @@ impl LightSensorModel {
             if let Some(min) = self.min_value
                 && max < min
             {
-                return Err(ConfigError::new("max_value", max, format!("must be at least {min} (min_value)")));
+                return Err(InvalidValue::new("max_value", max, format!("must be at least {min} (min_value)")));
             }
         }
         Ok(())
@@ -241,7 +241,7 @@ pub struct LightSensor {
 
 impl LightSensor {
     /// A sensor at its first sample instant, its noise stream seeded.
-    pub fn new(model: LightSensorModel) -> Result<Self, ConfigError> {
+    pub fn new(model: LightSensorModel) -> Result<Self, InvalidValue> {
         model.validate()?;
         Ok(LightSensor {
             model,

@@ -7,10 +7,6 @@
 
 pub use lightseek_config::InvalidValue;
 
-/// A world value that breaks a rule: the one config error's [`InvalidValue`] (the name kept for
-/// the world's callers).
-pub type ConfigError = InvalidValue;
-
 pub(crate) fn finite(field: &str, value: f64) -> Result<f64, InvalidValue> {
     if value.is_finite() { Ok(value) } else { Err(InvalidValue::new(field, value, "must be finite")) }
 }

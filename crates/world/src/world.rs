@@ -11,7 +11,7 @@ use thiserror::Error;
 use crate::field::Field;
 use crate::plant::{HolonomicPoint, Tb3Plant, Tb3PlantParams, axle_pose_for_sensor_at, validate_pose};
 use crate::sensor::{LightSensor, LightSensorModel, SensorReading};
-use crate::validate::{ConfigError, positive};
+use crate::validate::{InvalidValue, positive};
 
 /// Default physics step: 1 kHz.
 pub const DEFAULT_DT_S: f64 = 0.001;
@@ -64,7 +64,7 @@ pub enum PlantConfig {
 
 impl PlantConfig {
     /// Checks the start and the physical parameters, naming the key that broke a rule.
-    pub fn validate(&self) -> Result<(), ConfigError> {
+    pub fn validate(&self) -> Result<(), InvalidValue> {
         match self {
             PlantConfig::Holonomic { x_m, y_m } => validate_pose(&Pose::new(*x_m, *y_m, 0.0)),
             PlantConfig::Tb3 { x_m, y_m, theta_rad, params, .. } => {
@@ -94,7 +94,7 @@ impl PlantConfig {
     }
 
     /// Builds the plant at rest at its start.
-    pub fn build(&self) -> Result<Plant, ConfigError> {
+    pub fn build(&self) -> Result<Plant, InvalidValue> {
         self.validate()?;
         Ok(match self {
             PlantConfig::Holonomic { x_m, y_m } => Plant::Holonomic(HolonomicPoint::new(*x_m, *y_m)),
@@ -124,14 +124,14 @@ pub struct WorldConfig {
 
 impl WorldConfig {
     /// Validates every part; errors carry the full key (`field.kx`, `sensor.period_s`).
-    pub fn validate(&self) -> Result<(), ConfigError> {
+    pub fn validate(&self) -> Result<(), InvalidValue> {
         positive("dt_s", self.dt_s)?;
         self.field.validate().map_err(|e| e.within("field"))?;
         self.plant.validate().map_err(|e| e.within("plant"))?;
         self.sensor.validate().map_err(|e| e.within("sensor"))?;
         // A sensor faster than the physics clock would silently lose samples.
         if self.sensor.period_s + 1e-12 < self.dt_s {
-            return Err(ConfigError::new(
+            return Err(InvalidValue::new(
                 "sensor.period_s",
                 self.sensor.period_s,
                 format!("must be at least {} (dt_s, one sample per physics step at most)", self.dt_s),
@@ -265,7 +265,7 @@ pub struct World {
 
 impl World {
     /// Validates `config` and builds the world at t = 0, everything at rest.
-    pub fn new(config: &WorldConfig) -> Result<Self, ConfigError> {
+    pub fn new(config: &WorldConfig) -> Result<Self, InvalidValue> {
         config.validate()?;
         Ok(World {
             dt_s: config.dt_s,

@@ -1,7 +1,7 @@
 //! Light fields: values, analytic gradients against finite differences, moving sources, validation.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests and benches: a panic is the failure report
 
-use lightseek_world::{ConfigError, Field, InverseSquareField, QuadraticField, SourcePath, Waypoint, WaypointMode};
+use lightseek_world::{Field, InvalidValue, InverseSquareField, QuadraticField, SourcePath, Waypoint, WaypointMode};
 use nalgebra::Vector2;
 
 fn close(a: f64, b: f64, tol: f64) -> bool {
@@ -131,25 +131,25 @@ fn field_peak_follows_a_moving_source() {
 fn validation_names_the_field_and_rule() {
     let mut q = QuadraticField::seed_phase1();
     q.kx = 0.0;
-    assert_eq!(q.validate(), Err(ConfigError::new("kx", 0.0, "must be positive")));
+    assert_eq!(q.validate(), Err(InvalidValue::new("kx", 0.0, "must be positive")));
     q.kx = 1.0;
     q.peak = f64::NAN;
     let e = q.validate().unwrap_err();
     assert_eq!(e.rule, "must be finite");
-    assert_eq!(e.field(), "peak");
+    assert_eq!(e.key(), "peak");
 
     let mut i = InverseSquareField::from_peak(1000.0, 0.0, 0.5, SourcePath::fixed(0.0, 0.0)).unwrap();
     assert_eq!(i.ambient, 0.0);
     i.height_m = 0.0;
-    assert_eq!(i.validate().unwrap_err().field(), "height_m");
+    assert_eq!(i.validate().unwrap_err().key(), "height_m");
     i.height_m = 0.5;
     i.ambient = -1.0;
-    assert_eq!(i.validate(), Err(ConfigError::new("ambient", -1.0, "must not be negative")));
+    assert_eq!(i.validate(), Err(InvalidValue::new("ambient", -1.0, "must not be negative")));
     let e = InverseSquareField::from_peak(1000.0, 1.0, 0.5, SourcePath::fixed(0.0, 0.0)).unwrap_err();
-    assert_eq!(e, ConfigError::new("ambient_fraction", 1, "must be in [0, 1)"));
+    assert_eq!(e, InvalidValue::new("ambient_fraction", 1, "must be in [0, 1)"));
 
     let empty = SourcePath::Waypoints { mode: WaypointMode::Jump, points: vec![] };
-    assert_eq!(empty.validate(), Err(ConfigError::new("points", "[]", "must have at least one entry")));
+    assert_eq!(empty.validate(), Err(InvalidValue::new("points", "[]", "must have at least one entry")));
     assert_eq!(empty.position(3.0), Vector2::zeros());
 
     q.peak = 10.0;
@@ -158,7 +158,7 @@ fn validation_names_the_field_and_rule() {
         points: vec![Waypoint { t_s: 1.0, x_m: 0.0, y_m: 0.0 }, Waypoint { t_s: 1.0, x_m: 1.0, y_m: 0.0 }],
     };
     let e = Field::from(q).validate().unwrap_err();
-    assert_eq!(e.field(), "source.points[1].t_s");
+    assert_eq!(e.key(), "source.points[1].t_s");
     assert_eq!(e.rule, "must be later than the previous entry's");
     assert_eq!(e.to_string(), "invalid config: `source.points[1].t_s` = 1: must be later than the previous entry's");
 }

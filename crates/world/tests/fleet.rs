@@ -4,8 +4,9 @@
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
+use lightseek_config::ConfigError;
 use lightseek_world::fleet::{
-    BODY_RADIUS_M, DriftBound, FleetConfig, FleetConfigError, OdometryError, Separation, SharedFrame, body_centre,
+    BODY_RADIUS_M, DriftBound, FleetConfig, OdometryError, Separation, SharedFrame, body_centre,
 };
 use lightseek_world::{Pose, PoseReference, Tb3PlantParams};
 use nalgebra::Vector2;
@@ -35,12 +36,12 @@ wheel_radius = 0.02
 start_heading_rad = 0.05
 "#;
 
-fn with(text: &str, from: &str, to: &str) -> Result<FleetConfig, FleetConfigError> {
+fn with(text: &str, from: &str, to: &str) -> Result<FleetConfig, ConfigError> {
     assert!(text.contains(from), "{from}");
     FleetConfig::from_toml_str(&text.replacen(from, to, 1))
 }
 
-fn field_of(e: FleetConfigError) -> String {
+fn field_of(e: ConfigError) -> String {
     e.to_string()
 }
 

@@ -3,7 +3,7 @@
 
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
-use lightseek_world::{ConfigError, HolonomicPoint, Pose, Tb3Plant, Tb3PlantParams};
+use lightseek_world::{HolonomicPoint, InvalidValue, Pose, Tb3Plant, Tb3PlantParams};
 use nalgebra::Vector2;
 
 fn close(a: f64, b: f64, tol: f64) -> bool {
@@ -217,15 +217,15 @@ fn sensor_point_sits_ahead_of_the_axle() {
 #[test]
 fn bad_params_are_named() {
     let bad = Tb3PlantParams { wheel_radius_m: 0.0, ..Tb3PlantParams::default() };
-    assert_eq!(bad.validate(), Err(ConfigError::new("wheel_radius_m", 0.0, "must be positive")));
+    assert_eq!(bad.validate(), Err(InvalidValue::new("wheel_radius_m", 0.0, "must be positive")));
     let bad = Tb3PlantParams { lag_tau_s: -0.1, ..Tb3PlantParams::default() };
-    assert_eq!(bad.validate().unwrap_err().field(), "lag_tau_s");
+    assert_eq!(bad.validate().unwrap_err().key(), "lag_tau_s");
     let bad = Tb3PlantParams { ticks_per_rev: 0, ..Tb3PlantParams::default() };
-    assert_eq!(bad.validate().unwrap_err().field(), "ticks_per_rev");
+    assert_eq!(bad.validate().unwrap_err().key(), "ticks_per_rev");
     let bad = Tb3PlantParams { max_wheel_radps: f64::INFINITY, ..Tb3PlantParams::default() };
     assert_eq!(bad.validate().unwrap_err().rule, "must be finite");
     let e = Tb3Plant::new(Tb3PlantParams::default(), Pose::new(0.0, f64::NAN, 0.0)).unwrap_err();
-    assert_eq!(e.field(), "y_m");
+    assert_eq!(e.key(), "y_m");
 }
 
 #[test]

@@ -1,7 +1,7 @@
 //! The light sensor model: sample clock, latency, noise, quantisation, limits, first-reading flag.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests and benches: a panic is the failure report
 
-use lightseek_world::{ConfigError, LightSensor, LightSensorModel, SensorReading};
+use lightseek_world::{InvalidValue, LightSensor, LightSensorModel, SensorReading};
 
 fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol
@@ -184,13 +184,13 @@ fn clamping_to_a_configured_range() {
 #[test]
 fn bad_models_are_named() {
     let bad = LightSensorModel::ideal(0.0);
-    assert_eq!(bad.validate(), Err(ConfigError::new("period_s", 0.0, "must be positive")));
+    assert_eq!(bad.validate(), Err(InvalidValue::new("period_s", 0.0, "must be positive")));
     let bad = LightSensorModel { noise_rel: -0.1, ..LightSensorModel::default() };
-    assert_eq!(bad.validate().unwrap_err().field(), "noise_rel");
+    assert_eq!(bad.validate().unwrap_err().key(), "noise_rel");
     let bad = LightSensorModel { latency_s: 1.0, ..LightSensorModel::ideal(0.01) };
     assert!(bad.validate().unwrap_err().rule.starts_with("must be at most"));
     let bad = LightSensorModel { min_value: Some(5.0), max_value: Some(1.0), ..LightSensorModel::default() };
-    assert_eq!(bad.validate().unwrap_err().field(), "max_value");
+    assert_eq!(bad.validate().unwrap_err().key(), "max_value");
     let bad = LightSensorModel { quantum: f64::NAN, ..LightSensorModel::default() };
     assert_eq!(LightSensor::new(bad).unwrap_err().rule, "must be finite");
 }
@@ -330,7 +330,7 @@ fn drift_off_leaves_the_noise_stream_unchanged_and_drift_on_is_seeded() {
     assert!(drifting.iter().zip(&plain).all(|(a, b)| (a - b).abs() < 3.0 * 1.01 + 0.01));
     // Validation names the keys.
     let bad = LightSensorModel { ambient_drift: -1.0, ..base };
-    assert_eq!(bad.validate().unwrap_err().field(), "ambient_drift");
+    assert_eq!(bad.validate().unwrap_err().key(), "ambient_drift");
     let bad = LightSensorModel { ambient_drift_tau_s: 0.0, ..base };
-    assert_eq!(bad.validate().unwrap_err().field(), "ambient_drift_tau_s");
+    assert_eq!(bad.validate().unwrap_err().key(), "ambient_drift_tau_s");
 }

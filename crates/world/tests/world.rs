@@ -2,7 +2,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests and benches: a panic is the failure report
 
 use lightseek_world::{
-    ConfigError, Field, LightSensorModel, Plant, PlantCommand, PlantConfig, PoseReference, QuadraticField, SourcePath,
+    Field, InvalidValue, LightSensorModel, Plant, PlantCommand, PlantConfig, PoseReference, QuadraticField, SourcePath,
     StepError, Tb3PlantParams, Waypoint, WaypointMode, World, WorldConfig,
 };
 use nalgebra::Vector2;
@@ -145,27 +145,27 @@ fn ground_truth_tracks_a_moving_source() {
 fn config_errors_carry_the_full_key() {
     let mut c = seed_world();
     c.dt_s = 0.0;
-    assert_eq!(World::new(&c).unwrap_err().field(), "dt_s");
+    assert_eq!(World::new(&c).unwrap_err().key(), "dt_s");
 
     let mut c = seed_world();
     c.field = Field::from(QuadraticField { ky: -3.0, ..QuadraticField::seed_phase1() });
-    assert_eq!(c.validate(), Err(ConfigError::new("field.ky", -3.0, "must be positive")));
+    assert_eq!(c.validate(), Err(InvalidValue::new("field.ky", -3.0, "must be positive")));
 
     let mut c = tb3_world();
     if let PlantConfig::Tb3 { params, .. } = &mut c.plant {
         params.wheel_separation_m = 0.0;
     }
-    assert_eq!(c.validate().unwrap_err().field(), "plant.params.wheel_separation_m");
+    assert_eq!(c.validate().unwrap_err().key(), "plant.params.wheel_separation_m");
 
     let mut c = seed_world();
     c.sensor.noise_abs = f64::NAN;
-    assert_eq!(c.validate().unwrap_err().field(), "sensor.noise_abs");
+    assert_eq!(c.validate().unwrap_err().key(), "sensor.noise_abs");
 
     let mut c = seed_world();
     c.sensor.period_s = 0.0005;
     let e = c.validate().unwrap_err();
     assert!(e.rule.starts_with("must be at least"), "{e}");
-    assert_eq!(e.field(), "sensor.period_s");
+    assert_eq!(e.key(), "sensor.period_s");
 }
 
 #[test]

@@ -2,7 +2,8 @@
 
 use std::path::Path;
 
-use lightseek_world::fleet::{FleetConfig, FleetConfigError};
+use lightseek_config::ConfigError;
+use lightseek_world::fleet::FleetConfig;
 
 /// The built-in fleet files: name and text.
 pub const BUILT_IN: [(&str, &str); 2] = [
@@ -29,7 +30,7 @@ pub enum FleetFileError {
         /// What was asked for.
         name: String,
         /// The rule.
-        source: FleetConfigError,
+        source: ConfigError,
     },
 }
 

@@ -98,11 +98,6 @@ pub struct FleetConfig {
     pub sim_error: SimError,
 }
 
-/// Why a fleet file was refused: the one config error, naming the key (a value that does not
-/// parse by its dotted path, a broken rule as an [`InvalidValue`], two robots that overlap as a
-/// rule over both).
-pub type FleetConfigError = ConfigError;
-
 fn finite(field: String, value: f64) -> Result<(), InvalidValue> {
     if value.is_finite() { Ok(()) } else { Err(InvalidValue::new(&field, value, "must be finite")) }
 }
@@ -122,7 +117,7 @@ impl FleetConfig {
     ///
     /// # Errors
     /// Not a fleet file, or a rule broken (the error names the key).
-    pub fn from_toml_str(text: &str) -> Result<Self, FleetConfigError> {
+    pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
         let config: FleetConfig = parse_config("fleet", text)?;
         config.validate(SENSOR_OFFSET_M)?;
         Ok(config)
@@ -134,7 +129,7 @@ impl FleetConfig {
     ///
     /// # Errors
     /// The first rule broken, naming its key.
-    pub fn validate(&self, sensor_offset_m: f64) -> Result<(), FleetConfigError> {
+    pub fn validate(&self, sensor_offset_m: f64) -> Result<(), ConfigError> {
         if let Some(d) = self.duration_s {
             finite("duration_s".into(), d)?;
             if d <= 0.0 {

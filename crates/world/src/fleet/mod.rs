@@ -21,7 +21,7 @@ pub mod frame;
 pub mod separation;
 
 pub use calibration::SensorCalibration;
-pub use config::{FleetConfig, FleetConfigError, RobotStart, SimError};
+pub use config::{FleetConfig, RobotStart, SimError};
 pub use error_model::OdometryError;
 pub use frame::{DriftBound, SharedFrame};
 pub use separation::{BODY_BEHIND_AXLE_M, BODY_RADIUS_M, Separation, SeparationPair, bodies_overlap, body_centre};
