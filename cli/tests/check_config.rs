@@ -94,10 +94,10 @@ fn every_bad_value_names_its_key() {
         ("preset.toml", "[controller]\ndt_s = 1.0", "controller"),
         ("sensor-driver.toml", "[serial]\nbaud = \"fast\"", "`serial.baud`: TOML parse error at line 2"),
         ("sensor-driver.toml", "[rt]\nfifo_priority = 100", "rt.fifo_priority"),
-        ("sensor-driver.toml", "log_level = \"loud\"", "`log_level` = \"loud\""),
+        ("sensor-driver.toml", "log_level = \"loud\"", "log filter \"loud\" must be a level"),
         ("motor-bridge.toml", "[rt]\nfifo_priority = 0", "rt.fifo_priority"),
         ("motor-bridge.toml", "[limits]\nmax_linear_mps = \"fast\"", "`limits.max_linear_mps`"),
-        ("lightseekd.toml", "log_level = \"loud\"", "`log_level` = \"loud\""),
+        ("lightseekd.toml", "log_level = \"loud\"", "log filter \"loud\" must be a level"),
         ("record.toml", "log_level = \"\"", "`log_level`"),
         ("ros2.toml", "[rt]\nfifo_priority = 0", "rt.fifo_priority"),
         ("record.toml", "max_file_mb = 0.5", "max_file_mb"),
@@ -124,6 +124,24 @@ fn every_bad_value_names_its_key() {
         assert_eq!(code, Some(2), "{name} `{text}` accepted: {out}");
         assert!(out.contains(key), "{name} `{text}`: message must name `{key}`: {out}");
         assert!(out.contains(&format!("{name}: ")), "{name} `{text}`: message must name the file: {out}");
+    }
+}
+
+#[test]
+fn the_shared_keys_are_refused_as_each_process_file_is_read() {
+    // log_level and bus.prefix are validating types in every process's config: a bad value
+    // is a parse error naming the dotted key (before any validate()).
+    for name in ["lightseekd.toml", "sensor-driver.toml", "motor-bridge.toml", "record.toml", "ros2.toml"] {
+        for (text, key, rule) in [
+            ("log_level = \"loud\"", "log_level", "must be a level"),
+            ("[bus]\nprefix = \"a b\"", "bus.prefix", "service prefix \"a b\" has invalid character ' '"),
+            ("[bus]\nprefix = \"\"", "bus.prefix", "service prefix is empty"),
+        ] {
+            let (code, out) = check(name, text);
+            assert_eq!(code, Some(2), "{name} `{text}` accepted: {out}");
+            assert!(out.contains(&format!("{name}: `{key}`: TOML parse error")), "{name} `{text}`: {out}");
+            assert!(out.contains(rule), "{name} `{text}`: {out}");
+        }
     }
 }
 

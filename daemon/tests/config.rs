@@ -155,7 +155,6 @@ fn every_error_names_its_key() {
         ("rate_hz = 0.5\n", "rate_hz"),
         // 1 Hz is far too slow for the tb3 preset's 3.1 s dither period: rate_hz is the key to change.
         ("rate_hz = 1.0\n", "rate_hz"),
-        ("[bus]\nprefix = \"bad prefix/\"\n", "bus.prefix"),
         ("preset = \"\"\n", "preset"),
         ("preset = \"nope\"\n", "preset"),
         ("preset = \"seed-sim\"\n", "controller.drive.kind"),
@@ -172,10 +171,11 @@ fn every_error_names_its_key() {
 
 #[test]
 fn a_value_refused_as_it_is_read_is_named_by_its_dotted_key() {
-    // rt.fifo_priority and log_level are validating types: the file does not even parse.
+    // rt.fifo_priority, log_level and bus.prefix are validating types: the file does not even parse.
     for (text, key, rule) in [
+        ("[bus]\nprefix = \"bad prefix/\"\n", "bus.prefix", "service prefix \"bad prefix/\" has invalid character ' '"),
         ("[rt]\nfifo_priority = 0\n", "rt.fifo_priority", "0: must be within 1..=99"),
-        ("log_level = \"loud\"\n", "log_level", "`log_level` = \"loud\": must be a level"),
+        ("log_level = \"loud\"\n", "log_level", "log filter \"loud\" must be a level"),
         ("sample_timeout_ms = -5.0\n", "sample_timeout_ms", "-5: must be finite and > 0"),
         ("sample_timeout_ms = nan\n", "sample_timeout_ms", "NaN: must be finite and > 0"),
         ("frozen_timeout_ms = -1.0\n", "frozen_timeout_ms", "-1: must be finite and >= 0"),
@@ -190,7 +190,12 @@ fn a_value_refused_as_it_is_read_is_named_by_its_dotted_key() {
     cfg.apply_cli(&<Cli as clap::Parser>::parse_from(["lightseekd", "--fifo-priority", "0"]));
     assert_eq!(cfg.validate().unwrap_err().key(), "rt.fifo_priority");
     let e = <Cli as clap::Parser>::try_parse_from(["lightseekd", "--log-level", "loud"]).unwrap_err();
-    assert!(e.to_string().contains("`log_level` = \"loud\""), "{e}");
+    assert!(
+        e.to_string().contains("invalid value 'loud' for '--log-level <LOG_LEVEL>': log filter \"loud\" must be"),
+        "{e}"
+    );
+    let e = <Cli as clap::Parser>::try_parse_from(["lightseekd", "--prefix", "bad prefix/"]).unwrap_err();
+    assert!(e.to_string().contains("invalid value 'bad prefix/' for '--prefix <PREFIX>': service prefix"), "{e}");
     assert_eq!(valid("log_level = \"WARN\"\n").log_level(), "warn");
     let e = <Cli as clap::Parser>::try_parse_from(["lightseekd", "--sample-timeout-ms", "0"]).unwrap_err();
     assert!(e.to_string().contains("0: must be finite and > 0"), "{e}");

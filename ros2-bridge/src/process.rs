@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use clap::Parser;
 use lightseek_ros2::config::{Config, Valid};
+use lightseek_runtime::config::{BusPrefix, LogLevel};
 use lightseek_runtime::{ConfigError, Process, Reported, Shutdown, Systemd};
 
 /// lightseek on ROS 2: publishes /odom, /tf, /joint_states, /illuminance, /battery_state
@@ -19,7 +20,7 @@ pub struct Cli {
     pub config: Option<PathBuf>,
     /// Bus service prefix (config `bus.prefix`).
     #[arg(long, value_name = "PREFIX")]
-    pub prefix: Option<String>,
+    pub prefix: Option<BusPrefix>,
     /// DDS domain (config `ros.domain_id`; else ROS_DOMAIN_ID, else 0).
     #[arg(long, value_name = "ID")]
     pub domain_id: Option<u16>,
@@ -28,7 +29,7 @@ pub struct Cli {
     pub namespace: Option<String>,
     /// tracing filter (config `log_level`; RUST_LOG wins).
     #[arg(long, value_name = "FILTER")]
-    pub log_level: Option<String>,
+    pub log_level: Option<LogLevel>,
 }
 
 /// The bridge for the runtime's process skeleton.

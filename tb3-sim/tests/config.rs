@@ -19,7 +19,7 @@ fn flags_alone() {
     assert_eq!(c.light_port, PathBuf::from("/tmp/l"));
     assert_eq!(c.motor, MotorKind::Xl430);
     assert_eq!(c.preset, "tb3");
-    assert_eq!(c.prefix, "lightseek");
+    assert_eq!(c.prefix.as_str(), "lightseek");
     assert_eq!(c.start_heading_rad, Some(-1.5));
     assert!(c.faults.faults().is_empty());
     assert_eq!(c.duration_s, None);
@@ -60,9 +60,13 @@ fn bad_values_name_their_key() {
     assert!(e.contains("motor_port"), "{e}");
     let e = cli(&["--light-port", "/tmp/l", "--motor-port", "/tmp/l"]).resolve().expect_err("same").to_string();
     assert!(e.contains("motor_port"), "{e}");
-    let e =
-        cli(&["--light-port", "/tmp/l", "--motor-port", "/tmp/m", "--prefix", "a b"]).resolve().expect_err("prefix");
-    assert!(e.to_string().contains("prefix"), "{e}");
+    // The prefix is checked as it is read: a flag by clap (naming the flag), a file's key by
+    // the parser (naming the key).
+    let e = Cli::try_parse_from(["tb3-sim", "--prefix", "a b"]).expect_err("prefix").to_string();
+    assert!(e.contains("invalid value 'a b' for '--prefix <PREFIX>': service prefix"), "{e}");
+    std::fs::write(&path, "prefix = \"a b\"\n").expect("write");
+    let e = cli(&["--config", &p]).resolve().expect_err("prefix").to_string();
+    assert!(e.contains("`prefix`: ") && e.contains("service prefix \"a b\""), "{e}");
     let e = cli(&["--light-port", "/tmp/l", "--motor-port", "/tmp/m", "--duration", "0"]).resolve().expect_err("dur");
     assert!(e.to_string().contains("duration"), "{e}");
     let e =

@@ -22,7 +22,7 @@ pub mod rt;
 
 pub use bus::BusSection;
 pub use error::{ConfigError, InvalidValue};
-pub use log_level::{LOG_LEVELS, LogLevel};
+pub use log_level::{LOG_LEVELS, LogLevel, LogLevelError};
 pub use number::{NonNegative, Positive, positive};
 #[cfg(feature = "parse")]
 pub use parse::parse_config;

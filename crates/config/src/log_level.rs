@@ -32,18 +32,36 @@ fn is_directive(directive: &str) -> bool {
     }
 }
 
+/// A `log_level` value [`LogLevel`] refused: the value and the rule, not the key, so the
+/// parser names the file's dotted key before it and clap the flag (`--log-level`).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("log filter {value:?} {}", LogLevel::rule())]
+pub struct LogLevelError {
+    /// The value as given.
+    pub value: String,
+}
+
 impl LogLevel {
     /// Checks `value` (see the type's docs); the error names the `log_level` key.
     pub fn new(value: &str) -> Result<LogLevel, ConfigError> {
+        LogLevel::parse(value)
+            .map_err(|e| ConfigError::invalid("log_level", format!("{:?}", e.value), LogLevel::rule()))
+    }
+
+    /// The rule's words.
+    pub fn rule() -> String {
+        format!(
+            "must be a level ({}) or a tracing filter whose directives end in one, such as \
+             info,rustdds=error or motor_bridge=trace",
+            LOG_LEVELS.join(", ")
+        )
+    }
+
+    fn parse(value: &str) -> Result<LogLevel, LogLevelError> {
         let lower = value.to_ascii_lowercase();
         let directives: Vec<&str> = lower.split(',').map(str::trim).filter(|d| !d.is_empty()).collect();
         if directives.is_empty() || !directives.iter().all(|d| is_directive(d)) {
-            let rule = format!(
-                "must be a level ({}) or a tracing filter whose directives end in one, such as \
-                 info,rustdds=error or motor_bridge=trace",
-                LOG_LEVELS.join(", ")
-            );
-            return Err(ConfigError::invalid("log_level", format!("{value:?}"), rule));
+            return Err(LogLevelError { value: value.to_owned() });
         }
         Ok(LogLevel(directives.join(",")))
     }
@@ -67,9 +85,9 @@ impl std::fmt::Display for LogLevel {
 }
 
 impl TryFrom<String> for LogLevel {
-    type Error = ConfigError;
-    fn try_from(value: String) -> Result<Self, ConfigError> {
-        LogLevel::new(&value)
+    type Error = LogLevelError;
+    fn try_from(value: String) -> Result<Self, LogLevelError> {
+        LogLevel::parse(&value)
     }
 }
 
@@ -79,9 +97,10 @@ impl From<LogLevel> for String {
     }
 }
 
+/// A `--log-level` flag: clap shows the error after the flag's name.
 impl std::str::FromStr for LogLevel {
-    type Err = ConfigError;
-    fn from_str(s: &str) -> Result<Self, ConfigError> {
-        LogLevel::new(s)
+    type Err = LogLevelError;
+    fn from_str(s: &str) -> Result<Self, LogLevelError> {
+        LogLevel::parse(s)
     }
 }

@@ -73,8 +73,9 @@ pub fn validate_prefix(prefix: &str) -> Result<(), PrefixError> {
     Ok(())
 }
 
-/// A prefix [`validate_prefix`] accepted: what a validated config holds, so opening the bus
-/// later cannot fail on its rule. Deserializes with the rule.
+/// A prefix [`validate_prefix`] accepted: what every config holds (`bus.prefix`, a `--prefix`
+/// flag), so opening the bus later cannot fail on its rule. Deserializes and parses
+/// (`FromStr`) with the rule.
 #[derive(Debug, Clone, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(try_from = "String", into = "String")]
 pub struct BusPrefix(String);
@@ -113,6 +114,14 @@ impl TryFrom<String> for BusPrefix {
 impl From<BusPrefix> for String {
     fn from(prefix: BusPrefix) -> String {
         prefix.0
+    }
+}
+
+/// A `--prefix` flag: clap shows the rule's words after the flag's name.
+impl std::str::FromStr for BusPrefix {
+    type Err = PrefixError;
+    fn from_str(prefix: &str) -> Result<Self, PrefixError> {
+        BusPrefix::new(prefix)
     }
 }
 
@@ -159,5 +168,7 @@ mod tests {
         );
         assert_eq!(BusPrefix::new("a//b"), Err(PrefixError::EmptySegment { prefix: "a//b".into(), index: 2 }));
         assert_eq!(BusPrefix::try_from(String::new()), Err(PrefixError::Empty));
+        assert_eq!("a/b".parse::<BusPrefix>().map(String::from), Ok("a/b".into()));
+        assert!(matches!("a b".parse::<BusPrefix>(), Err(PrefixError::InvalidChar { ch: ' ', index: 1, .. })));
     }
 }

@@ -11,7 +11,7 @@
 
 use std::path::PathBuf;
 
-use lightseek_config::{BusSection, LogLevel, NonNegative, Positive, RtSettings};
+use lightseek_config::{BusPrefix, BusSection, LogLevel, NonNegative, Positive, RtSettings};
 use lightseek_control::ControllerConfig;
 use lightseek_core::Design;
 use serde::{Deserialize, Serialize};
@@ -113,7 +113,7 @@ pub struct Cli {
     pub sample_timeout_ms: Option<Positive>,
     /// Bus service prefix (overrides `bus.prefix`).
     #[arg(long)]
-    pub prefix: Option<String>,
+    pub prefix: Option<BusPrefix>,
     /// SCHED_FIFO priority 1..=99 (overrides `rt.fifo_priority`).
     #[arg(long)]
     pub fifo_priority: Option<u8>,

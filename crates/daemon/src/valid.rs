@@ -172,8 +172,8 @@ impl ValidDaemonConfig {
         self
     }
 
-    /// The bus's service-name prefix, checked by its rule (the bus's names under it are made
-    /// where the bus is opened, so validating needs no transport).
+    /// The bus's service-name prefix, checked by its rule as it was read (the bus's names
+    /// under it are made where the bus is opened, so validating needs no transport).
     pub fn prefix(&self) -> &BusPrefix {
         &self.prefix
     }
@@ -199,7 +199,6 @@ impl DaemonConfig {
         }
         // sample_timeout_ms and frozen_timeout_ms are Positive and NonNegative: checked as read.
         self.rt.check().map_err(DaemonConfigError::Invalid)?;
-        let prefix = self.bus.checked_prefix().map_err(DaemonConfigError::Invalid)?;
 
         let (source, controller) = self.controller_source()?;
         let source_name = source.to_string();
@@ -226,7 +225,7 @@ impl DaemonConfig {
             period_ns,
             tuned_dt_s,
             start_mode: self.start_mode,
-            prefix,
+            prefix: self.bus.prefix.clone(),
             rt: self.rt,
             log_level: self.log_level.clone(),
         })

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use lightseek_bus::ServiceNames;
 use lightseek_runtime::ConfigError;
-use lightseek_runtime::config::BusSection;
+use lightseek_runtime::config::{BusPrefix, BusSection, LogLevel};
 use lightseek_tb3::{DriveLimits, MotorKind};
 use serde::Deserialize;
 
@@ -74,8 +74,9 @@ pub struct Config {
     pub bus: BusSection,
     /// `[limits]`.
     pub limits: LimitsConfig,
-    /// tracing filter (`info`, `debug`, `motor_bridge=trace`, ...); `RUST_LOG` wins.
-    pub log_level: String,
+    /// tracing filter (`info`, `debug`, `motor_bridge=trace`, ...), checked as it is read
+    /// ([`LogLevel`]); `RUST_LOG` wins.
+    pub log_level: LogLevel,
     /// `[rt]`: SCHED_FIFO, mlockall, CPU pinning, applied by the skeleton before the process
     /// runs (default: none; the systemd unit sets the scheduler).
     pub rt: lightseek_runtime::rt::RtSettings,
@@ -99,7 +100,7 @@ impl Default for Config {
             poll_before_command: true,
             bus: BusSection::default(),
             limits: LimitsConfig::default(),
-            log_level: "info".to_owned(),
+            log_level: LogLevel::default(),
             rt: lightseek_runtime::rt::RtSettings::default(),
         }
     }
@@ -113,11 +114,11 @@ pub struct Overrides {
     /// `--mode`: `mode`.
     pub mode: Option<MotorKind>,
     /// `--prefix`: `bus.prefix`.
-    pub prefix: Option<String>,
+    pub prefix: Option<BusPrefix>,
     /// `--cmd-timeout-ms`: `cmd_timeout_ms`.
     pub cmd_timeout_ms: Option<u64>,
     /// `--log-level`: `log_level`.
-    pub log_level: Option<String>,
+    pub log_level: Option<LogLevel>,
 }
 
 /// A checked configuration, in the units the loop uses.
@@ -183,7 +184,7 @@ impl Config {
         if self.reconnect_after_failed_cycles == 0 {
             return Err(ConfigError::invalid("reconnect_after_failed_cycles", 0, "must be >= 1"));
         }
-        let names = lightseek_runtime::config::service_names(&self.bus)?;
+        let names = lightseek_runtime::config::service_names(&self.bus.prefix)?;
         // A config may tighten the robot's limits, never widen them: the one rule.
         let limits = DriveLimits {
             max_linear_mps: self.limits.max_linear_mps,
@@ -193,7 +194,6 @@ impl Config {
         limits
             .check_tightens(&DriveLimits::TB3_BURGER)
             .map_err(|e| ConfigError::invalid(&format!("limits.{}", e.field), e.value, e.to_string()))?;
-        let log_level = lightseek_runtime::config::LogLevel::new(&self.log_level)?;
         Ok(Settings {
             port: self.serial.port.clone(),
             baud: self.serial.baud,
@@ -205,7 +205,7 @@ impl Config {
             spin: self.poll_before_command,
             names,
             limits,
-            log_level: log_level.into(),
+            log_level: self.log_level.to_string(),
         })
     }
 }
@@ -270,7 +270,7 @@ mod tests {
         c.apply(Overrides {
             port: Some(PathBuf::from("/tmp/pty")),
             mode: Some(MotorKind::Opencr),
-            prefix: Some("other".into()),
+            prefix: Some(BusPrefix::new("other").unwrap()),
             cmd_timeout_ms: Some(150),
             log_level: None,
         });
@@ -309,16 +309,14 @@ mod tests {
 
     #[test]
     fn invalid_values_name_their_key() {
-        let cases: [(&str, &str); 9] = [
+        let cases: [(&str, &str); 7] = [
             ("period_ms = 0", "period_ms"),
             ("cmd_timeout_ms = 0", "cmd_timeout_ms"),
             ("reply_timeout_ms = 5000", "reply_timeout_ms"),
             ("reconnect_after_failed_cycles = 0", "reconnect_after_failed_cycles"),
             ("[serial]\nbaud = 0", "serial.baud"),
             ("[serial]\nport = \"\"", "serial.port"),
-            ("[bus]\nprefix = \"a//b\"", "bus.prefix"),
             ("[limits]\nmax_wheel_radps = -1.0", "limits.max_wheel_radps"),
-            ("log_level = \"[[[\"", "log_level"),
         ];
         for (text, key) in cases {
             let c = match parse(text) {
@@ -335,5 +333,15 @@ mod tests {
             Err(e) => panic!("{e}"),
         };
         assert!(c.validate().is_err());
+    }
+
+    #[test]
+    fn the_shared_keys_are_refused_as_read() {
+        for (text, key) in [("[bus]\nprefix = \"a//b\"", "bus.prefix"), ("log_level = \"[[[\"", "log_level")] {
+            match parse(text) {
+                Ok(_) => panic!("{text} accepted"),
+                Err(e) => assert_eq!(e.key(), Some(key), "{text}: {e}"),
+            }
+        }
     }
 }

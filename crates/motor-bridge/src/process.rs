@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use crate::config::{Config, Overrides, Settings};
 use clap::Parser;
+use lightseek_runtime::config::{BusPrefix, LogLevel};
 use lightseek_runtime::{ConfigError, Process, Reported, Shutdown, Systemd};
 use lightseek_tb3::MotorKind;
 
@@ -26,13 +27,13 @@ pub struct Cli {
     pub mode: Option<MotorKind>,
     /// Bus service prefix (config `bus.prefix`, default lightseek).
     #[arg(long, value_name = "PREFIX")]
-    pub prefix: Option<String>,
+    pub prefix: Option<BusPrefix>,
     /// Zero the wheels when the newest command is older than this (config `cmd_timeout_ms`, default 200).
     #[arg(long, value_name = "MS")]
     pub cmd_timeout_ms: Option<u64>,
     /// tracing filter, e.g. info or debug (config `log_level`; RUST_LOG wins).
     #[arg(long, value_name = "FILTER")]
-    pub log_level: Option<String>,
+    pub log_level: Option<LogLevel>,
 }
 
 /// The bridge for the runtime's process skeleton.

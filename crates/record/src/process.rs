@@ -25,7 +25,7 @@ use tracing::{info, warn};
 use crate::live::LiveOptions;
 use crate::recorder::{ChannelError, Counts, Recorder};
 use crate::sinks::{SinkError, SinkOptions, Sinks};
-use lightseek_runtime::config::BusSection;
+use lightseek_runtime::config::{BusPrefix, BusSection, LogLevel};
 
 /// The robot's state directory for recordings (systemd's `StateDirectory=lightseek`).
 pub const DEFAULT_DIR: &str = "/var/lib/lightseek/recordings";
@@ -46,7 +46,7 @@ pub struct RecordCli {
     pub dir: Option<PathBuf>,
     /// Overrides `bus.prefix`.
     #[arg(long)]
-    pub prefix: Option<String>,
+    pub prefix: Option<BusPrefix>,
     /// Overrides `max_file_mb`.
     #[arg(long)]
     pub max_file_mb: Option<f64>,
@@ -98,8 +98,8 @@ pub struct RecordConfig {
     pub max_total_mb: f64,
     /// The daemon's config file, stored in each recording (a missing file is a warning).
     pub daemon_config: PathBuf,
-    /// Tracing filter (`RUST_LOG` wins).
-    pub log_level: String,
+    /// Tracing filter (`RUST_LOG` wins), checked as it is read ([`LogLevel`]).
+    pub log_level: LogLevel,
     /// The bus.
     pub bus: BusSection,
     /// The live view.
@@ -122,7 +122,7 @@ impl Default for RecordConfig {
             max_file_mb: 64.0,
             max_total_mb: 2048.0,
             daemon_config: DEFAULT_DAEMON_CONFIG.into(),
-            log_level: "info".into(),
+            log_level: LogLevel::default(),
             bus: BusSection::default(),
             live: LiveSection::default(),
             rt: lightseek_runtime::rt::RtSettings::default(),
@@ -180,10 +180,10 @@ fn mb(key: &str, value: f64) -> Result<u64, ConfigError> {
     }
 }
 
-/// Validates a config: sizes, prefix, live address.
+/// Validates a config: sizes, live address (`log_level` and `bus.prefix` were checked as
+/// they were read).
 pub fn validate(config: RecordConfig) -> Result<ValidRecordConfig, ConfigError> {
-    let names = lightseek_runtime::config::service_names(&config.bus)?;
-    let log_level = lightseek_runtime::config::LogLevel::new(&config.log_level)?.into();
+    let names = lightseek_runtime::config::service_names(&config.bus.prefix)?;
     let max_file_bytes = mb("max_file_mb", config.max_file_mb)?;
     let max_total_bytes = mb("max_total_mb", config.max_total_mb)?;
     if max_total_bytes < max_file_bytes {
@@ -206,7 +206,7 @@ pub fn validate(config: RecordConfig) -> Result<ValidRecordConfig, ConfigError> 
         names,
         sinks: SinkOptions { dir: Some(config.dir), max_file_bytes, max_total_bytes, live, metadata },
         daemon_config: (!config.daemon_config.as_os_str().is_empty()).then_some(config.daemon_config),
-        log_level,
+        log_level: config.log_level.into(),
     })
 }
 
@@ -503,7 +503,13 @@ mod tests {
         assert!(e.to_string().contains("max_file_mb"), "{e}");
         let e = validate(RecordConfig { max_total_mb: 10.0, ..Default::default() }).unwrap_err();
         assert!(e.to_string().contains("max_total_mb"), "{e}");
-        let e = validate(RecordConfig { bus: BusSection { prefix: "a//b".into() }, ..Default::default() }).unwrap_err();
-        assert!(e.to_string().contains("bus.prefix"), "{e}");
+    }
+
+    #[test]
+    fn the_shared_keys_are_refused_as_read() {
+        for (text, key) in [("[bus]\nprefix = \"a//b\"", "bus.prefix"), ("log_level = \"\"", "log_level")] {
+            let e = lightseek_runtime::config::parse_config::<RecordConfig>("record.toml", text).unwrap_err();
+            assert_eq!(e.key(), Some(key), "{text}: {e}");
+        }
     }
 }

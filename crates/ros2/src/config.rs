@@ -13,7 +13,7 @@ use serde::Deserialize;
 use crate::gate::GateRules;
 use crate::light::LightModel;
 use crate::names::Names;
-use lightseek_runtime::config::BusSection;
+use lightseek_runtime::config::{BusSection, LogLevel};
 
 /// The largest ROS_DOMAIN_ID ROS 2 accepts (its port arithmetic leaves none above).
 pub const MAX_DOMAIN_ID: u16 = 232;
@@ -150,7 +150,7 @@ impl Default for ServicesConfig {
 }
 
 /// The whole file.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Config {
     /// `[bus]`.
@@ -165,8 +165,8 @@ pub struct Config {
     pub cmd_vel: CmdVelConfig,
     /// `[services]`.
     pub services: ServicesConfig,
-    /// tracing filter.
-    pub log_level: String,
+    /// tracing filter, checked as it is read ([`LogLevel`]).
+    pub log_level: LogLevel,
     /// `[rt]`: SCHED_FIFO, mlockall, CPU pinning, applied by the skeleton before the process
     /// runs (default: none; the systemd unit sets the scheduler).
     pub rt: lightseek_runtime::rt::RtSettings,
@@ -175,21 +175,6 @@ pub struct Config {
 impl lightseek_runtime::config::CommonSection for Config {
     fn skeleton_rt(&self) -> Option<lightseek_runtime::rt::RtSettings> {
         Some(self.rt)
-    }
-}
-
-impl Default for Config {
-    fn default() -> Self {
-        Config {
-            bus: BusSection::default(),
-            ros: RosConfig::default(),
-            publish: PublishConfig::default(),
-            illuminance: IlluminanceConfig::default(),
-            cmd_vel: CmdVelConfig::default(),
-            services: ServicesConfig::default(),
-            log_level: "info".to_owned(),
-            rt: lightseek_runtime::rt::RtSettings::default(),
-        }
     }
 }
 
@@ -279,8 +264,7 @@ impl Config {
     /// Validates; `env_domain_id` is `ROS_DOMAIN_ID` from the environment, used when
     /// `ros.domain_id` is unset.
     pub fn validate(self, env_domain_id: Option<&str>) -> Result<Valid, ConfigError> {
-        let bus = lightseek_runtime::config::service_names(&self.bus)?;
-        let log_level = lightseek_runtime::config::LogLevel::new(&self.log_level)?;
+        let bus = lightseek_runtime::config::service_names(&self.bus.prefix)?;
         let domain_id = match (self.ros.domain_id, env_domain_id) {
             (Some(d), _) => d,
             (None, Some(s)) if !s.trim().is_empty() => s.trim().parse::<u16>().map_err(|_| {
@@ -367,7 +351,7 @@ impl Config {
             light,
             cmd_vel: c.enabled.then_some((rules, c.stamped)),
             services_timeout_ns: s.enabled.then_some(s.reply_timeout_ms * 1_000_000),
-            log_level: quiet_dds(log_level.into()),
+            log_level: quiet_dds(self.log_level.into()),
         })
     }
 }
@@ -423,8 +407,15 @@ mod tests {
         assert!(error("[cmd_vel]\nburst = 0", None).contains("`cmd_vel.burst`"));
         assert!(error("[publish]\nrate_hz = 0", None).contains("`publish.rate_hz`"));
         assert!(error("[illuminance]\nnoise_rel = -1", None).contains("`illuminance.noise_rel`"));
-        assert!(error("[bus]\nprefix = \"a//b\"", None).contains("`bus.prefix`"));
         assert!(toml::from_str::<Config>("[cmd_vel]\nenable = true").unwrap_err().to_string().contains("enable"));
+    }
+
+    #[test]
+    fn the_shared_keys_are_refused_as_read() {
+        for (text, key) in [("[bus]\nprefix = \"a//b\"", "bus.prefix"), ("log_level = \"loud\"", "log_level")] {
+            let e = lightseek_runtime::config::parse_config::<Config>("ros2.toml", text).unwrap_err();
+            assert_eq!(e.key(), Some(key), "{text}: {e}");
+        }
     }
 
     #[test]

@@ -4,14 +4,14 @@
 //! `lightseek_runtime::config::{ConfigError, LogLevel, BusSection, ...}` keep working): the one
 //! [`ConfigError`], [`parse_config`], the validated values and the sections every process
 //! shares (`log_level`, `[bus]`, `[rt]`). What needs the OS or the bus is here: reading the
-//! file ([`load_config`]), the bus's names for a `[bus]` section ([`service_names`]) and what
+//! file ([`load_config`]), the bus's names under a `bus.prefix` ([`service_names`]) and what
 //! the skeleton reads from every config ([`CommonSection`]).
 
 use std::path::Path;
 
 pub use lightseek_config::{
-    BusPrefix, BusSection, ConfigError, InvalidValue, LOG_LEVELS, LogLevel, NonNegative, Positive, parse_config,
-    positive,
+    BusPrefix, BusSection, ConfigError, InvalidValue, LOG_LEVELS, LogLevel, LogLevelError, NonNegative, Positive,
+    PrefixError, parse_config, positive,
 };
 use serde::de::DeserializeOwned;
 
@@ -24,14 +24,9 @@ pub fn load_config<T: DeserializeOwned + Default>(path: Option<&Path>) -> Result
     parse_config(&path.display().to_string(), &text)
 }
 
-/// The bus services under `bus.prefix`: its one check (the error names `bus.prefix`).
-pub fn service_names(bus: &BusSection) -> Result<lightseek_bus::ServiceNames, ConfigError> {
-    prefix_names(&bus.checked_prefix()?)
-}
-
-/// The bus services under a prefix a validated config holds; iceoryx2 refusing a name the
-/// rule accepted is reported against `bus.prefix` too.
-pub fn prefix_names(prefix: &BusPrefix) -> Result<lightseek_bus::ServiceNames, ConfigError> {
+/// The bus services under `bus.prefix` (a [`BusPrefix`]: its rule was checked as it was read);
+/// iceoryx2 refusing a name the rule accepted is reported against `bus.prefix` too.
+pub fn service_names(prefix: &BusPrefix) -> Result<lightseek_bus::ServiceNames, ConfigError> {
     lightseek_bus::ServiceNames::from_prefix(prefix)
         .map_err(|e| ConfigError::invalid("bus.prefix", format!("{:?}", prefix.as_str()), e.to_string()))
 }

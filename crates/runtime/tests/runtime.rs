@@ -106,7 +106,10 @@ fn log_level_has_one_rule_for_every_process() {
         #[allow(dead_code)] // read to be checked
         log_level: LogLevel,
     }
-    assert!(toml::from_str::<File>("log_level = \"loud\"").unwrap_err().to_string().contains("`log_level`"));
+    let e = toml::from_str::<File>("log_level = \"loud\"").unwrap_err().to_string();
+    assert!(e.contains("log filter \"loud\" must be a level (off, error,"), "{e}");
+    let e = lightseek_runtime::config::parse_config::<File>("f.toml", "log_level = \"loud\"").unwrap_err();
+    assert_eq!(e.key(), Some("log_level"), "{e}");
     assert_eq!(LogLevel::default().as_str(), "info");
 }
 

@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use clap::Parser;
+use lightseek_runtime::config::{BusPrefix, LogLevel};
 
 /// Reads the light-sensor board's `$LUX` lines from a serial port and publishes each
 /// valid sample as `LightSample` on `<prefix>/light`, plus `Health` on
@@ -24,7 +25,7 @@ pub struct Cli {
     pub baud: Option<u32>,
     /// Bus service prefix [bus.prefix, default lightseek].
     #[arg(long, value_name = "PREFIX")]
-    pub prefix: Option<String>,
+    pub prefix: Option<BusPrefix>,
     /// Largest accepted sample value; larger ones are rejected [parser.max_value, default 100000].
     #[arg(long, value_name = "VALUE")]
     pub max_value: Option<f64>,
@@ -33,5 +34,5 @@ pub struct Cli {
     pub wait_for_port: bool,
     /// Log level: off, error, warn, info, debug or trace; RUST_LOG overrides it [log_level, default info].
     #[arg(long, value_name = "LEVEL")]
-    pub log_level: Option<String>,
+    pub log_level: Option<LogLevel>,
 }

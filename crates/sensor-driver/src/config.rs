@@ -1,5 +1,7 @@
 //! The TOML config (every key optional), CLI overrides, and validation into [`Settings`].
-//! Every error names the dotted TOML key, whether the value came from the file or a flag.
+//! Every error names the dotted TOML key, whether the value came from the file or a flag (the
+//! keys every process shares, `log_level` and `bus.prefix`, are refused as the file is read,
+//! and their flags by clap, which names the flag).
 
 use lightseek_bus::ServiceNames;
 use lightseek_lux::{DEFAULT_MAX_VALUE, ParserConfig};
@@ -76,11 +78,11 @@ impl Default for HealthSection {
 }
 
 /// The file as written; see [`Settings`] for the checked form.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct FileConfig {
-    /// Default log level.
-    pub log_level: String,
+    /// Default log level, checked as it is read ([`LogLevel`]).
+    pub log_level: LogLevel,
     /// `[serial]`.
     pub serial: SerialSection,
     /// `[bus]`.
@@ -97,19 +99,6 @@ pub struct FileConfig {
 impl lightseek_runtime::config::CommonSection for FileConfig {
     fn skeleton_rt(&self) -> Option<lightseek_runtime::rt::RtSettings> {
         Some(self.rt)
-    }
-}
-
-impl Default for FileConfig {
-    fn default() -> Self {
-        Self {
-            log_level: "info".to_owned(),
-            serial: SerialSection::default(),
-            bus: BusSection::default(),
-            parser: ParserSection::default(),
-            health: HealthSection::default(),
-            rt: lightseek_runtime::rt::RtSettings::default(),
-        }
     }
 }
 
@@ -229,7 +218,7 @@ impl Settings {
                 format!("must be <= serial.reconnect_max_ms ({})", serial.reconnect_max_ms),
             ));
         }
-        let names = lightseek_runtime::config::service_names(&config.bus)?;
+        let names = lightseek_runtime::config::service_names(&config.bus.prefix)?;
         let parser = ParserConfig::new(config.parser.max_value).map_err(|_| {
             ConfigError::invalid("parser.max_value", config.parser.max_value, "must be finite and >= 0")
         })?;
@@ -240,7 +229,6 @@ impl Settings {
                 format!("must be >= {MIN_HEALTH_PERIOD_MS}"),
             ));
         }
-        let log_level = LogLevel::new(&config.log_level)?.into();
         Ok(Self {
             port: serial.port.clone(),
             baud: serial.baud,
@@ -250,7 +238,7 @@ impl Settings {
             names,
             parser,
             health_period_ms: config.health.period_ms,
-            log_level,
+            log_level: config.log_level.to_string(),
             wait_for_port,
         })
     }

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use clap::Parser;
-use lightseek_config::validate_prefix;
+use lightseek_config::BusPrefix;
 use lightseek_runtime::ConfigError;
 use lightseek_tb3::MotorKind;
 use serde::Deserialize;
@@ -62,7 +62,7 @@ pub struct Cli {
     pub preset: Option<String>,
     /// Bus service prefix for GroundTruth and Health [default: lightseek].
     #[arg(long, value_name = "PREFIX")]
-    pub prefix: Option<String>,
+    pub prefix: Option<BusPrefix>,
     /// Write ground-truth rows (100 Hz) to this CSV file.
     #[arg(long, value_name = "FILE")]
     pub truth_csv: Option<PathBuf>,
@@ -109,8 +109,8 @@ pub struct FileConfig {
     pub motor: Option<MotorKind>,
     /// `--preset`.
     pub preset: Option<String>,
-    /// `--prefix`.
-    pub prefix: Option<String>,
+    /// `--prefix`, checked as it is read ([`BusPrefix`]).
+    pub prefix: Option<BusPrefix>,
     /// `--truth-csv`.
     pub truth_csv: Option<PathBuf>,
     /// `--timing-log`.
@@ -149,8 +149,8 @@ pub struct Config {
     pub motor: MotorKind,
     /// Preset name or path.
     pub preset: String,
-    /// Bus service prefix (validated).
-    pub prefix: String,
+    /// Bus service prefix.
+    pub prefix: BusPrefix,
     /// Ground-truth CSV, if any.
     pub truth_csv: Option<PathBuf>,
     /// Timing log, if any.
@@ -243,8 +243,7 @@ pub fn merge(file: FileConfig, cli: &Cli) -> Result<Config, SetupError> {
     if same_path(&light_port, &motor_port) {
         return Err(ConfigError::invalid("motor_port", motor_port.display(), "must differ from light_port").into());
     }
-    let prefix = cli.prefix.clone().or(file.prefix).unwrap_or_else(|| lightseek_bus::DEFAULT_PREFIX.to_owned());
-    validate_prefix(&prefix).map_err(|e| ConfigError::invalid("prefix", &prefix, e.to_string()))?;
+    let prefix = cli.prefix.clone().or(file.prefix).unwrap_or_default();
     let start_heading_rad = cli.start_heading.or(file.start_heading);
     if let Some(h) = start_heading_rad
         && !h.is_finite()

@@ -9,7 +9,7 @@ use std::path::Path;
 
 use lightseek_bus::iceoryx2::prelude::{Node, SignalHandlingMode};
 use lightseek_bus::payload::GroundTruth;
-use lightseek_bus::{Health, Ipc, ProcessKind, ServiceNames, TopicPublisher, create_node};
+use lightseek_bus::{BusPrefix, Health, Ipc, ProcessKind, ServiceNames, TopicPublisher, create_node};
 use lightseek_runtime::{Exit, ExitReason, Shutdown, Systemd, Wake, monotonic_ns, sleep_until_ns};
 use tracing::{info, warn};
 
@@ -102,8 +102,8 @@ struct Bus {
 }
 
 impl Bus {
-    fn open(prefix: &str) -> Result<Self, RunError> {
-        let names = ServiceNames::new(prefix).map_err(|e| RunError::Bus(e.to_string()))?;
+    fn open(prefix: &BusPrefix) -> Result<Self, RunError> {
+        let names = ServiceNames::from_prefix(prefix).map_err(|e| RunError::Bus(e.to_string()))?;
         let node = create_node("tb3-sim", SignalHandlingMode::Disabled).map_err(|e| RunError::Bus(e.to_string()))?;
         let truth = TopicPublisher::open(&node, names.ground_truth()).map_err(|e| RunError::Bus(e.to_string()))?;
         let health =

@@ -284,16 +284,32 @@ fn bad_config_exits_2_naming_the_key() {
     assert_eq!(code, Some(2), "{stderr}");
     assert!(stderr.contains("serial.reconnect_min_ms"), "{stderr}");
 
+    // The keys every process shares are refused as the file is read, by their dotted key.
+    for (text, key) in [("[bus]\nprefix = \"has space\"\n", "bus.prefix"), ("log_level = \"loud\"\n", "log_level")] {
+        let file = dir.path().join("shared.toml");
+        ok(std::fs::write(&file, text));
+        let (code, _, stderr) = run_to_exit(&["--config", &file.to_string_lossy()], Duration::from_secs(10));
+        assert_eq!(code, Some(2), "{text}: {stderr}");
+        assert!(stderr.contains(&format!("`{key}`")), "{text}: {stderr}");
+    }
+
     for (args, key) in [
         (["--baud", "0"], "serial.baud"),
         (["--port", ""], "serial.port"),
-        (["--prefix", "has space"], "bus.prefix"),
         (["--max-value=-1", "--prefix=x"], "parser.max_value"),
-        (["--log-level", "loud"], "log_level"),
     ] {
         let (code, _, stderr) = run_to_exit(&args, Duration::from_secs(10));
         assert_eq!(code, Some(2), "{args:?}: {stderr}");
         assert!(stderr.contains(key), "{args:?}: {stderr}");
+    }
+    // Their flags are parsed by their rule: clap refuses them, naming the flag (its usage
+    // exit code is the config exit code, 2).
+    for (args, flag) in
+        [(["--prefix", "has space"], "--prefix <PREFIX>"), (["--log-level", "loud"], "--log-level <LEVEL>")]
+    {
+        let (code, _, stderr) = run_to_exit(&args, Duration::from_secs(10));
+        assert_eq!(code, Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(&format!("invalid value '{}' for '{flag}'", args[1])), "{args:?}: {stderr}");
     }
     let (code, _, _) = run_to_exit(&["--no-such-flag"], Duration::from_secs(10));
     assert_eq!(code, Some(2));

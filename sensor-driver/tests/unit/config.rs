@@ -79,9 +79,9 @@ fn flags_override_the_file() {
     let cli = Cli {
         port: Some("/dev/b".into()),
         baud: Some(230_400),
-        prefix: Some("q".into()),
+        prefix: Some("q".parse().unwrap()),
         max_value: Some(5.0),
-        log_level: Some("WARN".into()),
+        log_level: Some("WARN".parse().unwrap()),
         ..Cli::default()
     };
     c.apply_cli(&cli);
@@ -116,18 +116,28 @@ fn every_bad_value_names_its_key() {
         ("serial.read_timeout_ms", Box::new(|c| c.serial.read_timeout_ms = 1_001)),
         ("serial.reconnect_min_ms", Box::new(|c| c.serial.reconnect_min_ms = 0)),
         ("serial.reconnect_min_ms", Box::new(|c| c.serial.reconnect_min_ms = 3_000)),
-        ("bus.prefix", Box::new(|c| c.bus.prefix = "bad prefix".into())),
-        ("bus.prefix", Box::new(|c| c.bus.prefix = String::new())),
         ("parser.max_value", Box::new(|c| c.parser.max_value = -1.0)),
         ("parser.max_value", Box::new(|c| c.parser.max_value = f64::NAN)),
         ("health.period_ms", Box::new(|c| c.health.period_ms = 0)),
-        ("log_level", Box::new(|c| c.log_level = "loud".into())),
     ];
     for (key, mutate) in cases {
         let mut c = FileConfig::default();
         mutate(&mut c);
         let e = err_of(&c);
         assert!(e.contains(&format!("`{key}`")), "{key}: {e}");
+    }
+}
+
+#[test]
+fn the_shared_keys_are_refused_as_read_by_name() {
+    let cases = [
+        ("[bus]\nprefix = \"bad prefix\"\n", "bus.prefix"),
+        ("[bus]\nprefix = \"\"\n", "bus.prefix"),
+        ("log_level = \"loud\"\n", "log_level"),
+    ];
+    for (text, key) in cases {
+        let e = parse(text).err().unwrap_or_default();
+        assert!(e.starts_with(&format!("config file test.toml: `{key}`: ")), "{text}: {e}");
     }
 }
 
