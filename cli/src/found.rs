@@ -3,14 +3,9 @@
 
 use lightseek_bus::{EscTelemetry, TelemetryFlags};
 
-/// The controller reports it found the source and stands still.
-pub(crate) fn is_found(t: &EscTelemetry) -> bool {
-    t.flags.contains(TelemetryFlags::SOURCE_FOUND)
-}
-
 /// The seeking state of the latest telemetry, for `lightseek status`.
 pub(crate) fn status_text(t: &EscTelemetry) -> &'static str {
-    if is_found(t) {
+    if t.flags.contains(TelemetryFlags::SOURCE_FOUND) {
         "source FOUND (standing still)"
     } else if t.flags.contains(TelemetryFlags::STALE_INPUT) {
         "stopped: light input stale"

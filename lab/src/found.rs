@@ -3,7 +3,7 @@
 
 use lightseek_bus::{EscTelemetry, TelemetryFlags};
 
-/// The controller reports it found the source and stands still.
+/// The controller reports it found the source and stands still (the bit, as everywhere).
 fn is_found(t: &EscTelemetry) -> bool {
     t.flags.contains(TelemetryFlags::SOURCE_FOUND)
 }

@@ -52,10 +52,17 @@ pub enum PresetError {
         /// The OS error.
         source: std::io::Error,
     },
-    /// Not TOML, no `[controller]`, or a wrong or unknown key inside it: the one config
-    /// error, naming the preset, the dotted key (`controller.esc.c`) and the line.
-    #[error(transparent)]
-    Parse(lightseek_config::ConfigError),
+    /// Not TOML, no `[controller]`, or a wrong or unknown key inside it (toml's message names
+    /// it and its line). Read with toml directly, not `lightseek_config::parse_config`: the
+    /// dotted-path wrapper doubles the deserializer's code for the controller's many tables,
+    /// ~260 KB of lightseekd's text and ~0.2 MB of its RSS (docs/benchmarks.md).
+    #[error("preset {origin}: {source}")]
+    Parse {
+        /// The preset's name or path.
+        origin: String,
+        /// The parser's message, with the key and line.
+        source: Box<toml::de::Error>,
+    },
 }
 
 /// Only the `[controller]` table; other top-level keys (`[world]`, `name`, ...) are ignored.
@@ -109,5 +116,7 @@ pub fn load_controller(name_or_path: &str) -> Result<ControllerConfig, PresetErr
 
 /// The `[controller]` of a preset's text; `origin` names it in errors.
 pub fn parse_controller(origin: &str, text: &str) -> Result<ControllerConfig, PresetError> {
-    lightseek_config::parse_config::<ControllerOnly>(origin, text).map(|c| c.controller).map_err(PresetError::Parse)
+    toml::from_str::<ControllerOnly>(text)
+        .map(|c| c.controller)
+        .map_err(|e| PresetError::Parse { origin: origin.to_owned(), source: Box::new(e) })
 }

@@ -85,7 +85,7 @@ fn a_preset_yields_only_its_controller() {
 #[test]
 fn a_file_without_controller_is_refused() {
     let e = presets::parse_controller("world-only", PRESET).unwrap_err();
-    assert!(matches!(e, PresetError::Parse(_)), "{e}");
+    assert!(matches!(e, PresetError::Parse { .. }), "{e}");
     assert!(e.to_string().contains("controller") && e.to_string().contains("world-only"), "{e}");
 }
 

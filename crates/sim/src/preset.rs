@@ -45,10 +45,16 @@ pub enum PresetError {
     /// Not a built-in name, or its file cannot be read.
     #[error(transparent)]
     Source(#[from] lightseek_control::PresetError),
-    /// Not TOML, a missing table, or an unknown key: the one config error, naming the
-    /// preset, the dotted key (`world.sensor.period_s`) and the line.
-    #[error(transparent)]
-    Parse(lightseek_config::ConfigError),
+    /// Not TOML, a missing table, or an unknown key (toml's message names it and its line).
+    /// Read with toml directly, not `lightseek_config::parse_config`: the dotted-path wrapper
+    /// doubles the deserializer's code for a preset's many tables (see lightseek_control::PresetError).
+    #[error("preset {name}: {source}")]
+    Parse {
+        /// The preset's name or path.
+        name: String,
+        /// The parser's message, with the key and line.
+        source: Box<toml::de::Error>,
+    },
     /// A `[controller]` value breaks a rule (the source names the dotted key).
     #[error("preset {name}: {source}")]
     Controller {
@@ -86,7 +92,8 @@ impl Preset {
 
     /// Parses and validates; `name` is used in error messages only.
     pub fn parse(name: &str, text: &str) -> Result<Preset, PresetError> {
-        let preset: Preset = lightseek_config::parse_config(name, text).map_err(PresetError::Parse)?;
+        let preset: Preset =
+            toml::from_str(text).map_err(|e| PresetError::Parse { name: name.to_owned(), source: Box::new(e) })?;
         preset.validate()?;
         Ok(preset)
     }

@@ -50,7 +50,7 @@ fn bad_values_name_their_key() {
 fn unknown_keys_are_refused() {
     let t = text().replace("c = 0.3", "c = 0.3\ncc = 1.0");
     match Preset::parse("t", &t) {
-        Err(PresetError::Parse(e)) => assert!(e.to_string().contains("cc"), "{e}"),
+        Err(PresetError::Parse { source, .. }) => assert!(source.to_string().contains("cc"), "{source}"),
         other => panic!("expected a parse error, got {other:?}"),
     }
 }
