@@ -20,7 +20,7 @@ pub(crate) struct Args {
     action: Action,
     /// Bus prefix of the stack [default: lightseek].
     #[arg(long)]
-    prefix: Option<String>,
+    prefix: Option<lightseek_bus::BusPrefix>,
     /// How long to wait for the daemon's answer [s].
     #[arg(long, default_value_t = 2.0)]
     timeout: f64,
@@ -95,8 +95,11 @@ fn wait_for(
 
 pub(crate) fn run(args: &Args) -> Result<()> {
     anyhow::ensure!(args.timeout.is_finite() && args.timeout > 0.0, "--timeout must be > 0 s");
-    let prefix = args.prefix.as_deref().unwrap_or(lightseek_bus::DEFAULT_PREFIX);
-    let names = ServiceNames::new(prefix)?;
+    let names = match &args.prefix {
+        Some(prefix) => ServiceNames::from_prefix(prefix)?,
+        None => ServiceNames::with_default_prefix()?,
+    };
+    let prefix = names.prefix();
     let node = create_node("lightseek-seek", SignalHandlingMode::HandleTerminationRequests)
         .map_err(crate::bus_owner::node_error)?;
     let modes = TopicSubscriber::open(&node, names.mode())?;

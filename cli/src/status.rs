@@ -29,7 +29,7 @@ use lightseek_bus::payload::HEALTH_SILENCE_NS;
 pub(crate) struct Args {
     /// Bus prefix of the stack to look at [default: lightseek, or the only live stack].
     #[arg(long)]
-    prefix: Option<String>,
+    prefix: Option<lightseek_bus::BusPrefix>,
     /// How long to listen before reporting [s].
     #[arg(long, default_value_t = 2.0)]
     window: f64,
@@ -106,7 +106,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     let mut live: Vec<String> = health_services.iter().map(|(p, _)| p.clone()).collect();
     live.dedup();
     let prefix = match (&args.prefix, live.as_slice()) {
-        (Some(p), _) if live.contains(p) => p.clone(),
+        (Some(p), _) if live.iter().any(|l| l == p.as_str()) => p.to_string(),
         (None, _) if live.iter().any(|p| p == lightseek_bus::DEFAULT_PREFIX) => {
             lightseek_bus::DEFAULT_PREFIX.to_owned()
         }
@@ -118,7 +118,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             only.clone()
         }
         (given, _) => {
-            let p = given.as_deref().unwrap_or(lightseek_bus::DEFAULT_PREFIX);
+            let p = given.as_ref().map_or(lightseek_bus::DEFAULT_PREFIX, lightseek_bus::BusPrefix::as_str);
             let mut msg = format!("no lightseek stack runs under prefix `{p}`");
             if live.is_empty() {
                 msg.push_str("; no live stack on this bus (as this user)");

@@ -52,3 +52,17 @@ fn a_laptop_command_points_at_the_lab() {
         assert!(stderr.contains("the laptop's `lightseek-lab`"), "{stderr}");
     }
 }
+
+#[test]
+fn a_bad_prefix_is_refused_by_the_flag_before_the_bus_is_touched() {
+    for args in [["status", "--prefix", "a b"], ["seek", "--prefix", "x//y"]] {
+        let mut argv = args.to_vec();
+        if args[0] == "seek" {
+            argv.insert(1, "start");
+        }
+        let out = lightseek(&argv);
+        let text = text(&out);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {text}");
+        assert!(text.contains("'--prefix <PREFIX>'") && text.contains("service prefix"), "{args:?}: {text}");
+    }
+}
