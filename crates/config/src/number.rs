@@ -3,11 +3,12 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::ConfigError;
+use crate::InvalidValue;
 
-/// Checks `value > 0` and finite: [`Positive`]'s rule, for a value checked at validation.
-pub fn positive(key: &str, value: f64) -> Result<f64, ConfigError> {
-    Positive::try_from(value).map(Positive::get).map_err(|rule| ConfigError::invalid(key, value, rule))
+/// Checks `value > 0` and finite: [`Positive`]'s rule, for a value checked at validation (the
+/// error shows the value once, beside its key).
+pub fn positive(key: &str, value: f64) -> Result<f64, InvalidValue> {
+    Positive::try_from(value).map(Positive::get).map_err(|_| InvalidValue::new(key, value, Positive::RULE))
 }
 
 /// A finite number > 0, checked as it is read (`#[serde(try_from = "f64")]`) or parsed (a

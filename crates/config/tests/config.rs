@@ -57,10 +57,7 @@ fn a_rule_broken_after_reading_names_the_key() {
     let e = RtSettings { fifo_priority: Some(100), ..RtSettings::default() }.check().unwrap_err();
     assert_eq!(e.to_string(), "invalid config: `rt.fifo_priority` = 100: must be within 1..=99");
     assert!(FifoPriority::try_from(99).is_ok() && FifoPriority::try_from(0).is_err());
-    assert_eq!(
-        positive("x.y", -1.0).unwrap_err().to_string(),
-        "invalid config: `x.y` = -1: -1: must be finite and > 0"
-    );
+    assert_eq!(positive("x.y", -1.0).unwrap_err().to_string(), "invalid config: `x.y` = -1: must be finite and > 0");
     assert_eq!(ConfigError::rule("a.b", "message").key(), Some("a.b"));
 }
 

@@ -4,7 +4,7 @@
 //! [`ControllerConfig`] is plain data as written in TOML; [`ControllerConfig::validate`] is the
 //! only way to get a [`ValidControllerConfig`], which is what [`crate::Control`] runs on.
 
-use lightseek_config::InvalidValue;
+use lightseek_config::{InvalidValue, positive};
 use lightseek_core::{ControllerParams, Esc, EscParams, GekfParams};
 use lightseek_tb3::{DiffDriveGeometry, DriveLimits, TICKS_PER_REV};
 use serde::{Deserialize, Serialize};
@@ -114,10 +114,6 @@ impl Default for DriveConfig {
     fn default() -> Self {
         DriveConfig::TB3_BURGER
     }
-}
-
-fn positive(key: &str, v: f64) -> Result<f64, InvalidValue> {
-    if v.is_finite() && v > 0.0 { Ok(v) } else { Err(InvalidValue::new(key, v, "must be finite and > 0")) }
 }
 
 /// Seconds to nanoseconds on the controller's clock (rounded), the one conversion every caller

@@ -252,7 +252,7 @@ pub fn merge(file: FileConfig, cli: &Cli) -> Result<Config, SetupError> {
     }
     let duration_s = cli.duration.or(file.duration);
     if let Some(d) = duration_s {
-        lightseek_runtime::config::positive("duration", d)?;
+        lightseek_runtime::config::positive("duration", d).map_err(ConfigError::from)?;
     }
     let faults = match cli.faults.clone().or(file.faults) {
         Some(spec) => FaultPlan::parse(&spec)?,
