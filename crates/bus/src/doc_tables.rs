@@ -5,8 +5,8 @@ use crate::events;
 use crate::layout::PayloadLayout;
 use crate::payload::ALL_LAYOUTS;
 use crate::payload::{
-    CommandFlags, CommandSource, HealthState, LightFlags, ModeAction, ModeCause, OperatingMode, ProcessKind,
-    RequestResult, TelemetryFlags, WheelStateFlags, counters, fault,
+    CommandFlags, CommandSource, EstimateFlags, HealthState, LightFlags, ModeAction, ModeCause, OperatingMode,
+    PeerFlags, ProcessKind, RequestResult, TelemetryFlags, WheelStateFlags, counters, fault,
 };
 use crate::qos::{self, TopicQos};
 
@@ -77,7 +77,9 @@ fn payload_field_tables_match_the_layouts() {
 #[test]
 fn flag_tables_match_the_flag_constants() {
     let doc = doc();
-    let all: [(&str, &[(&str, u32)]); 4] = [
+    let all: [(&str, &[(&str, u32)]); 6] = [
+        ("EstimateFlags", EstimateFlags::NAMES),
+        ("PeerFlags", PeerFlags::NAMES),
         ("LightFlags", LightFlags::NAMES),
         ("CommandFlags", CommandFlags::NAMES),
         ("WheelStateFlags", WheelStateFlags::NAMES),
@@ -97,7 +99,7 @@ fn flag_tables_match_the_flag_constants() {
 fn service_table_matches_types_and_sizes() {
     let doc = doc();
     let rows = table_with_header(&doc, "| service | payload type name |");
-    let expected: [(&str, &PayloadLayout); 9] = [
+    let expected: [(&str, &PayloadLayout); 11] = [
         ("lightseek/light", ALL_LAYOUTS[0]),
         ("lightseek/wheel_cmd", ALL_LAYOUTS[1]),
         ("lightseek/wheel_state", ALL_LAYOUTS[2]),
@@ -107,6 +109,8 @@ fn service_table_matches_types_and_sizes() {
         ("lightseek/mode_request", ALL_LAYOUTS[6]),
         ("lightseek/manual_cmd", ALL_LAYOUTS[7]),
         ("lightseek/battery", ALL_LAYOUTS[8]),
+        ("lightseek/estimate", ALL_LAYOUTS[9]),
+        ("lightseek/fleet_peer", ALL_LAYOUTS[10]),
     ];
     assert_eq!(rows.len(), expected.len());
     for (row, (name, layout)) in rows.iter().zip(expected) {
@@ -123,7 +127,7 @@ fn service_table_matches_types_and_sizes() {
 fn qos_table_matches_qos_rs() {
     let doc = doc();
     let rows = table_with_header(&doc, "| service | history |");
-    let expected: [(&str, TopicQos); 9] = [
+    let expected: [(&str, TopicQos); 11] = [
         ("light", qos::LIGHT),
         ("wheel_cmd", qos::WHEEL_CMD),
         ("wheel_state", qos::WHEEL_STATE),
@@ -133,6 +137,8 @@ fn qos_table_matches_qos_rs() {
         ("mode_request", qos::MODE_REQUEST),
         ("manual_cmd", qos::MANUAL_CMD),
         ("battery", qos::BATTERY),
+        ("estimate", qos::ESTIMATE),
+        ("fleet_peer", qos::FLEET_PEER),
     ];
     assert_eq!(rows.len(), expected.len());
     for (row, (name, q)) in rows.iter().zip(expected) {

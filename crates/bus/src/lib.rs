@@ -38,9 +38,9 @@ pub use names::{BusPrefix, DEFAULT_PREFIX, Endpoint, NameError, PrefixError, Ser
 pub use node::{Ipc, NodeError, create_node, create_waitset};
 pub use open::{BusOpenError, OpenError};
 pub use payload::{
-    Battery, CommandFlags, CommandSource, EscTelemetry, GroundTruth, Health, HealthState, LightFlags, LightSample,
-    ManualCommand, ModeAction, ModeCause, ModeRequest, ModeState, OperatingMode, ProcessKind, RequestResult,
-    TelemetryFlags, WheelCommand, WheelState, WheelStateFlags,
+    Battery, CommandFlags, CommandSource, EscTelemetry, EstimateFlags, FleetPeer, GradientEstimate, GroundTruth,
+    Health, HealthState, LightFlags, LightSample, ManualCommand, ModeAction, ModeCause, ModeRequest, ModeState,
+    OperatingMode, PeerFlags, ProcessKind, RequestResult, TelemetryFlags, WheelCommand, WheelState, WheelStateFlags,
 };
 pub use port::{Drained, Latest, ReceiveError, SendError, TopicPublisher, TopicSubscriber};
 pub use topic::Topic;

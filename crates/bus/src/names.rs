@@ -2,7 +2,8 @@
 //!
 //! Default prefix `lightseek` gives `lightseek/light`, `lightseek/wheel_cmd`,
 //! `lightseek/wheel_state`, `lightseek/telemetry`, `lightseek/health/<process>`,
-//! `lightseek/mode`, `lightseek/mode_request`, `lightseek/manual_cmd`, `lightseek/battery`, each with an
+//! `lightseek/mode`, `lightseek/mode_request`, `lightseek/manual_cmd`, `lightseek/battery`,
+//! `lightseek/estimate`, `lightseek/fleet_peer`, each with an
 //! event service `<name>/event`. Tests use a unique prefix per test (see
 //! [`ServiceNames::unique`]) so they can run in parallel against the same /dev/shm.
 
@@ -14,8 +15,8 @@ use iceoryx2::prelude::ServiceName;
 use iceoryx2::service::service_name::ServiceNameError;
 
 use crate::payload::{
-    Battery, EscTelemetry, GroundTruth, Health, LightSample, ManualCommand, ModeRequest, ModeState, ProcessKind,
-    WheelCommand, WheelState,
+    Battery, EscTelemetry, FleetPeer, GradientEstimate, GroundTruth, Health, LightSample, ManualCommand, ModeRequest,
+    ModeState, ProcessKind, WheelCommand, WheelState,
 };
 use crate::topic::Topic;
 
@@ -105,6 +106,8 @@ pub struct ServiceNames {
     mode_request: Endpoint<ModeRequest>,
     manual_cmd: Endpoint<ManualCommand>,
     battery: Endpoint<Battery>,
+    estimate: Endpoint<GradientEstimate>,
+    fleet_peer: Endpoint<FleetPeer>,
 }
 
 /// Counter that makes [`ServiceNames::unique`] prefixes distinct within one process.
@@ -133,6 +136,8 @@ impl ServiceNames {
             mode_request: Endpoint::new(&format!("{prefix}/mode_request"))?,
             manual_cmd: Endpoint::new(&format!("{prefix}/manual_cmd"))?,
             battery: Endpoint::new(&format!("{prefix}/battery"))?,
+            estimate: Endpoint::new(&format!("{prefix}/estimate"))?,
+            fleet_peer: Endpoint::new(&format!("{prefix}/fleet_peer"))?,
         })
     }
 
@@ -210,6 +215,16 @@ impl ServiceNames {
         &self.battery
     }
 
+    /// `<prefix>/estimate`: the controller's [`GradientEstimate`] from the daemon.
+    pub fn estimate(&self) -> &Endpoint<GradientEstimate> {
+        &self.estimate
+    }
+
+    /// `<prefix>/fleet_peer`: the other robots' [`FleetPeer`] records from the fleet link.
+    pub fn fleet_peer(&self) -> &Endpoint<FleetPeer> {
+        &self.fleet_peer
+    }
+
     /// Every (data, event) service name pair, for listing and cleanup checks.
     pub fn all(&self) -> Vec<(ServiceName, ServiceName)> {
         let mut v = vec![
@@ -221,6 +236,8 @@ impl ServiceNames {
             (self.mode_request.data, self.mode_request.event),
             (self.manual_cmd.data, self.manual_cmd.event),
             (self.battery.data, self.battery.event),
+            (self.estimate.data, self.estimate.event),
+            (self.fleet_peer.data, self.fleet_peer.event),
         ];
         v.extend(self.health.iter().map(|h| (h.data, h.event)));
         v
@@ -248,7 +265,9 @@ mod tests {
         assert_eq!(n.health(ProcessKind::Daemon).data_name().as_str(), "lightseek/health/daemon");
         assert_eq!(n.health(ProcessKind::MotorBridge).event_name().as_str(), "lightseek/health/motor_bridge/event");
         assert_eq!(n.health(ProcessKind::Sim).data_name().as_str(), "lightseek/health/sim");
-        assert_eq!(n.all().len(), 12);
+        assert_eq!(n.all().len(), 14);
+        assert_eq!(n.estimate().data_name().as_str(), "lightseek/estimate");
+        assert_eq!(n.fleet_peer().data_name().as_str(), "lightseek/fleet_peer");
         assert_eq!(n.battery().data_name().as_str(), "lightseek/battery");
         assert_eq!(n.mode().data_name().as_str(), "lightseek/mode");
         assert_eq!(n.mode_request().event_name().as_str(), "lightseek/mode_request/event");

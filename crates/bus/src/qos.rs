@@ -177,11 +177,22 @@ pub const MANUAL_CMD: TopicQos =
 /// so the ROS 2 process or a status tool that connects late has the last reading at once.
 pub const BATTERY: TopicQos = TopicQos { data: data(4, 1), event: EVENT };
 
+/// `estimate` (the daemon's [`GradientEstimate`](crate::GradientEstimate), at its ticks):
+/// buffer 16; the fleet link takes the newest, so it may lag without the daemon noticing; no
+/// history.
+pub const ESTIMATE: TopicQos = TopicQos { data: data(16, 0), event: EVENT };
+
+/// `fleet_peer` (the fleet link's [`FleetPeer`](crate::FleetPeer) records, ~10 Hz per other
+/// robot): buffer 64, so the daemon can take every record of a fleet of up to 64 robots
+/// between two of its ticks (or a burst after a stall); no history: a restarted daemon starts
+/// from fresh peers only.
+pub const FLEET_PEER: TopicQos = TopicQos { data: data(64, 0), event: EVENT };
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    const ALL: [(&str, TopicQos); 9] = [
+    const ALL: [(&str, TopicQos); 11] = [
         ("light", LIGHT),
         ("wheel_cmd", WHEEL_CMD),
         ("wheel_state", WHEEL_STATE),
@@ -191,6 +202,8 @@ mod tests {
         ("mode_request", MODE_REQUEST),
         ("manual_cmd", MANUAL_CMD),
         ("battery", BATTERY),
+        ("estimate", ESTIMATE),
+        ("fleet_peer", FLEET_PEER),
     ];
 
     #[test]
@@ -215,6 +228,8 @@ mod tests {
         assert_eq!(MODE.data.history_size, 1);
         assert_eq!(MODE_REQUEST.data.history_size, 0);
         assert_eq!(MANUAL_CMD.data.history_size, 0);
+        assert_eq!(ESTIMATE.data.history_size, 0);
+        assert_eq!(FLEET_PEER.data.history_size, 0);
     }
 
     #[test]

@@ -5,8 +5,8 @@ use core::fmt::Debug;
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::payload::{
-    Battery, EscTelemetry, GroundTruth, Health, LightSample, ManualCommand, ModeRequest, ModeState, WheelCommand,
-    WheelState,
+    Battery, EscTelemetry, FleetPeer, GradientEstimate, GroundTruth, Health, LightSample, ManualCommand, ModeRequest,
+    ModeState, WheelCommand, WheelState,
 };
 use crate::qos::{self, TopicQos};
 
@@ -50,6 +50,8 @@ impl_topic!(ModeState, qos::MODE);
 impl_topic!(ModeRequest, qos::MODE_REQUEST);
 impl_topic!(ManualCommand, qos::MANUAL_CMD);
 impl_topic!(Battery, qos::BATTERY);
+impl_topic!(GradientEstimate, qos::ESTIMATE);
+impl_topic!(FleetPeer, qos::FLEET_PEER);
 
 #[cfg(test)]
 mod tests {
@@ -86,6 +88,8 @@ mod tests {
                 ManualCommand::type_name(),
                 Battery::type_name(),
                 GroundTruth::type_name(),
+                GradientEstimate::type_name(),
+                FleetPeer::type_name(),
             ]
         };
         assert_eq!(
@@ -101,6 +105,8 @@ mod tests {
                 "lightseek::ManualCommand",
                 "lightseek::Battery",
                 "lightseek::GroundTruth",
+                "lightseek::GradientEstimate",
+                "lightseek::FleetPeer",
             ]
         );
         let constants = [
@@ -114,6 +120,8 @@ mod tests {
             <ManualCommand as Topic>::TYPE_NAME,
             <Battery as Topic>::TYPE_NAME,
             <GroundTruth as Topic>::TYPE_NAME,
+            <GradientEstimate as Topic>::TYPE_NAME,
+            <FleetPeer as Topic>::TYPE_NAME,
         ];
         assert_eq!(names, constants);
     }

@@ -19,8 +19,8 @@ pub mod payload;
 pub mod time;
 
 pub use payload::{
-    ALL_LAYOUTS, BATTERY_PERIOD_NS, Battery, CommandFlags, CommandSource, EscTelemetry, GroundTruth, HEALTH_COUNTERS,
-    HEALTH_SILENCE_NS, Health, HealthState, LightFlags, LightSample, MANUAL_DEADMAN_NS, MODE_PERIOD_NS, ManualCommand,
-    ModeAction, ModeCause, ModeRequest, ModeState, OperatingMode, ProcessKind, RequestResult, TelemetryFlags,
-    WheelCommand, WheelState, WheelStateFlags, counters, fault,
+    ALL_LAYOUTS, BATTERY_PERIOD_NS, Battery, CommandFlags, CommandSource, EscTelemetry, EstimateFlags, FleetPeer,
+    GradientEstimate, GroundTruth, HEALTH_COUNTERS, HEALTH_SILENCE_NS, Health, HealthState, LightFlags, LightSample,
+    MANUAL_DEADMAN_NS, MODE_PERIOD_NS, ManualCommand, ModeAction, ModeCause, ModeRequest, ModeState, OperatingMode,
+    PeerFlags, ProcessKind, RequestResult, TelemetryFlags, WheelCommand, WheelState, WheelStateFlags, counters, fault,
 };

@@ -8,6 +8,8 @@
 //! declaration (type and unit), fix the stated size, and add its row to docs/bus.md.
 
 mod battery;
+mod estimate;
+mod fleet_peer;
 mod ground_truth;
 mod health;
 mod light;
@@ -19,6 +21,8 @@ mod wheel_command;
 mod wheel_state;
 
 pub use battery::{BATTERY_PERIOD_NS, Battery};
+pub use estimate::{EstimateFlags, GradientEstimate};
+pub use fleet_peer::{FleetPeer, PeerFlags};
 pub use ground_truth::GroundTruth;
 pub use health::{HEALTH_COUNTERS, HEALTH_SILENCE_NS, Health, HealthState, ProcessKind, counters, fault};
 pub use light::{LightFlags, LightSample};
@@ -32,7 +36,7 @@ pub use wheel_state::{WheelState, WheelStateFlags};
 use crate::layout::PayloadLayout;
 
 /// Every payload layout on the bus, in the order docs/bus.md lists them.
-pub const ALL_LAYOUTS: [&PayloadLayout; 9] = [
+pub const ALL_LAYOUTS: [&PayloadLayout; 11] = [
     &LightSample::LAYOUT,
     &WheelCommand::LAYOUT,
     &WheelState::LAYOUT,
@@ -42,6 +46,8 @@ pub const ALL_LAYOUTS: [&PayloadLayout; 9] = [
     &ModeRequest::LAYOUT,
     &ManualCommand::LAYOUT,
     &Battery::LAYOUT,
+    &GradientEstimate::LAYOUT,
+    &FleetPeer::LAYOUT,
 ];
 
 #[cfg(test)]
@@ -94,6 +100,8 @@ mod tests {
         assert!(bytes_all_zero(&ModeRequest::zeroed()));
         assert!(bytes_all_zero(&ManualCommand::zeroed()));
         assert!(bytes_all_zero(&Battery::zeroed()));
+        assert!(bytes_all_zero(&GradientEstimate::zeroed()));
+        assert!(bytes_all_zero(&FleetPeer::zeroed()));
         assert_eq!(Battery::default(), Battery::zeroed());
         assert_eq!(ModeState::default(), ModeState::zeroed());
         assert_eq!(ModeRequest::default(), ModeRequest::zeroed());
