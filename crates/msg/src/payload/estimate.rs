@@ -1,5 +1,6 @@
-//! `GradientEstimate`: the controller's gradient estimate and its covariance, for the fleet
-//! link (docs/fleet.md): the telemetry carries the gradient but not how sure the filter is.
+//! `GradientEstimate`: what the fleet link shares of the controller (docs/fleet.md): its
+//! odometry's sensor point, the newest reading, the gradient estimate and its covariance (the
+//! telemetry carries the gradient but not how sure the filter is, nor the position).
 
 use crate::decl::*;
 
@@ -12,13 +13,18 @@ flags! {
         VALID = 0;
         /// The controller reports the source found (telemetry's `SOURCE_FOUND`).
         SOURCE_FOUND = 1;
+        /// The light input is stale (telemetry's `STALE_INPUT`).
+        STALE_INPUT = 2;
     }
 }
 
 payload! {
-    /// The gradient estimate after a tick, on `<prefix>/estimate`, published by the daemon
-    /// at its ticks. Frame: the controller's (the odometry's; docs/derivation.md section 6).
-    pub struct GradientEstimate as "lightseek::GradientEstimate", 88 bytes, derive(PartialEq) {
+    /// The controller's state a fleet link shares, after each tick, on `<prefix>/estimate`,
+    /// published by the daemon: where its sensor point is by its own odometry, the newest
+    /// reading, the gradient estimate and its covariance. Frame: the controller's (the
+    /// odometry's, from (0, 0, 0) at the daemon's start; docs/derivation.md section 6), so a
+    /// link that restarts finds the same frame at once.
+    pub struct GradientEstimate as "lightseek::GradientEstimate", 120 bytes, derive(PartialEq) {
         /// Publisher sequence number, +1 per record, starting at 1.
         pub seq: u64 ["-"],
         /// CLOCK_MONOTONIC when the record was published.
@@ -27,6 +33,16 @@ payload! {
         pub t_sample_ns: u64 ["ns"],
         /// CLOCK_MONOTONIC of t = 0 of the controller's clock: a new value is a daemon restart.
         pub t0_ns: u64 ["ns"],
+        /// The sensor point by the controller's odometry, x.
+        pub x_m: f64 ["m"],
+        /// The sensor point by the controller's odometry, y.
+        pub y_m: f64 ["m"],
+        /// The odometry's heading.
+        pub theta_rad: f64 ["rad"],
+        /// The newest light sample's raw value.
+        pub value_raw: f64 ["lx"],
+        /// The objective at that sample (the raw value, or its log with the log objective).
+        pub f: f64 ["obj"],
         /// Gradient of the objective, x.
         pub grad_x: f64 ["obj/m"],
         /// Gradient of the objective, y.
@@ -41,7 +57,5 @@ payload! {
         pub flags: EstimateFlags ["bits"],
         /// Explicit padding to the 8-byte alignment; always 0.
         pub _pad: u32 ["-"],
-        /// The objective at the newest sample (raw value, or its log with the log objective).
-        pub f: f64 ["obj"],
     }
 }
