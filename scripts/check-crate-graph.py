@@ -20,7 +20,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # The crates whose normal dependency closure must not contain iceoryx2.
 TRANSPORT_FREE = [
     "lightseek-tb3", "lightseek-msg", "lightseek-dxl", "lightseek-lux", "lightseek-config", "lightseek-core",
-    "lightseek-control", "lightseek-world", "lightseek-emu", "lightseek-device", "lightseek-sim",
+    "lightseek-control", "lightseek-world", "lightseek-emu", "lightseek-device", "lightseek-sim", "lightseek-fleet",
 ]
 
 

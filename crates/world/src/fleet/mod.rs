@@ -11,17 +11,17 @@
 //! - [`config`]: the fleet file (`[[robots]]` with `id`, `x_m`, `y_m`, `heading_deg`;
 //!   `[sim_error]`), validated with errors that name the key;
 //! - [`error_model`]: each robot's true wheel radius and start pose, drawn from the seed;
-//! - [`frame`]: odometry to shared frame and back, and the drift bound a robot can compute;
+//! - the shared frame and its drift bound are `lightseek-fleet`'s (the link computes them on
+//!   the robot), re-exported here;
 //! - [`separation`]: the Burger's body, minimum distances and contacts over a run.
 
 pub mod calibration;
 pub mod config;
 pub mod error_model;
-pub mod frame;
 pub mod separation;
 
 pub use calibration::SensorCalibration;
 pub use config::{FleetConfig, RobotStart, SimError};
 pub use error_model::OdometryError;
-pub use frame::{DriftBound, SharedFrame};
+pub use lightseek_fleet::{DriftBound, SharedFrame};
 pub use separation::{BODY_BEHIND_AXLE_M, BODY_RADIUS_M, Separation, SeparationPair, bodies_overlap, body_centre};
