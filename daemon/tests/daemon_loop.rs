@@ -42,7 +42,7 @@ fn step_is_the_control_tick_with_the_inputs_since_the_last_tick() {
         let new_light: Vec<_> = new_light.into_iter().collect();
         let a = daemon.step(now, &new_light, new_wheels);
         let mut b =
-            control.tick(now, new_light.iter().map(LightReading::from), wheels.as_ref().map(WheelReading::from));
+            control.tick(now, new_light.iter().map(LightReading::from), wheels.as_ref().map(WheelReading::from), &[]);
         // What the tick was handed is the daemon's to record (for replay), not the controller's.
         b.telemetry.set_tick_inputs(now, control.t0_ns(), &new_light, wheels.as_ref());
         assert_eq!(bits(&a.command), bits(&b.command), "tick {k}");

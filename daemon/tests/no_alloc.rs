@@ -3,12 +3,25 @@
 //! The bus sends are outside it.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a panic is the failure report
 
-use lightseek_bus::{CommandSource, LightSample, ManualCommand, ModeAction, ModeRequest, OperatingMode, WheelState};
+use lightseek_bus::{
+    CommandSource, FleetPeer, LightSample, ManualCommand, ModeAction, ModeRequest, OperatingMode, PeerFlags, WheelState,
+};
 use lightseek_daemon::{DaemonConfig, DaemonLoop, Schedule, StartMode};
 use lightseek_testkit::{CountingAlloc, allocations_during};
 
 #[global_allocator]
 static GLOBAL: CountingAlloc = CountingAlloc;
+
+/// A neighbour 0.4 m ahead with a gradient, reported at `t_ns`: the tick's fleet stage
+/// (fusion, separation, the table) runs on every tick it comes.
+fn neighbour(t_ns: u64) -> FleetPeer {
+    let mut p = FleetPeer::zeroed();
+    (p.robot_id, p.t_sample_ns, p.x_m, p.y_m, p.pos_bound_m, p.light) = (2, t_ns, 0.4, 0.1, 0.05, 120.0);
+    (p.grad_x, p.grad_y, p.p_xx, p.p_yy) = (0.5, 0.1, 0.04, 0.04);
+    p.flags.insert(PeerFlags::POSITION_VALID);
+    p.flags.insert(PeerFlags::ESTIMATE_VALID);
+    p
+}
 
 #[test]
 fn a_daemon_tick_allocates_nothing() {
@@ -31,7 +44,12 @@ fn a_daemon_tick_allocates_nothing() {
             wheels.seq += 1;
             wheels.left_ticks = wheels.left_ticks.wrapping_add(3);
             wheels.right_ticks = wheels.right_ticks.wrapping_add(5);
+            if k % 10 == 0 && k < 15_000 {
+                daemon.take_peers(&[neighbour(now)]);
+            }
             let mut out = daemon.step(now, new_light.as_slice(), Some(wheels));
+            let e = daemon.estimate();
+            sum += e.grad_x + e.x_m;
             daemon.account(&mut out.telemetry, schedule.overruns(), missed, 1000);
             let h = daemon.health(k, now);
             sum += out.command.left_radps + out.telemetry.a_x + h.counters[0] as f64;
@@ -51,6 +69,7 @@ struct CountingPorts {
     manual: Option<(u128, ManualCommand)>,
     sent: u64,
     modes: u64,
+    estimates: u64,
 }
 
 impl lightseek_daemon::DaemonPorts for CountingPorts {
@@ -92,6 +111,22 @@ impl lightseek_daemon::DaemonPorts for CountingPorts {
         Ok(())
     }
 
+    fn send_estimate(&mut self, _: lightseek_bus::GradientEstimate) -> Result<(), Self::Error> {
+        self.estimates += 1;
+        Ok(())
+    }
+
+    fn drain_peers(&mut self, buf: &mut [FleetPeer]) -> Result<lightseek_bus::Drained, Self::Error> {
+        // A report every tenth estimate, as a 10 Hz link would.
+        let kept = if self.estimates % 10 == 9 && self.now_ns < 150_000_000_000 {
+            buf[0] = neighbour(self.now_ns);
+            1
+        } else {
+            0
+        };
+        Ok(lightseek_bus::Drained { kept, dropped: 0 })
+    }
+
     fn send_health(&mut self, _: lightseek_bus::Health) -> Result<(), Self::Error> {
         Ok(())
     }
@@ -118,7 +153,8 @@ impl lightseek_daemon::DaemonPorts for CountingPorts {
 fn polling_the_daemon_node_allocates_nothing() {
     let cfg = DaemonConfig { start_mode: StartMode::Seeking, ..DaemonConfig::default() }.validate().unwrap();
     let mut node = lightseek_daemon::DaemonNode::new(&cfg, 0);
-    let mut ports = CountingPorts { now_ns: 0, pending: None, request: None, manual: None, sent: 0, modes: 0 };
+    let mut ports =
+        CountingPorts { now_ns: 0, pending: None, request: None, manual: None, sent: 0, modes: 0, estimates: 0 };
     let mut modes_seen = [false; 5];
     let mut wake = node.poll(0, &mut ports);
     let mut light = LightSample::zeroed();
@@ -152,5 +188,6 @@ fn polling_the_daemon_node_allocates_nothing() {
     assert_eq!(seen, [OperatingMode::Paused, OperatingMode::Seeking, OperatingMode::Manual], "every mode path ran");
     assert_eq!(node.mode().state().deadman_stops, 1);
     assert!(ports.modes > 150, "{} mode records", ports.modes);
+    assert!(ports.estimates > 9_000, "{} estimates", ports.estimates);
     assert_eq!(n, 0, "polling the node allocated {n} times");
 }

@@ -8,9 +8,9 @@ use std::convert::Infallible;
 
 use lightseek_bus::payload::counters;
 use lightseek_bus::{
-    CommandFlags, CommandSource, Drained, EscTelemetry, EventSummary, Health, HealthState, LightSample, ManualCommand,
-    ModeAction, ModeCause, ModeRequest, ModeState, OperatingMode, RequestResult, TelemetryFlags, WheelCommand,
-    WheelState,
+    CommandFlags, CommandSource, Drained, EscTelemetry, EventSummary, FleetPeer, GradientEstimate, Health, HealthState,
+    LightSample, ManualCommand, ModeAction, ModeCause, ModeRequest, ModeState, OperatingMode, RequestResult,
+    TelemetryFlags, WheelCommand, WheelState,
 };
 use lightseek_daemon::{DaemonConfig, DaemonNode, DaemonPorts, StartMode};
 use lightseek_runtime::Wake;
@@ -34,6 +34,9 @@ struct FakePorts {
     wheels: Option<WheelState>,
     commands: Vec<WheelCommand>,
     telemetry: Vec<EscTelemetry>,
+    estimates: Vec<GradientEstimate>,
+    /// Fleet reports delivered and not yet drained.
+    peers: VecDeque<FleetPeer>,
     health: Vec<Health>,
     /// Mode requests and manual commands delivered and not yet taken.
     requests: VecDeque<ModeRequest>,
@@ -98,6 +101,21 @@ impl DaemonPorts for FakePorts {
     fn send_telemetry(&mut self, telemetry: EscTelemetry) -> Result<(), Infallible> {
         self.telemetry.push(telemetry);
         Ok(())
+    }
+
+    fn send_estimate(&mut self, estimate: GradientEstimate) -> Result<(), Infallible> {
+        self.estimates.push(estimate);
+        Ok(())
+    }
+
+    fn drain_peers(&mut self, buf: &mut [FleetPeer]) -> Result<Drained, Infallible> {
+        let dropped = self.peers.len().saturating_sub(buf.len());
+        self.peers.drain(..dropped);
+        let kept = self.peers.len();
+        for (slot, p) in buf.iter_mut().zip(self.peers.drain(..)) {
+            *slot = p;
+        }
+        Ok(Drained { kept, dropped })
     }
 
     fn send_health(&mut self, health: Health) -> Result<(), Infallible> {

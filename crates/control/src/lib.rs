@@ -21,5 +21,5 @@ pub mod track;
 
 pub use config::{ControllerConfig, DriveConfig, ValidControllerConfig, seconds_to_ns};
 pub use presets::PresetError;
-pub use reading::{LightReading, WheelReading};
-pub use tick::{Control, ControlCounters, PlanarDemand, TickOutput};
+pub use reading::{LightReading, Neighbour, WheelReading};
+pub use tick::{Control, ControlCounters, PlanarDemand, SharedEstimate, TickOutput};

@@ -3,7 +3,7 @@
 //! and its stages know only these, so a caller without a bus (a test, a replay, the
 //! simulator) hands the tick what it means rather than a payload filled field by field.
 
-use lightseek_msg::{LightFlags, LightSample, WheelState};
+use lightseek_msg::{FleetPeer, LightFlags, LightSample, PeerFlags, WheelState};
 
 /// One light-sensor reading.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -33,6 +33,55 @@ pub struct WheelReading {
     pub left_ticks: i32,
     /// Right encoder position in ticks (wrapping).
     pub right_ticks: i32,
+}
+
+/// Another robot of the fleet as the fleet link last reported it (`FleetPeer`), already in
+/// this robot's controller frame (docs/derivation.md section 8 says what the tick does with it).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Neighbour {
+    /// Its robot id.
+    pub id: u32,
+    /// Monotonic time (this host's clock) of the light sample the report describes.
+    pub t_sample_ns: u64,
+    /// Its sensor point, controller frame.
+    pub point: [f64; 2],
+    /// Its heading, controller frame.
+    pub heading_rad: f64,
+    /// How far `point` may be off (both robots' drift bounds), m.
+    pub pos_bound_m: f64,
+    /// Its raw light reading at `point`.
+    pub value_raw: f64,
+    /// Its gradient estimate of the objective, controller frame.
+    pub grad: [f64; 2],
+    /// Its covariance.
+    pub cov: [[f64; 2]; 2],
+    /// It reports the source found.
+    pub found: bool,
+    /// Its light input is stale.
+    pub stale_input: bool,
+    /// `point` and `heading_rad` are in the shared frame (cleared after its daemon restarted).
+    pub position_valid: bool,
+    /// `grad` and `cov` may be used.
+    pub estimate_valid: bool,
+}
+
+impl From<&FleetPeer> for Neighbour {
+    fn from(p: &FleetPeer) -> Self {
+        Neighbour {
+            id: p.robot_id,
+            t_sample_ns: p.t_sample_ns,
+            point: [p.x_m, p.y_m],
+            heading_rad: p.heading_rad,
+            pos_bound_m: p.pos_bound_m,
+            value_raw: p.light,
+            grad: [p.grad_x, p.grad_y],
+            cov: [[p.p_xx, p.p_xy], [p.p_xy, p.p_yy]],
+            found: p.flags.contains(PeerFlags::SOURCE_FOUND),
+            stale_input: p.flags.contains(PeerFlags::STALE_INPUT),
+            position_valid: p.flags.contains(PeerFlags::POSITION_VALID),
+            estimate_valid: p.flags.contains(PeerFlags::ESTIMATE_VALID),
+        }
+    }
 }
 
 impl From<&LightSample> for LightReading {

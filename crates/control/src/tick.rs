@@ -15,17 +15,19 @@ use lightseek_core::{Esc, MeasurementModel, Pose};
 use lightseek_msg::{CommandFlags, EscTelemetry, WheelCommand};
 
 use crate::config::{DriveConfig, ValidControllerConfig};
-use crate::reading::{LightReading, WheelReading};
+use crate::reading::{LightReading, Neighbour, WheelReading};
 
 mod drive;
 mod estimator;
 mod faults;
+pub mod fleet;
 mod input;
 mod odometry;
 mod telemetry;
 
 use estimator::estimate;
 use faults::{Decision, Estimate};
+use fleet::{Fleet, Me};
 use input::{InputWatch, fresh};
 use odometry::Motion;
 use telemetry::Frame;
@@ -71,6 +73,32 @@ pub struct TickOutput {
     pub demand_ratio: f64,
 }
 
+/// What the controller shares with a fleet after a tick (the daemon publishes it as
+/// `GradientEstimate`): where its sensor point is by its odometry, the newest reading, the
+/// gradient it steers by and how sure its filter is.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SharedEstimate {
+    /// The sensor point by the odometry (the point robot: its integrated demand); `None`
+    /// before the first wheel reading.
+    pub point: Option<[f64; 2]>,
+    /// The odometry's heading.
+    pub theta_rad: f64,
+    /// The newest reading's raw value and read time; `None` before the first.
+    pub newest: Option<(f64, u64)>,
+    /// The objective at the newest sample the estimator took.
+    pub f: f64,
+    /// The gradient estimate.
+    pub grad: [f64; 2],
+    /// The GEKF's gradient covariance.
+    pub cov: [[f64; 2]; 2],
+    /// The estimator ran on fresh input since its last reset and its covariance is finite.
+    pub valid: bool,
+    /// The controller reports the source found.
+    pub found: bool,
+    /// The light input is stale.
+    pub stale: bool,
+}
+
 /// The control state between ticks.
 #[derive(Debug)]
 pub struct Control {
@@ -82,6 +110,13 @@ pub struct Control {
     esc: Esc,
     /// What the demand is mapped to (`drive`).
     drive: DriveConfig,
+    /// The other robots as their reports left them (`fleet`).
+    fleet: Fleet,
+    /// The newest fresh reading (raw value, read time).
+    newest: Option<(f64, u64)>,
+    /// The objective at the last tick and whether the estimate is shareable.
+    last_f: f64,
+    estimate_valid: bool,
     t0_ns: u64,
     counters: ControlCounters,
 }
@@ -96,6 +131,10 @@ impl Control {
             input: InputWatch::new(cfg),
             esc: cfg.new_esc(),
             drive,
+            fleet: Fleet::default(),
+            newest: None,
+            last_f: 0.0,
+            estimate_valid: false,
             t0_ns,
             counters: ControlCounters::default(),
         }
@@ -127,6 +166,23 @@ impl Control {
         self.t0_ns
     }
 
+    /// What the controller shares with a fleet, as of the last tick.
+    pub fn shared_estimate(&self) -> SharedEstimate {
+        let cov = self.esc.gekf().gradient_covariance();
+        let finite = cov.iter().flatten().all(|v| v.is_finite());
+        SharedEstimate {
+            point: self.motion.sensor_point(),
+            theta_rad: self.motion.pose().map_or(0.0, |p| p.theta_rad),
+            newest: self.newest,
+            f: self.last_f,
+            grad: self.esc.gradient(),
+            cov,
+            valid: self.estimate_valid && finite && !self.input.is_stale(),
+            found: self.esc.is_found(),
+            stale: self.input.is_stale(),
+        }
+    }
+
     /// Runs the tick that starts at `now_ns` with every light reading that arrived since the
     /// last tick (oldest first; repeats are recognised by `seq` and skipped) and the newest
     /// wheel reading. Each fresh reading goes through the estimator at its own time stamp, so a
@@ -139,8 +195,18 @@ impl Control {
     /// converted as the tick reads them, with no second buffer to fill and nothing allocated;
     /// a test passes an array of readings.
     ///
+    /// `neighbours` are the fleet link's reports that arrived since the last tick (any order;
+    /// empty for a robot alone, which then runs exactly the single-robot tick): the tick keeps
+    /// them in a fixed table ([`fleet`]).
+    ///
     /// The body is the stages in order (see the module's documentation).
-    pub fn tick<L>(&mut self, now_ns: u64, light: L, wheels: Option<WheelReading>) -> TickOutput
+    pub fn tick<L>(
+        &mut self,
+        now_ns: u64,
+        light: L,
+        wheels: Option<WheelReading>,
+        neighbours: &[Neighbour],
+    ) -> TickOutput
     where
         L: IntoIterator<Item = LightReading>,
         L::IntoIter: Clone,
@@ -153,18 +219,44 @@ impl Control {
         // filters restart after the gap.
         let input = self.input.observe(samples(), self.esc.is_found(), now_ns);
         self.counters.samples_received += input.fresh;
+        if let Some(s) = fresh(samples(), input.seq_before).last() {
+            self.newest = Some((s.value_raw, s.t_read_ns));
+        }
+        self.fleet.take(neighbours, now_ns);
         if input.stale_changed == Some(true) {
             // The next sample after a gap must not be differenced against the last good one.
             self.esc.reset_filters();
+            self.estimate_valid = false;
         }
         let decision = if input.stale {
             self.counters.stale_ticks += 1;
             Decision::Stale { amplitudes: self.esc.amplitudes() }
         } else {
             let motion = &self.motion;
+            let fleet = &self.fleet;
             let fresh = fresh(samples(), input.seq_before);
-            let esc = estimate(&mut self.esc, fresh, |t_ns| motion.point_at(t_ns), self.t0_ns, now_ns);
+            let assist = |esc: &Esc| {
+                if fleet.is_empty() {
+                    return None;
+                }
+                fleet.assist(now_ns, motion.sensor_point(), esc.gradient(), esc.gekf().gradient_covariance())
+            };
+            let mut esc = estimate(&mut self.esc, fresh, |t_ns| motion.point_at(t_ns), assist, self.t0_ns, now_ns);
             self.counters.gekf_updates += u64::from(esc.flags.gekf_updated);
+            if esc.flags.gekf_updated {
+                self.estimate_valid = true;
+            }
+            if esc.flags.fault {
+                self.estimate_valid = false;
+            }
+            self.last_f = esc.f;
+            if !fleet.is_empty()
+                && !esc.flags.fault
+                && let (Some(point), Some((value_raw, _))) = (motion.sensor_point(), self.newest)
+            {
+                let me = Me { point, value_raw, found: esc.flags.found };
+                [esc.ux_mps, esc.uy_mps] = fleet.separate(now_ns, me, [esc.ux_mps, esc.uy_mps]);
+            }
             let filter_resets = self.esc.counters().filter_resets;
             faults::decide(Estimate { esc, filter_resets }, &self.drive, theta_rad)
         };

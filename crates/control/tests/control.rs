@@ -47,7 +47,7 @@ fn within_limits(c: &lightseek_msg::WheelCommand) -> bool {
 #[test]
 fn no_sample_yet_means_zero_and_stale() {
     let mut c = control();
-    let out = c.tick(PERIOD_NS, [], None);
+    let out = c.tick(PERIOD_NS, [], None, &[]);
     assert!(out.command.is_zero_speed());
     assert!(out.command.flags.contains(CommandFlags::STALE_INPUT));
 }
@@ -65,7 +65,7 @@ fn fresh_samples_drive_then_silence_stops_then_resume_drives() {
             seq += 1;
             latest = Some(sample(seq, now, lux(now)));
         }
-        let out = c.tick(now, latest, None);
+        let out = c.tick(now, latest, None, &[]);
         assert!(within_limits(&out.command), "tick {k}: {:?}", out.command);
         if k > 2 {
             assert!(!out.command.flags.contains(CommandFlags::STALE_INPUT), "tick {k}");
@@ -78,7 +78,7 @@ fn fresh_samples_drive_then_silence_stops_then_resume_drives() {
     let mut stale_at = None;
     for k in 201..=220_u64 {
         let now = k * PERIOD_NS;
-        let out = c.tick(now, latest, None);
+        let out = c.tick(now, latest, None, &[]);
         if out.command.flags.contains(CommandFlags::STALE_INPUT) {
             assert!(out.command.is_zero_speed());
             stale_at.get_or_insert(now - last_t);
@@ -88,7 +88,7 @@ fn fresh_samples_drive_then_silence_stops_then_resume_drives() {
     assert!(stale_after > 3 * SAMPLE_NS && stale_after <= 3 * SAMPLE_NS + PERIOD_NS, "{stale_after} ns");
     // Samples return: the next tick with a fresh sample is not stale.
     let now = 221 * PERIOD_NS;
-    let out = c.tick(now, [sample(seq + 1, now, lux(now))], None);
+    let out = c.tick(now, [sample(seq + 1, now, lux(now))], None, &[]);
     assert!(!out.command.flags.contains(CommandFlags::STALE_INPUT));
     assert_eq!(out.stale_changed, Some(false));
     // Tick 1 (no sample yet) and ticks 207..=220 (more than 60 ms after the last sample).
@@ -99,9 +99,9 @@ fn fresh_samples_drive_then_silence_stops_then_resume_drives() {
 fn repeated_sample_is_not_a_new_measurement() {
     let mut c = control();
     let s = sample(1, PERIOD_NS, 100.0);
-    c.tick(PERIOD_NS, [s], None);
-    c.tick(2 * PERIOD_NS, [s], None);
-    c.tick(3 * PERIOD_NS, [s], None);
+    c.tick(PERIOD_NS, [s], None, &[]);
+    c.tick(2 * PERIOD_NS, [s], None, &[]);
+    c.tick(3 * PERIOD_NS, [s], None, &[]);
     assert_eq!(c.counters().samples_received, 1);
     assert_eq!(c.esc().counters().measurements, 1);
 }
@@ -112,12 +112,12 @@ fn nan_sample_stops_and_resets_then_recovers() {
     let mut seq = 0;
     for k in 1..=50_u64 {
         seq += 1;
-        c.tick(k * PERIOD_NS, [sample(seq, k * PERIOD_NS, lux(k * PERIOD_NS))], None);
+        c.tick(k * PERIOD_NS, [sample(seq, k * PERIOD_NS, lux(k * PERIOD_NS))], None, &[]);
     }
     for bad in [f64::NAN, f64::INFINITY] {
         seq += 1;
         let now = (seq + 1) * PERIOD_NS;
-        let out = c.tick(now, [sample(seq, now, bad)], None);
+        let out = c.tick(now, [sample(seq, now, bad)], None, &[]);
         assert!(out.command.is_zero_speed() && out.command.flags.contains(CommandFlags::FILTER_RESET));
         assert!(within_limits(&out.command));
     }
@@ -125,7 +125,7 @@ fn nan_sample_stops_and_resets_then_recovers() {
     for k in 0..100_u64 {
         seq += 1;
         let now = (seq + 1) * PERIOD_NS;
-        let out = c.tick(now, [sample(seq, now, lux(now))], None);
+        let out = c.tick(now, [sample(seq, now, lux(now))], None, &[]);
         assert!(within_limits(&out.command));
         moved |= !out.command.is_zero_speed() && k > 0;
     }
@@ -136,13 +136,13 @@ fn nan_sample_stops_and_resets_then_recovers() {
 fn heading_comes_from_wheel_odometry() {
     let mut c = control();
     let mut w = WheelReading { seq: 1, ..WheelReading::default() };
-    c.tick(PERIOD_NS, [], Some(w));
+    c.tick(PERIOD_NS, [], Some(w), &[]);
     // A quarter turn in place: each wheel travels pi L / 4.
     let ticks = (std::f64::consts::PI * 0.160 / 4.0 / (std::f64::consts::TAU * 0.033) * 4096.0).round() as i32;
     w.seq = 2;
     w.left_ticks = -ticks;
     w.right_ticks = ticks;
-    let out = c.tick(2 * PERIOD_NS, [], Some(w));
+    let out = c.tick(2 * PERIOD_NS, [], Some(w), &[]);
     assert!((out.telemetry.theta_rad - std::f64::consts::FRAC_PI_2).abs() < 0.01, "{}", out.telemetry.theta_rad);
 }
 
@@ -150,11 +150,11 @@ fn heading_comes_from_wheel_odometry() {
 fn device_reset_flag_resets_the_filters() {
     let mut c = control();
     for k in 1..=20_u64 {
-        c.tick(k * PERIOD_NS, [sample(k, k * PERIOD_NS, lux(k * PERIOD_NS))], None);
+        c.tick(k * PERIOD_NS, [sample(k, k * PERIOD_NS, lux(k * PERIOD_NS))], None, &[]);
     }
     let mut s = sample(21, 21 * PERIOD_NS, 100.0);
     s.first_after_reset = true;
-    let out = c.tick(21 * PERIOD_NS, [s], None);
+    let out = c.tick(21 * PERIOD_NS, [s], None, &[]);
     assert!(!out.command.flags.contains(CommandFlags::STALE_INPUT));
     // The GEKF re-anchored on the new sample instead of updating across the reset.
     assert_eq!(out.telemetry.grad_x, 0.0);
@@ -172,7 +172,7 @@ fn a_frozen_value_stops_the_robot_and_a_changing_one_resumes() {
         if now.is_multiple_of(SAMPLE_NS) {
             seq += 1;
         }
-        let out = c.tick(now, [sample(seq, now - now % SAMPLE_NS, value)], None);
+        let out = c.tick(now, [sample(seq, now - now % SAMPLE_NS, value)], None, &[]);
         if out.command.flags.contains(CommandFlags::STALE_INPUT) && k > 5 {
             assert!(out.command.is_zero_speed());
             stale_at.get_or_insert(now);
@@ -181,7 +181,7 @@ fn a_frozen_value_stops_the_robot_and_a_changing_one_resumes() {
     let t = stale_at.expect("a frozen value must stop the robot");
     assert!((1_500_000_000..=1_530_000_000).contains(&t), "stopped at {t} ns, expected 1 s after the freeze");
     let now = 301 * PERIOD_NS;
-    let out = c.tick(now, [sample(seq + 1, now, 124.0)], None);
+    let out = c.tick(now, [sample(seq + 1, now, 124.0)], None, &[]);
     assert!(!out.command.flags.contains(CommandFlags::STALE_INPUT));
 }
 
@@ -199,10 +199,10 @@ fn a_sensor_faster_than_the_loop_loses_no_sample() {
                 sample(seq, t, lux(t))
             })
             .collect();
-        let out = c.tick(now, batch.iter().copied(), None);
+        let out = c.tick(now, batch.iter().copied(), None, &[]);
         assert_eq!(out.command.t_sample_ns, batch[2].t_read_ns, "the newest sample stamps the command");
         // A repeat of what the last tick saw is not counted again.
-        c.tick(now, batch[2..].iter().copied(), None);
+        c.tick(now, batch[2..].iter().copied(), None, &[]);
     }
     assert_eq!(c.counters().samples_received, 900);
     assert_eq!(c.esc().counters().measurements, 900, "every sample went through the estimator");
@@ -217,7 +217,7 @@ fn first_stale(c: &mut Control, seq: &mut u64, from_ns: u64, n: u64, value: impl
         if now.is_multiple_of(SAMPLE_NS) {
             *seq += 1;
         }
-        let out = c.tick(now, [sample(*seq, now - now % SAMPLE_NS, value(now - now % SAMPLE_NS))], None);
+        let out = c.tick(now, [sample(*seq, now - now % SAMPLE_NS, value(now - now % SAMPLE_NS))], None, &[]);
         if out.command.flags.contains(CommandFlags::STALE_INPUT) && now > 100_000_000 {
             stale_at.get_or_insert(now);
         }

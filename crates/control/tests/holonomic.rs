@@ -36,7 +36,7 @@ fn the_planar_demand_is_the_command() {
             latest = Some(sample(seq, now, f(now)));
         }
         let w = WheelReading { seq: k, left_ticks: (k * 100) as i32, ..WheelReading::default() };
-        let out = c.tick(now, latest, Some(w));
+        let out = c.tick(now, latest, Some(w), &[]);
         assert!(out.command.is_zero_speed(), "no wheels to command");
         assert_eq!(out.telemetry.theta_rad, 0.0, "wheel states are ignored");
         assert_eq!(out.demand_ratio, 0.0);
@@ -53,7 +53,7 @@ fn the_planar_demand_is_the_command() {
     // Silence: stale after 3 sample periods, and the demand is zero.
     let mut stale = false;
     for k in 2001..=2100_u64 {
-        let out = c.tick(k * PERIOD_NS, latest, None);
+        let out = c.tick(k * PERIOD_NS, latest, None, &[]);
         if out.telemetry.flags.contains(TelemetryFlags::STALE_INPUT) {
             stale = true;
             assert_eq!((out.planar.ux_mps, out.planar.uy_mps), (0.0, 0.0));
@@ -66,9 +66,9 @@ fn the_planar_demand_is_the_command() {
 fn a_nan_sample_stops_the_point_robot() {
     let mut c = holonomic();
     for k in 1..=50_u64 {
-        c.tick(k * SAMPLE_NS, [sample(k, k * SAMPLE_NS, f(k * SAMPLE_NS))], None);
+        c.tick(k * SAMPLE_NS, [sample(k, k * SAMPLE_NS, f(k * SAMPLE_NS))], None, &[]);
     }
-    let out = c.tick(51 * SAMPLE_NS, [sample(51, 51 * SAMPLE_NS, f64::NAN)], None);
+    let out = c.tick(51 * SAMPLE_NS, [sample(51, 51 * SAMPLE_NS, f64::NAN)], None, &[]);
     assert!(out.command.flags.contains(CommandFlags::FILTER_RESET));
     assert_eq!((out.planar.ux_mps, out.planar.uy_mps), (0.0, 0.0));
 }
@@ -81,7 +81,7 @@ fn a_diff_drive_reports_its_demand_ratio_and_saturation() {
     let mut saturated = false;
     for k in 1..=500_u64 {
         let now = k * 10_000_000;
-        let out = c.tick(now, [sample(k, now, 100.0 + 20.0 * (now as f64 * 1e-9 * 0.7).sin())], None);
+        let out = c.tick(now, [sample(k, now, 100.0 + 20.0 * (now as f64 * 1e-9 * 0.7).sin())], None, &[]);
         let flagged = out.command.flags.contains(CommandFlags::SATURATED);
         assert_eq!(flagged, out.demand_ratio > 1.0, "tick {k}: ratio {}", out.demand_ratio);
         assert_eq!(flagged, out.telemetry.flags.contains(TelemetryFlags::SATURATED));

@@ -31,7 +31,7 @@ fn tick_allocates_nothing() {
             wheels.left_ticks = wheels.left_ticks.wrapping_add(3);
             wheels.right_ticks = wheels.right_ticks.wrapping_add(5);
             let readings = std::slice::from_ref(&light).iter().map(LightReading::from);
-            let out = c.tick(now, readings, Some(WheelReading::from(&wheels)));
+            let out = c.tick(now, readings, Some(WheelReading::from(&wheels)), &[]);
             sum += out.command.left_radps + out.telemetry.a_x;
         }
     });

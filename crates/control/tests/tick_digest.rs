@@ -130,7 +130,7 @@ fn run(name: &str, cfg: &ControllerConfig) -> u64 {
             wheels.right_ticks = (right_rad / std::f64::consts::TAU * ticks_per_rev).round() as i64 as i32;
         }
         // The bus's payloads, converted as the daemon converts them.
-        let out = c.tick(now, batch.iter().map(LightReading::from), (k > 3).then(|| WheelReading::from(&wheels)));
+        let out = c.tick(now, batch.iter().map(LightReading::from), (k > 3).then(|| WheelReading::from(&wheels)), &[]);
         flags_seen[0] += u64::from(out.command.flags.contains(CommandFlags::SATURATED));
         flags_seen[1] += u64::from(out.telemetry.flags.contains(TelemetryFlags::SOURCE_FOUND));
         flags_seen[2] += u64::from(out.command.flags.contains(CommandFlags::FILTER_RESET));

@@ -60,6 +60,18 @@ pub struct EscOutput {
     pub flags: TickFlags,
 }
 
+/// A gradient for the homing approach other than the controller's own estimate: the fleet's
+/// fused estimate (docs/derivation.md section 8). It steers the approach (direction, speed,
+/// confidence, the slow-down reference and the near latch) only; the filter, the dither's
+/// adaptation and the finish keep the controller's own estimate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Assist {
+    /// The gradient, objective units per metre, controller frame.
+    pub grad: [f64; 2],
+    /// Its covariance.
+    pub cov: [[f64; 2]; 2],
+}
+
 /// What one measurement did to the estimator.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct MeasureOutcome {
@@ -162,6 +174,12 @@ impl Esc {
     /// The filter, for inspection.
     pub fn gekf(&self) -> &Gekf {
         &self.gekf
+    }
+
+    /// The gradient estimate the homing design steers by (the filter's, low-passed), zero
+    /// before the first update.
+    pub fn gradient(&self) -> [f64; 2] {
+        self.grad_hat
     }
 
     /// Current amplitudes.
@@ -330,6 +348,12 @@ impl Esc {
     /// The tick itself after its measurements: filters, adaptation and the dither at `t_s`.
     /// `flags` carries what the tick's measurements did into its output.
     pub fn advance(&mut self, t_s: f64, flags: TickFlags) -> EscOutput {
+        self.advance_with(t_s, flags, None)
+    }
+
+    /// [`Esc::advance`] with the homing approach steered by `assist` instead of the own
+    /// estimate (`None`: exactly [`Esc::advance`]).
+    pub fn advance_with(&mut self, t_s: f64, flags: TickFlags, assist: Option<&Assist>) -> EscOutput {
         self.counters.ticks += 1;
         if !t_s.is_finite() {
             return self.fault();
@@ -366,7 +390,10 @@ impl Esc {
         let mut ux = e.c * fx * w * s + self.a[0] * w * co;
         let mut uy = -e.c * fy * w * co + self.a[1] * w * s;
         if let Some(h) = e.homing.filter(|_| e.design.is_homing()) {
-            let cov = self.gekf.gradient_covariance();
+            let (g, cov) = match assist {
+                Some(a) if e.design != Design::HomingJ0 => (a.grad, a.cov),
+                _ => (g, self.gekf.gradient_covariance()),
+            };
             self.approach.update(&h, g, &cov, self.params.dt_s);
             let v = approach_velocity(&h, g, &cov, &self.approach);
             ux += v[0];

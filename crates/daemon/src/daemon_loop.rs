@@ -6,11 +6,17 @@
 
 use lightseek_bus::payload::{counters, fault};
 use lightseek_bus::{
-    CommandFlags, EscTelemetry, Health, HealthState, LightSample, ProcessKind, TelemetryFlags, WheelCommand, WheelState,
+    CommandFlags, EscTelemetry, EstimateFlags, FleetPeer, GradientEstimate, Health, HealthState, LightSample,
+    ProcessKind, TelemetryFlags, WheelCommand, WheelState,
 };
-use lightseek_control::{Control, ControlCounters, LightReading, TickOutput, ValidControllerConfig, WheelReading};
+use lightseek_control::{
+    Control, ControlCounters, LightReading, Neighbour, TickOutput, ValidControllerConfig, WheelReading,
+};
 
 use crate::valid::ValidDaemonConfig;
+
+/// Fleet reports one tick takes: the `fleet_peer` topic's whole subscriber buffer.
+pub const PEER_BUFFER: usize = lightseek_bus::qos::FLEET_PEER.data.subscriber_buffer_size;
 
 /// The daemon's state between ticks, bus and clock excluded: the entry point for running
 /// exactly the daemon's per-tick code path without a bus and without real time.
@@ -32,6 +38,9 @@ use crate::valid::ValidDaemonConfig;
 /// ```
 #[derive(Debug)]
 pub struct DaemonLoop {
+    /// The fleet link's reports for the next tick (`take_peers`), converted once.
+    neighbours: [Neighbour; PEER_BUFFER],
+    neighbours_kept: usize,
     control: Control,
     /// The controller's config, for a restart (start or resume).
     controller: ValidControllerConfig,
@@ -61,6 +70,8 @@ impl DaemonLoop {
     /// t = 0 of its clock.
     pub fn new(cfg: &ValidDaemonConfig, t0_ns: u64) -> Self {
         DaemonLoop {
+            neighbours: [Neighbour::default(); PEER_BUFFER],
+            neighbours_kept: 0,
             control: Control::new(cfg.controller(), t0_ns),
             controller: cfg.controller().clone(),
             past: ControlCounters::default(),
@@ -91,7 +102,9 @@ impl DaemonLoop {
         self.see_light(light);
         // Converted as the tick reads them: no second buffer, nothing allocated.
         let readings = light.iter().map(LightReading::from);
-        let mut out = self.control.tick(now_ns, readings, self.wheels.as_ref().map(WheelReading::from));
+        let neighbours = &self.neighbours[..self.neighbours_kept];
+        let mut out = self.control.tick(now_ns, readings, self.wheels.as_ref().map(WheelReading::from), neighbours);
+        self.neighbours_kept = 0;
         // What the tick was handed, for recordings and replay (docs/bus.md, EscTelemetry).
         out.telemetry.set_tick_inputs(now_ns, self.control.t0_ns(), light, self.wheels.as_ref());
         let gone = self.light_gone_at_ns.is_some();
@@ -114,11 +127,51 @@ impl DaemonLoop {
         out
     }
 
+    /// The fleet link's reports that arrived since the last tick (oldest first, at most
+    /// [`PEER_BUFFER`]: the newest are kept), for the next [`DaemonLoop::step`]; a tick that
+    /// does not run the controller drops them (the controller keeps its own table).
+    pub fn take_peers(&mut self, peers: &[FleetPeer]) {
+        let peers = &peers[peers.len().saturating_sub(PEER_BUFFER)..];
+        for (slot, p) in self.neighbours.iter_mut().zip(peers) {
+            *slot = Neighbour::from(p);
+        }
+        self.neighbours_kept = peers.len();
+    }
+
+    /// The controller's estimate record after the last tick, for `<prefix>/estimate`
+    /// (`seq` and `t_ns` are the publisher's to set).
+    pub fn estimate(&self) -> GradientEstimate {
+        let s = self.control.shared_estimate();
+        let mut e = GradientEstimate::zeroed();
+        e.t0_ns = self.control.t0_ns();
+        if let Some([x, y]) = s.point {
+            (e.x_m, e.y_m) = (x, y);
+        }
+        e.theta_rad = s.theta_rad;
+        if let Some((value, t_read_ns)) = s.newest {
+            (e.value_raw, e.t_sample_ns) = (value, t_read_ns);
+        }
+        e.f = s.f;
+        (e.grad_x, e.grad_y) = (s.grad[0], s.grad[1]);
+        (e.p_xx, e.p_xy, e.p_yy) = (s.cov[0][0], s.cov[0][1], s.cov[1][1]);
+        if s.valid && s.point.is_some() {
+            e.flags.insert(EstimateFlags::VALID);
+        }
+        if s.found {
+            e.flags.insert(EstimateFlags::SOURCE_FOUND);
+        }
+        if s.stale || self.stale {
+            e.flags.insert(EstimateFlags::STALE_INPUT);
+        }
+        e
+    }
+
     /// A tick at `now_ns` while the controller does not run (paused, manual): keeps the newest
     /// wheel state and the light input's freshness (no sample for the controller's sample
     /// timeout, or the publisher gone, is stale) for health. Returns the staleness change.
     pub fn idle(&mut self, now_ns: u64, light: &[LightSample], wheels: Option<WheelState>) -> Option<bool> {
         self.idle_ticks += 1;
+        self.neighbours_kept = 0;
         if wheels.is_some() {
             self.wheels = wheels;
         }

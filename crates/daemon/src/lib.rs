@@ -41,7 +41,7 @@ pub mod valid;
 
 pub use config::{Cli, DaemonConfig, StartMode};
 #[cfg(feature = "process")]
-pub use daemon_loop::DaemonLoop;
+pub use daemon_loop::{DaemonLoop, PEER_BUFFER};
 #[cfg(feature = "process")]
 pub use mode::{Effect, ManualRefusals, ManualVerdict, ModeMachine, SenderId};
 #[cfg(feature = "process")]

@@ -17,13 +17,13 @@
 //! when due, and sleep to the next deadline ([`Wake::at`]).
 
 use lightseek_bus::payload::MODE_PERIOD_NS;
-use lightseek_bus::{EventSummary, HealthState, LightSample, ModeAction, OperatingMode, TelemetryFlags};
+use lightseek_bus::{EventSummary, FleetPeer, HealthState, LightSample, ModeAction, OperatingMode, TelemetryFlags};
 use lightseek_control::{Control, DriveConfig, TickOutput};
 use lightseek_core::{DiffDriveGeometry, DriveLimits};
 use lightseek_runtime::{ProducerWatch, Wake};
 use tracing::{info, warn};
 
-use crate::daemon_loop::DaemonLoop;
+use crate::daemon_loop::{DaemonLoop, PEER_BUFFER};
 use crate::mode::{Effect, ModeMachine, source_name};
 use crate::ports::DaemonPorts;
 use crate::schedule::Schedule;
@@ -77,6 +77,8 @@ pub struct DaemonNode {
     sensor: ProducerWatch,
     /// Every light sample since the last tick (the topic's subscriber buffer holds as many).
     light_buf: [LightSample; LIGHT_BUFFER],
+    /// Every fleet report since the last tick.
+    peer_buf: [FleetPeer; PEER_BUFFER],
     phase: Phase,
     next_health_ns: u64,
     /// The phase lock's state as last logged.
@@ -105,6 +107,7 @@ impl DaemonNode {
             schedule: Schedule::new(cfg.period_ns(), now_ns),
             sensor: ProducerWatch::new(LIGHT_OVERDUE_SLACK_NS),
             light_buf: [LightSample::zeroed(); LIGHT_BUFFER],
+            peer_buf: [FleetPeer::zeroed(); PEER_BUFFER],
             phase: Phase::Start,
             next_health_ns: now_ns,
             locked: false,
@@ -260,6 +263,14 @@ impl DaemonNode {
         if self.mode.deadman(now_ns) {
             warn!("manual source silent for 0.5 s: commanding zero, paused");
         }
+        let peers = match ports.drain_peers(&mut self.peer_buf) {
+            Ok(d) => d.kept,
+            Err(e) => {
+                self.log_bus_error(&e);
+                0
+            }
+        };
+        self.state.take_peers(&self.peer_buf[..peers]);
         let light = &self.light_buf[..kept];
         if self.mode.seeking() {
             let mut out = self.state.step(now_ns, light, wheels);
@@ -271,6 +282,11 @@ impl DaemonNode {
             out.telemetry.t_ns = ports.now_ns();
             self.state.account(&mut out.telemetry, self.schedule.overruns(), missed, cost_ns);
             if let Err(e) = ports.send_telemetry(out.telemetry) {
+                self.log_bus_error(&e);
+            }
+            let mut estimate = self.state.estimate();
+            estimate.t_ns = ports.now_ns();
+            if let Err(e) = ports.send_estimate(estimate) {
                 self.log_bus_error(&e);
             }
             self.mode.controller_found(out.telemetry.flags.contains(TelemetryFlags::SOURCE_FOUND), now_ns);

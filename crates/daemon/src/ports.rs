@@ -4,8 +4,8 @@
 //! ([`crate::run()`]), the deterministic harness on its in-memory bus and virtual clock.
 
 use lightseek_bus::{
-    Drained, EscTelemetry, EventSummary, Health, LightSample, ManualCommand, ModeRequest, ModeState, WheelCommand,
-    WheelState,
+    Drained, EscTelemetry, EventSummary, FleetPeer, GradientEstimate, Health, LightSample, ManualCommand, ModeRequest,
+    ModeState, WheelCommand, WheelState,
 };
 
 use crate::mode::SenderId;
@@ -42,6 +42,14 @@ pub trait DaemonPorts {
 
     /// Publishes a telemetry sample.
     fn send_telemetry(&mut self, telemetry: EscTelemetry) -> Result<(), Self::Error>;
+
+    /// Publishes the controller's estimate record (`estimate`, after each tick that ran the
+    /// controller; the port numbers its `seq`).
+    fn send_estimate(&mut self, estimate: GradientEstimate) -> Result<(), Self::Error>;
+
+    /// Every fleet report (`fleet_peer`) received since the last drain into `buf`, oldest
+    /// first, as [`DaemonPorts::drain_light`].
+    fn drain_peers(&mut self, buf: &mut [FleetPeer]) -> Result<Drained, Self::Error>;
 
     /// Publishes a health sample.
     fn send_health(&mut self, health: Health) -> Result<(), Self::Error>;

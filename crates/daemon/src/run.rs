@@ -9,9 +9,9 @@ use std::time::Duration;
 use lightseek_bus::iceoryx2::node::Node;
 use lightseek_bus::iceoryx2::prelude::SignalHandlingMode;
 use lightseek_bus::{
-    Drained, EscTelemetry, EventSummary, Health, Ipc, LightSample, ManualCommand, ModeRequest, ModeState, NameError,
-    NodeError, OpenError, ProcessKind, ReceiveError, SendError, ServiceNames, TopicPublisher, TopicSubscriber,
-    WheelCommand, WheelState, create_node,
+    Drained, EscTelemetry, EventSummary, FleetPeer, GradientEstimate, Health, Ipc, LightSample, ManualCommand,
+    ModeRequest, ModeState, NameError, NodeError, OpenError, ProcessKind, ReceiveError, SendError, ServiceNames,
+    TopicPublisher, TopicSubscriber, WheelCommand, WheelState, create_node,
 };
 use lightseek_runtime::clock::monotonic_ns;
 use lightseek_runtime::{Exit, ExitReason, Shutdown, Systemd, Wake, rt, sleep_until_ns};
@@ -71,6 +71,8 @@ struct Ports {
     command: TopicPublisher<WheelCommand>,
     telemetry: TopicPublisher<EscTelemetry>,
     health: TopicPublisher<Health>,
+    estimate: TopicPublisher<GradientEstimate>,
+    peers: TopicSubscriber<FleetPeer>,
     mode: TopicPublisher<ModeState>,
     requests: TopicSubscriber<ModeRequest>,
     manual: TopicSubscriber<ManualCommand>,
@@ -92,6 +94,8 @@ fn open_ports(names: &ServiceNames) -> Result<Ports, DaemonError> {
             .map_err(opened("wheel-command publisher (is another lightseekd running with this prefix?)"))?,
         telemetry: TopicPublisher::open(&node, names.telemetry()).map_err(opened("telemetry publisher"))?,
         health: TopicPublisher::open(&node, names.health(ProcessKind::Daemon)).map_err(opened("health publisher"))?,
+        estimate: TopicPublisher::open(&node, names.estimate()).map_err(opened("estimate publisher"))?,
+        peers: TopicSubscriber::open(&node, names.fleet_peer()).map_err(opened("fleet-peer subscriber"))?,
         mode: TopicPublisher::open(&node, names.mode()).map_err(opened("mode publisher"))?,
         requests: TopicSubscriber::open(&node, names.mode_request()).map_err(opened("mode-request subscriber"))?,
         manual: TopicSubscriber::open(&node, names.manual_cmd()).map_err(opened("manual-command subscriber"))?,
@@ -150,6 +154,18 @@ impl DaemonPorts for Ports {
     fn send_telemetry(&mut self, telemetry: EscTelemetry) -> Result<(), BusError> {
         self.telemetry.send(telemetry)?;
         Ok(())
+    }
+
+    fn send_estimate(&mut self, estimate: GradientEstimate) -> Result<(), BusError> {
+        self.estimate.send(estimate)?;
+        Ok(())
+    }
+
+    fn drain_peers(&mut self, buf: &mut [FleetPeer]) -> Result<Drained, BusError> {
+        let drained = self.peers.drain_into(buf)?;
+        // Nothing waits on these events; drained so the listener's queue never fills.
+        self.peers.take_events()?;
+        Ok(drained)
     }
 
     fn send_health(&mut self, health: Health) -> Result<(), BusError> {

@@ -8,7 +8,8 @@ use std::rc::Rc;
 
 use lightseek_bus::payload::GroundTruth;
 use lightseek_bus::{
-    EscTelemetry, Health, LightSample, ManualCommand, ModeRequest, ModeState, ProcessKind, WheelCommand, WheelState,
+    EscTelemetry, FleetPeer, GradientEstimate, Health, LightSample, ManualCommand, ModeRequest, ModeState, ProcessKind,
+    WheelCommand, WheelState,
 };
 
 use crate::mem_bus::MemTopic;
@@ -34,6 +35,10 @@ pub struct StackBus {
     pub mode_request: MemTopic<ModeRequest>,
     /// `manual_cmd`: a test's teleop source to lightseekd.
     pub manual_cmd: MemTopic<ManualCommand>,
+    /// `estimate`: lightseekd's gradient estimate to the fleet link.
+    pub estimate: MemTopic<GradientEstimate>,
+    /// `fleet_peer`: the fleet link's reports of the other robots to lightseekd.
+    pub fleet_peer: MemTopic<FleetPeer>,
     /// Processes killed and not yet found by a dead-node scan.
     dead_nodes: u64,
 }
@@ -62,6 +67,7 @@ impl StackBus {
                 self.wheel_cmd.kill_publisher();
                 self.telemetry.kill_publisher();
                 self.mode.kill_publisher();
+                self.estimate.kill_publisher();
             }
             ProcessKind::MotorBridge => self.wheel_state.kill_publisher(),
             ProcessKind::Sim => self.ground_truth.kill_publisher(),
@@ -79,6 +85,8 @@ impl StackBus {
         self.telemetry.scan_dead(visible_ns);
         self.ground_truth.scan_dead(visible_ns);
         self.mode.scan_dead(visible_ns);
+        self.estimate.scan_dead(visible_ns);
+        self.fleet_peer.scan_dead(visible_ns);
         for h in &mut self.health {
             h.scan_dead(visible_ns);
         }

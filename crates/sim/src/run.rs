@@ -182,8 +182,12 @@ pub fn run_with(
             let tick = k / steps_per_tick;
             let now_ns = k * dt_ns;
             let wheels = wheel_state(world.plant(), tick + 1, now_ns);
-            let out =
-                control.tick(now_ns, light.iter().map(LightReading::from), wheels.as_ref().map(WheelReading::from));
+            let out = control.tick(
+                now_ns,
+                light.iter().map(LightReading::from),
+                wheels.as_ref().map(WheelReading::from),
+                &[],
+            );
             on_tick(&TickRecord { now_ns, light: &light, wheels, output: out });
             light.clear();
             peaks.record(&out);

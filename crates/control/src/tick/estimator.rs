@@ -2,7 +2,7 @@
 //! for the displacement model, where the sensor point was then), so a sensor faster than the
 //! loop loses nothing; then the controller steps once at the tick's time.
 
-use lightseek_core::{Esc, EscFault, EscOutput, Measurement, TickFlags};
+use lightseek_core::{Assist, Esc, EscFault, EscOutput, Measurement, TickFlags};
 
 use crate::reading::LightReading;
 
@@ -14,11 +14,13 @@ pub(crate) fn secs(ns: u64, t0_ns: u64) -> f64 {
 /// Measures each of `samples` (the tick's new ones, oldest first), then steps the controller
 /// at `now_ns`. `point_at` says where the sensor point was at a read time. A faulted
 /// measurement (non-finite value or filter divergence) makes it a fault tick: the filters were
-/// reset, later samples re-anchor them, and the tick commands zero.
+/// reset, later samples re-anchor them, and the tick commands zero. `assist` gives the fleet's
+/// gradient for the approach from the controller after its measurements (`None`: its own).
 pub(crate) fn estimate(
     esc: &mut Esc,
     samples: impl Iterator<Item = LightReading>,
     point_at: impl Fn(u64) -> Option<[f64; 2]>,
+    assist: impl FnOnce(&Esc) -> Option<Assist>,
     t0_ns: u64,
     now_ns: u64,
 ) -> EscOutput {
@@ -34,7 +36,12 @@ pub(crate) fn estimate(
             Err(EscFault) => flags.fault = true,
         }
     }
-    if flags.fault { esc.fault_tick() } else { esc.advance(secs(now_ns, t0_ns), flags) }
+    if flags.fault {
+        esc.fault_tick()
+    } else {
+        let assist = assist(esc);
+        esc.advance_with(secs(now_ns, t0_ns), flags, assist.as_ref())
+    }
 }
 
 #[cfg(test)]
@@ -70,12 +77,12 @@ mod tests {
             Some([0.0, 0.0])
         };
         let samples = [reading(1, 10, 10.0), reading(2, 20, 10.1), reading(3, 30, 10.2)];
-        let out = estimate(&mut e, samples.into_iter(), point_at, T0_NS, T0_NS + 35_000_000);
+        let out = estimate(&mut e, samples.into_iter(), point_at, |_| None, T0_NS, T0_NS + 35_000_000);
         assert_eq!(*asked.borrow(), [T0_NS + 10_000_000, T0_NS + 20_000_000, T0_NS + 30_000_000]);
         assert_eq!((e.counters().measurements, e.counters().ticks), (3, 1));
         assert!(!out.flags.fault);
         // A tick without samples still steps.
-        estimate(&mut e, std::iter::empty(), |_| None, T0_NS, T0_NS + 45_000_000);
+        estimate(&mut e, std::iter::empty(), |_| None, |_| None, T0_NS, T0_NS + 45_000_000);
         assert_eq!((e.counters().measurements, e.counters().ticks), (3, 2));
     }
 
@@ -84,7 +91,7 @@ mod tests {
         let mut e = esc();
         let a = e.amplitudes();
         let samples = [reading(1, 10, 10.0), reading(2, 20, f64::NAN), reading(3, 30, 10.2)];
-        let out = estimate(&mut e, samples.into_iter(), |_| None, T0_NS, T0_NS + 35_000_000);
+        let out = estimate(&mut e, samples.into_iter(), |_| None, |_| None, T0_NS, T0_NS + 35_000_000);
         assert!(out.flags.fault);
         assert_eq!((out.ux_mps, out.uy_mps, out.a), (0.0, 0.0, a));
         let c = e.counters();
@@ -99,9 +106,9 @@ mod tests {
         let mut after = reading(3, 30, 10.0);
         after.first_after_reset = true;
         let mut e = esc();
-        let reset = estimate(&mut e, before.into_iter().chain([after]), |_| None, T0_NS, T0_NS + 35_000_000);
+        let reset = estimate(&mut e, before.into_iter().chain([after]), |_| None, |_| None, T0_NS, T0_NS + 35_000_000);
         let mut fresh = esc();
-        let new = estimate(&mut fresh, [after].into_iter(), |_| None, T0_NS, T0_NS + 35_000_000);
+        let new = estimate(&mut fresh, [after].into_iter(), |_| None, |_| None, T0_NS, T0_NS + 35_000_000);
         // The same numbers; only the tick's flag remembers that the samples before the reset
         // updated the filter.
         assert_eq!(EscOutput { flags: new.flags, ..reset }, new);
@@ -110,7 +117,7 @@ mod tests {
         // Without the flag the earlier samples count.
         after.first_after_reset = false;
         let mut e = esc();
-        let kept = estimate(&mut e, before.into_iter().chain([after]), |_| None, T0_NS, T0_NS + 35_000_000);
+        let kept = estimate(&mut e, before.into_iter().chain([after]), |_| None, |_| None, T0_NS, T0_NS + 35_000_000);
         assert_ne!(kept, new);
     }
 }

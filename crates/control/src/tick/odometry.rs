@@ -99,6 +99,18 @@ impl Motion {
         self.track.as_ref().and_then(|t| t.at(t_ns))
     }
 
+    /// Where the sensor point is now: the odometry's pose moved ahead by the sensor offset
+    /// (`None` before the first wheel reading), or the point robot's integrated demand.
+    pub(crate) fn sensor_point(&self) -> Option<[f64; 2]> {
+        match &self.body {
+            Body::Wheels { odometry, sensor_offset_m, last_seq } => (*last_seq != 0).then(|| {
+                let p = odometry.pose();
+                [p.x_m + sensor_offset_m * p.theta_rad.cos(), p.y_m + sensor_offset_m * p.theta_rad.sin()]
+            }),
+            Body::Point { p, .. } => Some(*p),
+        }
+    }
+
     /// The pose odometry believes; `None` for the point robot.
     pub(crate) fn pose(&self) -> Option<Pose> {
         match &self.body {

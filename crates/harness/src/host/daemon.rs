@@ -4,8 +4,8 @@
 use std::convert::Infallible;
 
 use lightseek_bus::{
-    Drained, EscTelemetry, EventSummary, Health, LightSample, ManualCommand, ModeRequest, ModeState, ProcessKind,
-    WheelCommand, WheelState,
+    Drained, EscTelemetry, EventSummary, FleetPeer, GradientEstimate, Health, LightSample, ManualCommand, ModeRequest,
+    ModeState, ProcessKind, WheelCommand, WheelState,
 };
 use lightseek_daemon::{DaemonNode, DaemonPorts, ValidDaemonConfig};
 use lightseek_runtime::Wake;
@@ -31,6 +31,7 @@ pub struct DaemonHost {
 struct ModeInputs {
     requests: MemSubscriber<ModeRequest>,
     manual: MemSubscriber<ManualCommand>,
+    peers: MemSubscriber<FleetPeer>,
 }
 
 impl DaemonHost {
@@ -40,7 +41,12 @@ impl DaemonHost {
         let mut b = bus.borrow_mut();
         let light = b.light.subscribe();
         let wheels = b.wheel_state.subscribe();
-        let inputs = ModeInputs { requests: b.mode_request.subscribe(), manual: b.manual_cmd.subscribe() };
+        let inputs = ModeInputs {
+            requests: b.mode_request.subscribe(),
+            manual: b.manual_cmd.subscribe(),
+            peers: b.fleet_peer.subscribe(),
+        };
+        b.estimate.open_publisher();
         b.wheel_cmd.open_publisher();
         b.telemetry.open_publisher();
         b.mode.open_publisher();
@@ -82,7 +88,9 @@ impl DaemonHost {
         b.wheel_cmd.close_publisher(t);
         b.telemetry.close_publisher(t);
         b.mode.close_publisher(t);
+        b.estimate.close_publisher(t);
         b.health_of(ProcessKind::Daemon).close_publisher(t);
+        b.fleet_peer.unsubscribe(self.inputs.peers);
         b.light.unsubscribe(self.light);
         b.wheel_state.unsubscribe(self.wheels);
         b.mode_request.unsubscribe(self.inputs.requests);
@@ -93,6 +101,7 @@ impl DaemonHost {
     pub fn kill(&mut self, bus: &SharedBus) {
         let mut b = bus.borrow_mut();
         b.kill(ProcessKind::Daemon);
+        b.fleet_peer.unsubscribe(self.inputs.peers);
         b.light.unsubscribe(self.light);
         b.wheel_state.unsubscribe(self.wheels);
         b.mode_request.unsubscribe(self.inputs.requests);
@@ -174,6 +183,22 @@ impl DaemonPorts for Ports<'_> {
         let t = self.visible();
         self.bus.borrow_mut().telemetry.publish(telemetry, t);
         Ok(())
+    }
+
+    fn send_estimate(&mut self, estimate: GradientEstimate) -> Result<(), Infallible> {
+        // Visible at its stamp, with no delivery draw (as the mode record): a draw would shift
+        // every later one, and a robot alone must stay the run from before the fleet.
+        let t = self.now_ns();
+        self.bus.borrow_mut().estimate.publish(estimate, t);
+        Ok(())
+    }
+
+    fn drain_peers(&mut self, buf: &mut [FleetPeer]) -> Result<Drained, Infallible> {
+        let now = self.clock.now_ns();
+        let mut b = self.bus.borrow_mut();
+        let drained = b.fleet_peer.drain_into(self.inputs.peers, now, buf);
+        b.fleet_peer.take_events(self.inputs.peers, now);
+        Ok(drained)
     }
 
     fn send_health(&mut self, health: Health) -> Result<(), Infallible> {

@@ -1,0 +1,344 @@
+//! The fleet stage (docs/derivation.md section 8): what the tick does with the other robots'
+//! reports ([`Neighbour`], from the fleet link). Two rules, each off when no neighbour is
+//! known, so a robot alone runs exactly the single-robot tick:
+//!
+//! - **fusion** ([`Fleet::assist`], before the controller steps): the approach steers by the
+//!   information-weighted fusion of the own gradient estimate and each fresh neighbour's,
+//!   carried to this robot's sensor point with a transport variance that grows with the
+//!   distance; the filter, the dither and the finish keep the own estimate;
+//! - **separation** ([`Fleet::separate`], after it): no demand closes on a neighbour inside its
+//!   keep-out distance (`0.30 m + pos_bound_m + margin`, plus a buffer when the neighbour has
+//!   priority: it reports found, or reads brighter), and a robot inside it is pushed out; a
+//!   robot that reports found stays still.
+//!
+//! Neighbours are remembered in a fixed table: a report older than [`FRESH_NS`] no longer
+//! informs the estimate, one older than [`LINK_LOST_NS`] is lost; a lost neighbour that stood
+//! still (found, or parked) stays an obstacle where it was last seen, a lost one that moved is
+//! extrapolated for [`LOST_MOVING_NS`] with its disc growing at the drive's top speed, then
+//! forgotten.
+
+use lightseek_core::Assist;
+
+use crate::reading::Neighbour;
+
+/// Most neighbours the tick remembers (a fixed table: no allocation).
+pub const MAX_NEIGHBOURS: usize = 8;
+/// A report at most this old informs the gradient fusion.
+pub const FRESH_NS: u64 = 500_000_000;
+/// A report older than this is from a lost link.
+pub const LINK_LOST_NS: u64 = 1_000_000_000;
+/// A lost neighbour that was moving is kept (extrapolated) this long, then forgotten.
+pub const LOST_MOVING_NS: u64 = 2_000_000_000;
+/// The separation between sensor points the fleet keeps, before the drift bounds.
+pub const SEPARATION_M: f64 = 0.30;
+/// Kept on top of the separation and the bounds (the odometry runs up to two ticks behind,
+/// the link 100-200 ms).
+pub const MARGIN_M: f64 = 0.05;
+/// How much further a robot keeps from a neighbour that has priority.
+pub const BUFFER_M: f64 = 0.15;
+/// The largest velocity a push out of a keep-out disc adds.
+pub const PUSH_MPS: f64 = 0.10;
+/// A neighbour's disc grows this fast while it is lost and was moving (the Burger's top speed).
+pub const LOST_SPEED_MPS: f64 = 0.22;
+/// Slower than this between its last two reports, a neighbour stood still.
+pub const STILL_MPS: f64 = 0.02;
+/// The transport variance's factor: a gradient carried `s` metres may be off by
+/// `TRANSPORT_PER_M * s * max(|g_own|, |g_neighbour|)`.
+pub const TRANSPORT_PER_M: f64 = 2.0;
+
+/// One remembered neighbour.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Known {
+    last: Neighbour,
+    /// Its velocity between its last two reports.
+    velocity: [f64; 2],
+}
+
+/// This robot as the separation sees it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Me {
+    /// Its sensor point, controller frame.
+    pub(crate) point: [f64; 2],
+    /// Its newest raw reading.
+    pub(crate) value_raw: f64,
+    /// It reports found.
+    pub(crate) found: bool,
+}
+
+/// The table of neighbours.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Fleet {
+    known: [Option<Known>; MAX_NEIGHBOURS],
+}
+
+fn finite(n: &Neighbour) -> bool {
+    let c = &n.cov;
+    [n.point[0], n.point[1], n.heading_rad, n.pos_bound_m, n.value_raw, n.grad[0], n.grad[1]]
+        .iter()
+        .chain([c[0][0], c[0][1], c[1][0], c[1][1]].iter())
+        .all(|v| v.is_finite())
+        && n.pos_bound_m >= 0.0
+}
+
+fn norm(v: [f64; 2]) -> f64 {
+    v[0].hypot(v[1])
+}
+
+/// The inverse of a symmetric 2x2 matrix, `None` when it is not positive definite.
+fn inverse(m: [[f64; 2]; 2]) -> Option<[[f64; 2]; 2]> {
+    let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+    (m[0][0] > 0.0 && det > 0.0 && det.is_finite()).then(|| {
+        let k = 1.0 / det;
+        [[k * m[1][1], -k * m[0][1]], [-k * m[1][0], k * m[0][0]]]
+    })
+}
+
+impl Fleet {
+    /// True when no neighbour is remembered: the tick is the single robot's.
+    pub(crate) fn is_empty(&self) -> bool {
+        self.known.iter().all(Option::is_none)
+    }
+
+    /// Takes the tick's reports at `now_ns`: each finite one replaces an older one of the same
+    /// robot (its velocity from the two); a full table drops its oldest. Then forgets what
+    /// the lost-link rules say to forget.
+    pub(crate) fn take(&mut self, reports: &[Neighbour], now_ns: u64) {
+        for n in reports.iter().filter(|n| finite(n)) {
+            match self.known.iter_mut().flatten().find(|k| k.last.id == n.id) {
+                Some(k) if n.t_sample_ns > k.last.t_sample_ns => {
+                    let dt_s = (n.t_sample_ns - k.last.t_sample_ns) as f64 * 1e-9;
+                    let v = [(n.point[0] - k.last.point[0]) / dt_s, (n.point[1] - k.last.point[1]) / dt_s];
+                    k.velocity = if v[0].is_finite() && v[1].is_finite() { v } else { [0.0; 2] };
+                    k.last = *n;
+                }
+                Some(_) => {}
+                None => {
+                    let slot = match self.known.iter().position(Option::is_none) {
+                        Some(i) => i,
+                        None => (0..MAX_NEIGHBOURS)
+                            .min_by_key(|&i| self.known[i].map_or(0, |k| k.last.t_sample_ns))
+                            .unwrap_or(0),
+                    };
+                    self.known[slot] = Some(Known { last: *n, velocity: [0.0; 2] });
+                }
+            }
+        }
+        for slot in &mut self.known {
+            if slot.is_some_and(|k| {
+                let age = now_ns.saturating_sub(k.last.t_sample_ns);
+                age > LINK_LOST_NS + LOST_MOVING_NS && !Self::stood_still(&k)
+            }) {
+                *slot = None;
+            }
+        }
+    }
+
+    fn stood_still(k: &Known) -> bool {
+        k.last.found || norm(k.velocity) < STILL_MPS
+    }
+
+    /// The fused gradient for the approach at `point` from the own `grad` and `cov`, or `None`
+    /// when no fresh neighbour contributes (or the fusion is not finite).
+    pub(crate) fn assist(
+        &self,
+        now_ns: u64,
+        point: Option<[f64; 2]>,
+        grad: [f64; 2],
+        cov: [[f64; 2]; 2],
+    ) -> Option<Assist> {
+        let p = point?;
+        // Information form: A = sum of inverse covariances, b = sum of A_k g_k.
+        let own = inverse(cov).unwrap_or([[0.0; 2]; 2]);
+        let mut a = own;
+        let mut b = [own[0][0] * grad[0] + own[0][1] * grad[1], own[1][0] * grad[0] + own[1][1] * grad[1]];
+        let mut used = 0;
+        for k in self.known.iter().flatten() {
+            let n = &k.last;
+            let fresh = now_ns.saturating_sub(n.t_sample_ns) <= FRESH_NS;
+            if !(fresh && n.estimate_valid && n.position_valid && !n.stale_input && !n.found) {
+                continue;
+            }
+            let s = norm([n.point[0] - p[0], n.point[1] - p[1]]) + n.pos_bound_m;
+            let t = (TRANSPORT_PER_M * s * norm(grad).max(norm(n.grad))).powi(2);
+            let Some(w) = inverse([[n.cov[0][0] + t, n.cov[0][1]], [n.cov[1][0], n.cov[1][1] + t]]) else {
+                continue;
+            };
+            for i in 0..2 {
+                for j in 0..2 {
+                    a[i][j] += w[i][j];
+                }
+                b[i] += w[i][0] * n.grad[0] + w[i][1] * n.grad[1];
+            }
+            used += 1;
+        }
+        if used == 0 {
+            return None;
+        }
+        let cov = inverse(a)?;
+        let grad = [cov[0][0] * b[0] + cov[0][1] * b[1], cov[1][0] * b[0] + cov[1][1] * b[1]];
+        let ok = grad.iter().chain(cov.iter().flatten()).all(|v| v.is_finite());
+        ok.then_some(Assist { grad, cov })
+    }
+
+    /// The demand `u` (the sensor point's velocity) after the separation rules at `now_ns`.
+    /// Finite in, finite out; a found robot's demand is left as it is (zero).
+    pub(crate) fn separate(&self, now_ns: u64, me: Me, u: [f64; 2]) -> [f64; 2] {
+        if me.found || !(u[0].is_finite() && u[1].is_finite()) {
+            return u;
+        }
+        let mut out = u;
+        // No closing on any disc (twice: removing one closing component can make another),
+        // then the pushes out.
+        let discs = self.known.iter().flatten().filter_map(|k| self.disc(k, now_ns, me));
+        for _ in 0..2 {
+            for d in discs.clone() {
+                let closing = out[0] * d.n[0] + out[1] * d.n[1];
+                if d.r < d.zone && closing < 0.0 {
+                    out[0] -= closing * d.n[0];
+                    out[1] -= closing * d.n[1];
+                }
+            }
+        }
+        for d in discs {
+            if d.r < d.zone {
+                let depth = if d.priority { d.zone - d.r } else { (d.keep - d.r).max(0.0) };
+                let push = PUSH_MPS * (depth / BUFFER_M).min(1.0);
+                out[0] += push * d.n[0];
+                out[1] += push * d.n[1];
+            }
+        }
+        if out[0].is_finite() && out[1].is_finite() { out } else { [0.0; 2] }
+    }
+
+    /// Neighbour `k`'s keep-out disc as this robot sees it now, `None` if its position is not
+    /// usable.
+    fn disc(&self, k: &Known, now_ns: u64, me: Me) -> Option<Disc> {
+        let n = &k.last;
+        if !n.position_valid {
+            return None;
+        }
+        let age_ns = now_ns.saturating_sub(n.t_sample_ns);
+        let (mut q, mut bound) = (n.point, n.pos_bound_m);
+        if age_ns > LINK_LOST_NS && !Self::stood_still(k) {
+            // Lost while moving: where it was heading, its disc growing at top speed.
+            let a_s = age_ns as f64 * 1e-9;
+            q = [q[0] + k.velocity[0] * a_s, q[1] + k.velocity[1] * a_s];
+            bound += LOST_SPEED_MPS * (age_ns - LINK_LOST_NS) as f64 * 1e-9;
+        }
+        let e = [me.point[0] - q[0], me.point[1] - q[1]];
+        let r = norm(e);
+        let n_hat = if r > 1e-9 { [e[0] / r, e[1] / r] } else { [1.0, 0.0] };
+        let keep = SEPARATION_M + MARGIN_M + bound;
+        let priority = n.found || (!n.stale_input && n.value_raw > me.value_raw);
+        let zone = if priority { keep + BUFFER_M } else { keep };
+        Some(Disc { n: n_hat, r, keep, zone, priority })
+    }
+}
+
+/// A neighbour's keep-out disc.
+#[derive(Debug, Clone, Copy)]
+struct Disc {
+    /// From the neighbour to this robot, unit.
+    n: [f64; 2],
+    /// The distance between the sensor points.
+    r: f64,
+    /// Inside this, pushed out.
+    keep: f64,
+    /// Inside this, no closing (and, with priority, pushed out).
+    zone: f64,
+    /// The neighbour goes first.
+    priority: bool,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn neighbour(id: u32, t_ms: u64, point: [f64; 2]) -> Neighbour {
+        Neighbour {
+            id,
+            t_sample_ns: t_ms * 1_000_000,
+            point,
+            value_raw: 100.0,
+            grad: [1.0, 0.0],
+            cov: [[0.01, 0.0], [0.0, 0.01]],
+            position_valid: true,
+            estimate_valid: true,
+            ..Neighbour::default()
+        }
+    }
+
+    const ME: Me = Me { point: [0.0, 0.0], value_raw: 200.0, found: false };
+
+    #[test]
+    fn with_no_neighbour_nothing_changes() {
+        let f = Fleet::default();
+        assert!(f.is_empty());
+        assert_eq!(f.assist(0, Some([0.0; 2]), [1.0, 2.0], [[1.0, 0.0], [0.0, 1.0]]), None);
+        assert_eq!(f.separate(0, ME, [0.1, 0.2]), [0.1, 0.2]);
+    }
+
+    #[test]
+    fn a_fresh_neighbour_sharpens_the_gradient_and_a_far_one_counts_less() {
+        let mut f = Fleet::default();
+        f.take(&[neighbour(2, 1000, [0.5, 0.0])], 1_000_000_000);
+        let own = [[0.04, 0.0], [0.0, 0.04]];
+        let a = f.assist(1_000_000_000, Some([0.0; 2]), [0.8, 0.0], own).unwrap();
+        assert!(a.cov[0][0] < 0.04 && a.cov[1][1] < 0.04, "{a:?}");
+        assert!(a.grad[0] > 0.8 && a.grad[0] < 1.0, "{a:?}");
+        // The transport variance at 0.5 m: (2 x 0.5 x 1)^2 = 1 on top of 0.01.
+        let t = (2.0_f64 * 0.5 * 1.0).powi(2) + 0.01;
+        let expect = 1.0 / (1.0 / 0.04 + 1.0 / t);
+        assert!((a.cov[0][0] - expect).abs() < 1e-12, "{a:?}");
+        // Stale: no longer fused.
+        assert_eq!(f.assist(1_600_000_000, Some([0.0; 2]), [0.8, 0.0], own), None);
+    }
+
+    #[test]
+    fn a_demand_never_closes_on_a_neighbour_inside_its_disc_and_is_pushed_out() {
+        let mut f = Fleet::default();
+        f.take(&[neighbour(2, 1000, [0.3, 0.0])], 1_000_000_000);
+        // Straight at it: the closing part goes, and the push points away.
+        let u = f.separate(1_000_000_000, ME, [0.2, 0.05]);
+        assert!(u[0] < 0.0 && (u[1] - 0.05).abs() < 1e-12, "{u:?}");
+        // Away from it: kept, plus the push.
+        let u = f.separate(1_000_000_000, ME, [-0.1, 0.0]);
+        assert!(u[0] < -0.1, "{u:?}");
+        // Outside the disc (a dim neighbour, no buffer): untouched.
+        let far = Me { point: [-0.2, 0.0], ..ME };
+        assert_eq!(f.separate(1_000_000_000, far, [0.2, 0.0]), [0.2, 0.0]);
+        // A found robot stays still.
+        assert_eq!(f.separate(1_000_000_000, Me { found: true, ..ME }, [0.0, 0.0]), [0.0, 0.0]);
+    }
+
+    #[test]
+    fn a_lost_neighbour_that_stood_still_stays_an_obstacle_and_a_moving_one_is_forgotten() {
+        let mut f = Fleet::default();
+        let mut still = neighbour(2, 1000, [0.3, 0.0]);
+        still.found = true;
+        f.take(&[still], 1_000_000_000);
+        let mut moving = neighbour(3, 1000, [-0.3, 0.0]);
+        f.take(&[moving], 1_000_000_000);
+        moving.t_sample_ns = 1_100_000_000;
+        moving.point = [-0.3, 0.05];
+        f.take(&[moving], 1_100_000_000);
+        f.take(&[], 100_000_000_000);
+        let ids: Vec<u32> = f.known.iter().flatten().map(|k| k.last.id).collect();
+        assert_eq!(ids, [2]);
+        assert!(f.separate(100_000_000_000, ME, [0.2, 0.0])[0] < 0.0);
+    }
+
+    #[test]
+    fn non_finite_reports_are_never_taken() {
+        let mut f = Fleet::default();
+        let mut bad = neighbour(2, 1000, [f64::NAN, 0.0]);
+        f.take(&[bad], 1_000_000_000);
+        bad.point = [0.0, 0.0];
+        bad.cov[0][1] = f64::INFINITY;
+        f.take(&[bad], 1_000_000_000);
+        bad.cov[0][1] = 0.0;
+        bad.pos_bound_m = -1.0;
+        f.take(&[bad], 1_000_000_000);
+        assert!(f.is_empty());
+    }
+}
