@@ -63,6 +63,9 @@ pub enum Rejection {
         /// The id in the message.
         message: u16,
     },
+    /// On a key that is not `<root>/<id>/state` for a robot id.
+    #[error("a message on a key that names no robot")]
+    NoRobotKey,
     /// This robot's own message came back.
     #[error("this robot's own message")]
     Own,
@@ -107,7 +110,7 @@ pub enum Rejection {
 pub struct LinkCounters {
     /// Messages accepted and mapped.
     pub accepted: u64,
-    /// Invalid bytes ([`Rejection::Wire`], [`Rejection::IdMismatch`]).
+    /// Invalid bytes or keys ([`Rejection::Wire`], [`Rejection::IdMismatch`], [`Rejection::NoRobotKey`]).
     pub invalid: u64,
     /// Own messages seen.
     pub own: u64,
@@ -209,6 +212,16 @@ impl LinkCore {
         self.estimate = Some(*e);
     }
 
+    /// The daemon's newest estimate record, if any.
+    pub fn last_estimate(&self) -> Option<&GradientEstimate> {
+        self.estimate.as_ref()
+    }
+
+    /// The daemon's mode code (0 before its first record).
+    pub fn mode(&self) -> u8 {
+        self.mode
+    }
+
     /// The daemon's newest mode record.
     pub fn on_mode(&mut self, m: &ModeState) {
         self.mode = u8::try_from(m.mode).unwrap_or(0);
@@ -301,16 +314,28 @@ impl LinkCore {
         unix_minus_mono_ns: i64,
     ) -> Result<FleetPeer, Rejection> {
         let result = self.check(key_id, bytes, now_ns, unix_minus_mono_ns);
-        match &result {
-            Ok(_) => self.counters.accepted += 1,
-            Err(Rejection::Wire(_) | Rejection::IdMismatch { .. }) => self.counters.invalid += 1,
-            Err(Rejection::Own) => self.counters.own += 1,
-            Err(Rejection::Stale { .. } | Rejection::Future { .. }) => self.counters.stale += 1,
-            Err(Rejection::Old { .. }) => self.counters.old += 1,
-            Err(Rejection::Full) => self.counters.full += 1,
-            Err(Rejection::FrameLost) => self.counters.unmapped += 1,
-        }
+        self.count(&result);
         result
+    }
+
+    /// Counts a message refused before it reached [`Self::receive`] (the transport saw it
+    /// was too long, or on a key that names no robot), and gives the rejection back.
+    pub fn refuse(&mut self, rejection: Rejection) -> Rejection {
+        self.count(&Err(rejection));
+        rejection
+    }
+
+    fn count(&mut self, result: &Result<FleetPeer, Rejection>) {
+        let c = &mut self.counters;
+        match result {
+            Ok(_) => c.accepted += 1,
+            Err(Rejection::Wire(_) | Rejection::IdMismatch { .. } | Rejection::NoRobotKey) => c.invalid += 1,
+            Err(Rejection::Own) => c.own += 1,
+            Err(Rejection::Stale { .. } | Rejection::Future { .. }) => c.stale += 1,
+            Err(Rejection::Old { .. }) => c.old += 1,
+            Err(Rejection::Full) => c.full += 1,
+            Err(Rejection::FrameLost) => c.unmapped += 1,
+        }
     }
 
     fn check(
