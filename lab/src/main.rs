@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand};
 mod bench;
 mod demo;
 mod explore;
+mod fleet_bench;
 mod found;
 mod matrix;
 mod plot;
@@ -40,6 +41,8 @@ enum Command {
     Explore(Box<explore::Args>),
     /// Judge designs over the evaluation matrix (starts, headings, lamp heights, noise, lag, motor paths) in parallel.
     Matrix(Box<matrix::Args>),
+    /// Measure the fleet link: CPU, RSS and bytes of N links on localhost, the daemon's overruns beside them.
+    FleetBench(Box<fleet_bench::Args>),
     /// Draw the figures of `simulate` from a recording (true path in the simulator, odometry path on the robot).
     Plot(plot::Args),
     /// Measure the recorder at the stack's rates: its CPU and RSS, file growth, the daemon's timing without and with it.
@@ -57,6 +60,7 @@ fn main() -> ExitCode {
         Command::Bench(a) => bench::run(&a),
         Command::Demo(a) => demo::run(&a),
         Command::Explore(a) => explore::run(&a),
+        Command::FleetBench(a) => fleet_bench::run(&a),
         Command::Matrix(a) => matrix::run(&a),
         Command::Plot(a) => plot::run(&a),
         Command::RecordBench(a) => record_bench::run(&a),

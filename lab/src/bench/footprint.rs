@@ -73,14 +73,14 @@ pub(crate) fn peak_rss_kib(status: &str) -> Option<u64> {
     line.split_whitespace().nth(1)?.parse().ok()
 }
 
-fn clock_ticks_per_s() -> f64 {
+pub(crate) fn clock_ticks_per_s() -> f64 {
     match rustix::param::clock_ticks_per_second() {
         0 => 100.0,
         t => t as f64,
     }
 }
 
-fn read_proc(pid: u32, file: &str) -> Option<String> {
+pub(crate) fn read_proc(pid: u32, file: &str) -> Option<String> {
     std::fs::read_to_string(format!("/proc/{pid}/{file}")).ok()
 }
 

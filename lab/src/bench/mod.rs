@@ -4,7 +4,7 @@
 
 mod cost;
 mod e2e;
-mod footprint;
+pub(crate) mod footprint;
 mod jitter;
 mod os;
 mod peer;
