@@ -41,6 +41,9 @@ units="lightseek.target lightseekd.service lightseek-sensor-driver.service light
 # The ROS 2 bridge (docs/ros2.md): installed when built, never enabled here (off by default:
 # `systemctl enable --now lightseek-ros2-bridge`).
 ros2_unit="lightseek-ros2-bridge.service"
+# The fleet link (docs/fleet.md): the same, installed when built, enabled by the user once its
+# config names this robot (`systemctl enable --now lightseek-fleet-link`).
+fleet_unit="lightseek-fleet-link.service"
 p() { printf '%s%s' "${root%/}" "$1"; }
 unitdir="$(p /etc/systemd/system)"
 dropin="$unitdir/lightseek-motor-bridge.service.d/u2d2.conf"
@@ -49,10 +52,10 @@ if [ "$uninstall" -eq 1 ]; then
   if [ "$systemctl_on" -eq 1 ]; then
     systemctl disable --now lightseek.target $units 2>/dev/null || true
   fi
-  if [ "$systemctl_on" -eq 1 ]; then systemctl disable --now $ros2_unit 2>/dev/null || true; fi
-  for u in $units $ros2_unit; do rm -f "$unitdir/$u"; done
+  if [ "$systemctl_on" -eq 1 ]; then systemctl disable --now $ros2_unit $fleet_unit 2>/dev/null || true; fi
+  for u in $units $ros2_unit $fleet_unit; do rm -f "$unitdir/$u"; done
   rm -f "$dropin"; rmdir "$(dirname "$dropin")" 2>/dev/null || true
-  for b in $bins ros2-bridge; do rm -f "$(p /usr/local/bin/$b)"; done
+  for b in $bins ros2-bridge fleet-link; do rm -f "$(p /usr/local/bin/$b)"; done
   rm -f "$(p /etc/udev/rules.d/99-lightseek.rules)"
   rm -rf "$(p /etc/lightseek)" "$(p /usr/local/share/doc/lightseek)"
   if [ "$systemctl_on" -eq 1 ]; then
@@ -97,6 +100,12 @@ if [ -x "$bin_dir/ros2-bridge" ]; then
   install -m 0644 "$here/systemd/$ros2_unit" "$unitdir/$ros2_unit"
   install -m 0644 "$repo/docs/ros2.md" "$(p /usr/local/share/doc/lightseek/ros2.md)"
   [ -e "$(p /etc/lightseek/ros2.toml)" ] || install -m 0644 "$here/config/ros2.toml" "$(p /etc/lightseek/ros2.toml)"
+fi
+if [ -x "$bin_dir/fleet-link" ]; then
+  install -m 0755 "$bin_dir/fleet-link" "$(p /usr/local/bin/fleet-link)"
+  install -m 0644 "$here/systemd/$fleet_unit" "$unitdir/$fleet_unit"
+  install -m 0644 "$repo/docs/fleet.md" "$(p /usr/local/share/doc/lightseek/fleet.md)"
+  [ -e "$(p /etc/lightseek/fleet-link.toml)" ] || install -m 0644 "$here/config/fleet-link.toml" "$(p /etc/lightseek/fleet-link.toml)"
 fi
 if [ "$motor" = xl430 ]; then
   install -d -m 0755 "$(dirname "$dropin")"

@@ -7,14 +7,15 @@ here="$(cd "$(dirname "$0")" && pwd)"
 t="$(mktemp -d)"
 trap 'rm -rf "$t"' EXIT
 mkdir -p "$t/bin" "$t/root"
-for b in lightseekd sensor-driver motor-bridge lightseek ros2-bridge; do printf '#!/bin/sh\n' > "$t/bin/$b"; chmod +x "$t/bin/$b"; done
+for b in lightseekd sensor-driver motor-bridge lightseek ros2-bridge fleet-link; do printf '#!/bin/sh\n' > "$t/bin/$b"; chmod +x "$t/bin/$b"; done
 fail() { echo "install test: $*"; exit 1; }
 "$here/install.sh" --root "$t/root" --bin-dir "$t/bin" >/dev/null
 for f in usr/local/bin/lightseekd usr/local/bin/motor-bridge etc/lightseek/lightseekd.toml \
          etc/lightseek/motor-bridge.toml etc/systemd/system/lightseek.target \
          etc/systemd/system/lightseekd.service etc/udev/rules.d/99-lightseek.rules \
          etc/systemd/system/lightseek-record.service etc/lightseek/record.toml \
-         usr/local/bin/ros2-bridge etc/systemd/system/lightseek-ros2-bridge.service etc/lightseek/ros2.toml; do
+         usr/local/bin/ros2-bridge etc/systemd/system/lightseek-ros2-bridge.service etc/lightseek/ros2.toml \
+         usr/local/bin/fleet-link etc/systemd/system/lightseek-fleet-link.service etc/lightseek/fleet-link.toml; do
   [ -e "$t/root/$f" ] || fail "missing $f"
 done
 [ "$(stat -c %a "$t/root/usr/local/bin/lightseekd")" = 755 ] || fail "binary mode"

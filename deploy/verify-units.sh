@@ -9,7 +9,7 @@ root="$(mktemp -d)"
 trap 'rm -rf "$root"' EXIT
 mkdir -p "$root/usr/local/bin" "$root/etc/systemd/system" "$root/lib/systemd"
 cp -r /lib/systemd/system "$root/lib/systemd/system"
-for b in motor-bridge sensor-driver lightseekd lightseek ros2-bridge; do
+for b in motor-bridge sensor-driver lightseekd lightseek ros2-bridge fleet-link; do
   printf '#!/bin/sh\n' > "$root/usr/local/bin/$b"
   chmod +x "$root/usr/local/bin/$b"
 done

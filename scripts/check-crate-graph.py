@@ -7,7 +7,8 @@
   simulator) do not reach iceoryx2 through their normal dependencies: only the transport
   links it;
 - nor do the fuzz targets' (fuzz/Cargo.toml, outside the workspace: the daemon's config and
-  validation without its `process` feature).
+  validation without its `process` feature);
+- only fleet-link reaches zenoh (the robot's control processes and the ops tool never do).
 
 Reads `cargo metadata` (the resolved graph of the lock files; nothing is built).
 """
@@ -31,8 +32,12 @@ def metadata(manifest=None):
     return json.loads(subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=True).stdout)
 
 
-def iceoryx2_path(meta, root):
-    """The normal (and build) dependency path from `root` (a package id) to iceoryx2, or None."""
+# The one package that may link Zenoh (issue 26: the robot's control processes never do).
+ZENOH_LINKERS = {"fleet-link"}
+
+
+def iceoryx2_path(meta, root, target="iceoryx2"):
+    """The normal (and build) dependency path from `root` (a package id) to `target`, or None."""
     name_of = {p["id"]: p["name"] for p in meta["packages"]}
     edges = {}
     for node in meta["resolve"]["nodes"]:
@@ -46,7 +51,7 @@ def iceoryx2_path(meta, root):
                 seen.add(nxt)
                 via[nxt] = cur
                 stack.append(nxt)
-    hit = [pid for pid in seen if name_of[pid] == "iceoryx2"]
+    hit = [pid for pid in seen if name_of[pid] == target]
     if not hit:
         return None
     path, cur = [], hit[0]
@@ -79,6 +84,12 @@ def main():
         path = iceoryx2_path(meta, ids[name])
         if path:
             errors.append(f"{name} links iceoryx2: {path}")
+    for name, pid in sorted(ids.items()):
+        if name in ZENOH_LINKERS:
+            continue
+        path = iceoryx2_path(meta, pid, "zenoh")
+        if path:
+            errors.append(f"{name} links zenoh (only {', '.join(sorted(ZENOH_LINKERS))} may): {path}")
     fuzz = metadata(os.path.join(ROOT, "fuzz", "Cargo.toml"))
     path = iceoryx2_path(fuzz, fuzz["resolve"]["root"])
     if path:
@@ -88,7 +99,8 @@ def main():
     if errors:
         sys.exit(1)
     print(f"check-crate-graph: no package links one of {len(bins)} binary packages; "
-          f"{len(TRANSPORT_FREE)} pure crates and the fuzz targets free of iceoryx2")
+          f"{len(TRANSPORT_FREE)} pure crates and the fuzz targets free of iceoryx2; "
+          f"zenoh only in {', '.join(sorted(ZENOH_LINKERS))}")
 
 
 if __name__ == "__main__":

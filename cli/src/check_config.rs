@@ -25,6 +25,8 @@ pub(crate) enum Kind {
     Preset,
     /// A fleet file (`presets/fleet/*.toml`, `lightseek-lab simulate --fleet FILE`).
     Fleet,
+    /// The fleet link's config (`fleet-link.toml`).
+    FleetLink,
 }
 
 #[derive(clap::Args)]
@@ -32,7 +34,7 @@ pub(crate) struct Args {
     /// The TOML file.
     file: PathBuf,
     /// What the file configures; guessed if omitted: by its name (lightseekd*.toml,
-    /// sensor-driver*.toml, motor-bridge*.toml, record*.toml, ros2*.toml), else a file with
+    /// sensor-driver*.toml, motor-bridge*.toml, record*.toml, ros2*.toml, fleet-link*.toml), else a file with
     /// `[[robots]]` is a fleet file and one with a `[controller]` table a preset.
     #[arg(long, value_enum)]
     kind: Option<Kind>,
@@ -46,6 +48,7 @@ fn guess(path: &Path, text: &str) -> Option<Kind> {
         ("motor-bridge", Kind::MotorBridge),
         ("record", Kind::Record),
         ("ros2", Kind::Ros2),
+        ("fleet-link", Kind::FleetLink),
     ];
     if let Some((_, kind)) = by_name.iter().find(|(prefix, _)| name.starts_with(prefix)) {
         Some(*kind)
@@ -120,6 +123,20 @@ pub(crate) fn check(kind: Kind, origin: &str, text: &str) -> Result<String> {
                 on(v.services_timeout_ns.is_some())
             ))
         }
+        Kind::FleetLink => {
+            let cfg: lightseek_fleet::config::Config = parse_config(origin, text)?;
+            let v = cfg.validate().map_err(|e| invalid(&e))?;
+            let p = v.params;
+            Ok(format!(
+                "fleet-link config, robot {} starting at ({}, {}) heading {:.1} deg, listen {:?}, connect {:?}",
+                p.robot_id,
+                p.start.x_m,
+                p.start.y_m,
+                p.start.theta_rad.to_degrees(),
+                v.zenoh.listen,
+                v.zenoh.connect
+            ))
+        }
         Kind::Preset => crate::check_controller::check(origin, text),
         Kind::Fleet => {
             let fleet = lightseek_world::fleet::FleetConfig::from_toml_str(text).map_err(|e| invalid(&e))?;
@@ -142,7 +159,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     let Some(kind) = args.kind.or_else(|| guess(&args.file, &text)) else {
         bail!(
             "{origin}: cannot tell what this file configures; pass \
-             --kind daemon|sensor-driver|motor-bridge|record|ros2|preset|fleet"
+             --kind daemon|sensor-driver|motor-bridge|record|ros2|fleet-link|preset|fleet"
         );
     };
     let what = check(kind, &origin, &text)?;

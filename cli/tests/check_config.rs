@@ -61,13 +61,17 @@ fn every_shipped_config_and_preset_is_valid() {
         kind("deploy/config/ros2.toml"),
         "ROS 2 bridge config, domain 0 (unless ROS_DOMAIN_ID), cmd_vel off, services off"
     );
+    assert_eq!(
+        kind("deploy/config/fleet-link.toml"),
+        "fleet-link config, robot 1 starting at (0, 0) heading 0.0 deg, listen [\"tcp/0.0.0.0:7447\"], connect []"
+    );
     assert!(kind("presets/tb3.toml").starts_with("preset's [controller] (diff-drive, dt 0.01 s"), "{checked:?}");
     assert!(kind("presets/seed-sim.toml").starts_with("preset's [controller] (holonomic, dt 0.001 s"), "{checked:?}");
     assert_eq!(
         kind("presets/fleet/line-3.toml"),
         "fleet file, 3 robots on preset `tb3` (the run is checked by lightseek-lab simulate)"
     );
-    assert!(checked.len() >= 14, "6 deploy configs, 6 presets, 2 fleet files: {checked:?}");
+    assert!(checked.len() >= 15, "7 deploy configs, 6 presets, 2 fleet files: {checked:?}");
 }
 
 #[test]
@@ -108,6 +112,16 @@ fn every_bad_value_names_its_key() {
         ("ros2.toml", "[ros]\ndomain_id = 300", "ros.domain_id"),
         ("ros2.toml", "[cmd_vel]\nmax_linear_mps = 1.0", "cmd_vel.max_linear_mps"),
         ("ros2.toml", "[publish]\nrate_hz = 0.0", "publish.rate_hz"),
+        ("fleet-link.toml", "[robot]\nx_m = 1.0", "robot.id"),
+        ("fleet-link.toml", "[robot]\nid = 2\n[link]\nrate_hz = 0.0", "link.rate_hz"),
+        ("fleet-link.toml", "[robot]\nid = 2\n[zenoh]\nlisten = [\"udp/0.0.0.0:7447\"]", "zenoh.listen"),
+        (
+            "fleet-link.toml",
+            "[robot]\nid = 2\n[zenoh]\nlisten = [\"tls/0.0.0.0:7447\"]",
+            "zenoh.tls.root_ca_certificate",
+        ),
+        ("fleet-link.toml", "[robot]\nid = 2\n[zenoh]\nmode = \"client\"\nlisten = []", "zenoh.connect"),
+        ("fleet-link.toml", "[robot]\nid = 2\nheading_deg = 400.0", "robot.heading_deg"),
         (
             "fleet.toml",
             "name = \"f\"\npreset = \"tb3\"\n[[robots]]\nid = 0\nx_m = 1.0\ny_m = 0.0\nheading_deg = 0.0",
@@ -131,7 +145,9 @@ fn every_bad_value_names_its_key() {
 fn the_shared_keys_are_refused_as_each_process_file_is_read() {
     // log_level and bus.prefix are validating types in every process's config: a bad value
     // is a parse error naming the dotted key (before any validate()).
-    for name in ["lightseekd.toml", "sensor-driver.toml", "motor-bridge.toml", "record.toml", "ros2.toml"] {
+    for name in
+        ["lightseekd.toml", "sensor-driver.toml", "motor-bridge.toml", "record.toml", "ros2.toml", "fleet-link.toml"]
+    {
         for (text, key, rule) in [
             ("log_level = \"loud\"", "log_level", "must be a level"),
             ("[bus]\nprefix = \"a b\"", "bus.prefix", "service prefix \"a b\" has invalid character ' '"),

@@ -2,15 +2,14 @@
 //! `lightseek_fleet::LinkCore` (the same code the deterministic harness runs) between the
 //! robot's bus and the network.
 //!
-//! - [`config`]: the TOML file and its validation;
 //! - [`bus`]: `estimate` and `mode` in, `fleet_peer` out, nothing else;
 //! - [`net`]: the Zenoh session, this robot's publisher and token, the fleet's subscriptions;
 //! - [`run`]: the loop;
-//! - [`process`]: the command line and the process skeleton;
+//! - [`process`]: the command line and the process skeleton (the config is
+//!   `lightseek_fleet::config`'s);
 //! - [`status`]: `fleet-link status`, the fleet seen from any machine.
 
 pub mod bus;
-pub mod config;
 pub mod net;
 pub mod process;
 pub mod run;

@@ -15,7 +15,7 @@ use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::sample::{Sample, SampleKind};
 use zenoh::{Config, Session, Wait};
 
-use crate::config::{TlsSection, ZenohMode, ZenohSection};
+use lightseek_fleet::config::{TlsSection, ZenohMode, ZenohSection};
 
 /// Fleet messages buffered between two passes of the loop (64 robots at 10 Hz for 0.4 s).
 pub const STATE_BUFFER: usize = 256;

@@ -7,7 +7,20 @@ use clap::Parser;
 use lightseek_runtime::config::{BusPrefix, LogLevel};
 use lightseek_runtime::{ConfigError, Process, Reported, Shutdown, Systemd};
 
-use crate::config::{Config, Valid};
+use lightseek_fleet::config::{Config, Valid};
+use serde::Deserialize;
+
+/// The file for the process skeleton: the link's [`Config`] (lightseek-fleet's, pure, so that
+/// `lightseek check-config` applies the same rules), with no `[rt]`.
+#[derive(Debug, Default, Deserialize)]
+#[serde(transparent)]
+pub struct FileConfig(pub Config);
+
+impl lightseek_runtime::config::CommonSection for FileConfig {
+    fn skeleton_rt(&self) -> Option<lightseek_runtime::rt::RtSettings> {
+        None
+    }
+}
 
 /// The fleet link: this robot's fleet message out over Zenoh, the other robots' in, checked,
 /// onto `<prefix>/fleet_peer`. Read-only: it publishes nothing a motor listens to. Exit
@@ -42,7 +55,7 @@ pub struct FleetLink;
 
 impl Process for FleetLink {
     type Cli = Cli;
-    type Config = Config;
+    type Config = FileConfig;
     type Valid = Valid;
     /// `run` logs its own failures and returns the exit code.
     type Error = Reported;
@@ -51,7 +64,7 @@ impl Process for FleetLink {
         cli.config.as_deref()
     }
 
-    fn apply_cli(config: &mut Config, cli: &Cli) {
+    fn apply_cli(FileConfig(config): &mut FileConfig, cli: &Cli) {
         if let Some(p) = &cli.prefix {
             config.bus.prefix = p.clone();
         }
@@ -69,7 +82,7 @@ impl Process for FleetLink {
         }
     }
 
-    fn validate(config: Config, _cli: &Cli) -> Result<Valid, ConfigError> {
+    fn validate(FileConfig(config): FileConfig, _cli: &Cli) -> Result<Valid, ConfigError> {
         config.validate()
     }
 

@@ -14,8 +14,8 @@ use lightseek_runtime::{Exit, Shutdown, Systemd};
 use tracing::{debug, info, warn};
 
 use crate::bus::BusPorts;
-use crate::config::Valid;
 use crate::net::{NetPorts, Received};
+use lightseek_fleet::config::Valid;
 
 /// Longest the loop sleeps between two looks at the bus and the liveliness ring.
 pub const POLL_NS: u64 = 20_000_000;
@@ -42,7 +42,14 @@ pub struct RunCounters {
 
 /// Runs until shutdown; returns the exit code (errors are logged here).
 pub fn run(v: &Valid, shutdown: &Shutdown, systemd: &mut Systemd) -> Exit {
-    let bus = match BusPorts::open(&v.bus) {
+    let names = match lightseek_runtime::config::service_names(&v.bus) {
+        Ok(n) => n,
+        Err(e) => {
+            tracing::error!("bus: {e}");
+            return Exit::Config;
+        }
+    };
+    let bus = match BusPorts::open(&names) {
         Ok(b) => b,
         Err(e) => {
             tracing::error!("bus: {e}");
@@ -65,7 +72,7 @@ pub fn run(v: &Valid, shutdown: &Shutdown, systemd: &mut Systemd) -> Exit {
         listen = ?v.zenoh.listen,
         connect = ?v.zenoh.connect,
         "fleet link up on bus prefix {}",
-        v.bus.prefix()
+        v.bus.as_str()
     );
     systemd.ready();
     let mut counts = RunCounters::default();

@@ -16,8 +16,10 @@ use zenoh::Wait;
 use zenoh::handlers::RingChannel;
 use zenoh::sample::SampleKind;
 
-use crate::config::{Config, ZenohMode, ZenohSection};
+use lightseek_fleet::config::{ZenohMode, ZenohSection};
+
 use crate::net::zenoh_config;
+use crate::process::FileConfig;
 
 /// Shows every robot of the fleet: id, liveliness, age, mode, position, bound, light.
 #[derive(Debug, Parser)]
@@ -64,8 +66,8 @@ pub fn main(args: impl IntoIterator<Item = String>) -> u8 {
         }
     };
     let mut z = match &cli.config {
-        Some(p) => match lightseek_runtime::config::load_config::<Config>(Some(p)) {
-            Ok(c) => c.zenoh,
+        Some(p) => match lightseek_runtime::config::load_config::<FileConfig>(Some(p)) {
+            Ok(FileConfig(c)) => c.zenoh,
             Err(e) => {
                 eprintln!("fleet-link status: {e}");
                 return 2;

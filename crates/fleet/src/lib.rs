@@ -5,9 +5,11 @@
 //! - [`wire`]: the version-1 fleet message, 64 bytes, and every rule a receiver checks;
 //! - [`key`]: the Zenoh key expressions (state and liveliness per robot id);
 //! - [`frame`]: odometry to the shared frame and back, and the drift bound;
+//! - [`config`]: the fleet-link process's file, validated (pure, for `check-config`);
 //! - [`link`]: this robot's message from its daemon's records, and the peers' messages
 //!   checked, tracked and mapped into its controller frame.
 
+pub mod config;
 pub mod frame;
 pub mod key;
 pub mod link;

@@ -1,16 +1,16 @@
-//! The link's configuration (`deploy/config/fleet-link.toml`): this robot's id and measured
+//! The fleet link's configuration (`deploy/config/fleet-link.toml`), pure so that
+//! `lightseek check-config` applies its rules without linking Zenoh: this robot's id and measured
 //! start, how well it was measured, the Zenoh endpoints (explicit TCP by default: Wi-Fi
 //! access points often drop multicast), TLS, and the link's rates. Every key but `robot.id`
 //! and the start is optional; errors name the dotted key.
 
 use std::path::PathBuf;
 
-use lightseek_bus::ServiceNames;
-use lightseek_fleet::LinkParams;
-use lightseek_runtime::ConfigError;
-use lightseek_runtime::config::{BusSection, LogLevel};
+use lightseek_config::{BusPrefix, BusSection, ConfigError, LogLevel};
 use lightseek_tb3::{Pose, SENSOR_OFFSET_M};
 use serde::Deserialize;
+
+use crate::link::LinkParams;
 
 /// Which point of the robot the start was measured at.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
@@ -160,17 +160,11 @@ pub struct Config {
     pub link: LinkSection,
 }
 
-impl lightseek_runtime::config::CommonSection for Config {
-    fn skeleton_rt(&self) -> Option<lightseek_runtime::rt::RtSettings> {
-        None
-    }
-}
-
 /// The checked configuration. Only [`Config::validate`] builds it.
 #[derive(Debug, Clone)]
 pub struct Valid {
-    /// The bus services.
-    pub bus: ServiceNames,
+    /// The bus prefix.
+    pub bus: BusPrefix,
     /// tracing filter.
     pub log_level: String,
     /// The link's parameters.
@@ -282,9 +276,8 @@ impl Config {
         params.wheel_radius_error = r.wheel_radius_error;
         params.max_age_ns = l.max_age_ms * 1_000_000;
         params.forget_after_ns = (l.forget_after_s * 1e9).round() as u64;
-        let bus = lightseek_runtime::config::service_names(&self.bus.prefix)?;
         Ok(Valid {
-            bus,
+            bus: self.bus.prefix,
             log_level: self.log_level.as_str().to_owned(),
             params,
             period_ns: (1e9 / l.rate_hz).round() as u64,
