@@ -4,10 +4,10 @@
 //! robot started.
 
 use foxglove::messages::{
-    Color, FrameTransform, FrameTransforms, Pose, PoseInFrame, PosesInFrame, Quaternion, SceneEntity, SceneUpdate,
-    SpherePrimitive, Timestamp, Vector3,
+    Color, CylinderPrimitive, Duration, FrameTransform, FrameTransforms, Pose, PoseInFrame, PosesInFrame, Quaternion,
+    SceneEntity, SceneUpdate, SpherePrimitive, TextPrimitive, Timestamp, Vector3,
 };
-use lightseek_bus::{GroundTruth, WheelState};
+use lightseek_bus::{FleetPeer, GroundTruth, PeerFlags, WheelState};
 use lightseek_core::Odometry;
 use lightseek_tb3::{DiffDriveGeometry, SENSOR_OFFSET_M, TICKS_PER_REV};
 
@@ -160,6 +160,53 @@ pub fn lamp(g: &GroundTruth, t_ns: u64) -> SceneUpdate {
     }
 }
 
+/// The separation the fleet design keeps between sensor points (docs/fleet.md).
+pub const PEER_SEPARATION_M: f64 = 0.30;
+/// A peer's entity stays this long after its last record: a silent robot fades out.
+pub const PEER_LIFETIME_S: i32 = 1;
+
+/// Another robot of the fleet where this robot's fleet link places it (frame `odom`: the
+/// link maps it into this robot's controller frame): its sensor point, the disc this robot
+/// keeps its own sensor out of (0.30 m plus both robots' drift bounds), and its id and mode.
+/// One entity per robot id, replaced by each record and gone a second after the last.
+pub fn peer(p: &FleetPeer, t_ns: u64) -> SceneUpdate {
+    let found = p.flags.contains(PeerFlags::SOURCE_FOUND);
+    let colour =
+        if found { Color { r: 0.2, g: 0.8, b: 0.3, a: 1.0 } } else { Color { r: 0.2, g: 0.5, b: 1.0, a: 1.0 } };
+    let keep_out_m = PEER_SEPARATION_M + p.pos_bound_m.max(0.0);
+    let label = format!("robot {}{}", p.robot_id, if found { " (found)" } else { "" });
+    SceneUpdate {
+        deletions: Vec::new(),
+        entities: vec![SceneEntity {
+            timestamp: Some(stamp(t_ns)),
+            frame_id: "odom".into(),
+            id: format!("robot-{}", p.robot_id),
+            lifetime: Some(Duration::new(PEER_LIFETIME_S, 0)),
+            spheres: vec![SpherePrimitive {
+                pose: Some(pose(p.x_m, p.y_m, p.heading_rad)),
+                size: Some(Vector3 { x: 0.05, y: 0.05, z: 0.05 }),
+                color: Some(colour),
+            }],
+            cylinders: vec![CylinderPrimitive {
+                pose: Some(pose(p.x_m, p.y_m, 0.0)),
+                size: Some(Vector3 { x: 2.0 * keep_out_m, y: 2.0 * keep_out_m, z: 0.005 }),
+                bottom_scale: 1.0,
+                top_scale: 1.0,
+                color: Some(Color { a: 0.15, ..colour }),
+            }],
+            texts: vec![TextPrimitive {
+                pose: Some(pose(p.x_m, p.y_m + 0.08, 0.0)),
+                billboard: true,
+                font_size: 14.0,
+                scale_invariant: true,
+                color: Some(colour),
+                text: label,
+            }],
+            ..Default::default()
+        }],
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -189,6 +236,22 @@ mod tests {
         assert!((p.x_m - std::f64::consts::TAU * 0.033).abs() < 1e-12 && p.y_m.abs() < 1e-12);
         // A repeat changes nothing.
         assert_eq!(o.update(&w), p);
+    }
+
+    #[test]
+    fn a_peer_is_one_entity_per_robot_in_odom_with_its_keep_out_disc() {
+        let mut p = FleetPeer::zeroed();
+        (p.robot_id, p.x_m, p.y_m, p.pos_bound_m) = (3, 1.0, -0.5, 0.05);
+        p.flags = PeerFlags::SOURCE_FOUND | PeerFlags::POSITION_VALID;
+        let u = peer(&p, 2_000_000_000);
+        let e = &u.entities[0];
+        assert_eq!((e.id.as_str(), e.frame_id.as_str()), ("robot-3", "odom"));
+        assert_eq!(e.lifetime.map(|d| d.sec()), Some(1));
+        let disc = e.cylinders[0].size.unwrap_or_default();
+        assert!((disc.x - 0.70).abs() < 1e-12, "{disc:?}");
+        assert_eq!(e.texts[0].text, "robot 3 (found)");
+        let at = e.spheres[0].pose.and_then(|p| p.position).unwrap_or_default();
+        assert_eq!((at.x, at.y), (1.0, -0.5));
     }
 
     #[test]

@@ -15,8 +15,8 @@ use std::time::{Duration, Instant};
 use lightseek_bus::iceoryx2::port::subscriber::Subscriber;
 use lightseek_bus::iceoryx2::prelude::{Config, Node, NodeBuilder, NodeName, SignalHandlingMode};
 use lightseek_bus::{
-    Battery, Endpoint, EscTelemetry, GroundTruth, Health, Ipc, LightSample, ManualCommand, ModeRequest, ModeState,
-    NodeError, OpenError, ProcessKind, ReceiveError, ServiceNames, Topic, WheelCommand, WheelState, open,
+    Battery, Endpoint, EscTelemetry, FleetPeer, GroundTruth, Health, Ipc, LightSample, ManualCommand, ModeRequest,
+    ModeState, NodeError, OpenError, ProcessKind, ReceiveError, ServiceNames, Topic, WheelCommand, WheelState, open,
 };
 use lightseek_runtime::{ConfigError, Exit, ExitReason, Process, Shutdown, Systemd};
 use serde::Deserialize;
@@ -350,6 +350,7 @@ struct Subs {
     mode_request: Poll<ModeRequest>,
     manual_cmd: Poll<ManualCommand>,
     battery: Poll<Battery>,
+    fleet_peer: Poll<FleetPeer>,
 }
 
 impl Subs {
@@ -386,6 +387,9 @@ impl Subs {
         }
         while let Some(b) = self.battery.receive()? {
             rec.battery(&b);
+        }
+        while let Some(p) = self.fleet_peer.receive()? {
+            rec.fleet_peer(&p);
         }
         Ok(())
     }
@@ -450,6 +454,7 @@ pub fn record(
         mode_request: Poll::open(&node, n.mode_request(), max_buffer::<ModeRequest>())?,
         manual_cmd: Poll::open(&node, n.manual_cmd(), max_buffer::<ManualCommand>())?,
         battery: Poll::open(&node, n.battery(), max_buffer::<Battery>())?,
+        fleet_peer: Poll::open(&node, n.fleet_peer(), max_buffer::<FleetPeer>())?,
     };
     let ctx = foxglove::Context::new();
     let mut rec = Recorder::new(&ctx)?;

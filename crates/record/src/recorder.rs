@@ -10,8 +10,8 @@ use foxglove::messages::{FrameTransforms, PoseInFrame, PosesInFrame, SceneUpdate
 use foxglove::{Channel, Context, PartialMetadata, RawChannel, Schema};
 use lightseek_bus::payload::{counters, fault};
 use lightseek_bus::{
-    Battery, CommandFlags, EscTelemetry, GroundTruth, Health, HealthState, LightSample, ManualCommand, ModeRequest,
-    ModeState, ProcessKind, TelemetryFlags, WheelCommand, WheelState,
+    Battery, CommandFlags, EscTelemetry, FleetPeer, GroundTruth, Health, HealthState, LightSample, ManualCommand,
+    ModeRequest, ModeState, ProcessKind, TelemetryFlags, WheelCommand, WheelState,
 };
 use serde_json::{Value, json};
 
@@ -70,6 +70,8 @@ pub struct Counts {
     pub manual_commands: u64,
     /// `battery` (the motor bridge, about 1 Hz with an OpenCR).
     pub battery: TopicCount,
+    /// `fleet_peer` records drawn in the scene (the fleet link's, one sequence for all peers).
+    pub fleet_peers: TopicCount,
 }
 
 impl Counts {
@@ -150,6 +152,7 @@ pub struct Recorder {
     truth_pose: Channel<PoseInFrame>,
     truth_path_ch: Channel<PosesInFrame>,
     lamp: Channel<SceneUpdate>,
+    fleet: Channel<SceneUpdate>,
     tf: Channel<FrameTransforms>,
     plot_light: Arc<RawChannel>,
     plot_esc: Arc<RawChannel>,
@@ -204,6 +207,7 @@ impl Recorder {
             truth_pose: ctx.channel_builder(topics::TRUTH_POSE).build(),
             truth_path_ch: ctx.channel_builder(topics::TRUTH_PATH).build(),
             lamp: ctx.channel_builder(topics::LAMP).build(),
+            fleet: ctx.channel_builder(topics::FLEET).build(),
             tf: ctx.channel_builder(topics::TF).build(),
             plot_light: json_channel(
                 ctx,
@@ -396,6 +400,13 @@ impl Recorder {
     pub fn battery(&mut self, b: &Battery) {
         self.counts.battery.saw(b.seq);
         log_payload(&self.battery, &mut self.buf, b, self.clock.log_time(b.t_ns));
+    }
+
+    /// One `FleetPeer` (the fleet link's): the other robot in this robot's scene.
+    pub fn fleet_peer(&mut self, p: &FleetPeer) {
+        self.counts.fleet_peers.saw(p.seq);
+        let t = self.clock.log_time(p.t_ns);
+        self.fleet.log_with_meta(&derive::peer(p, t), PartialMetadata::with_log_time(t));
     }
 
     /// One `Health` record of any process.

@@ -38,6 +38,8 @@ pub const TRUTH_POSE: &str = "/truth/pose";
 pub const TRUTH_PATH: &str = "/truth/path";
 /// Derived (foxglove.SceneUpdate, frame `world`): the lamp, when its position is known.
 pub const LAMP: &str = "/lamp";
+/// The other robots of the fleet, where the fleet link places them (`fleet_peer`).
+pub const FLEET: &str = "/fleet/peers";
 /// Derived (foxglove.FrameTransforms): `world` -> `odom` where the robot started, when known.
 pub const TF: &str = "/tf";
 /// Derived (JSON): the light value and the objective.

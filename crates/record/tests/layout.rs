@@ -28,6 +28,7 @@ fn the_layout_names_recorded_channels_and_fields() {
         topics::TRUTH_POSE,
         topics::TRUTH_PATH,
         topics::LAMP,
+        topics::FLEET,
         topics::PLOT_LIGHT,
         topics::PLOT_ESC,
         topics::PLOT_CMD,
