@@ -205,3 +205,37 @@ impl NetPorts {
         info.peers_zid().wait().count() + info.routers_zid().wait().count()
     }
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)] // tests: a panic is the failure report
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_config_carries_the_sections_keys() {
+        let z = ZenohSection {
+            listen: vec!["tcp/127.0.0.1:0".to_owned()],
+            connect: vec!["tcp/10.0.0.2:7447".to_owned()],
+            ..ZenohSection::default()
+        };
+        let c = zenoh_config(&z).unwrap();
+        assert_eq!(c.get_json("mode").unwrap(), "\"peer\"");
+        assert_eq!(c.get_json("scouting/multicast/enabled").unwrap(), "false");
+        assert!(c.get_json("connect/endpoints").unwrap().contains("tcp/10.0.0.2:7447"));
+    }
+
+    #[test]
+    fn the_shipped_access_control_file_is_zenohs_and_a_session_opens_with_it() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../deploy/config/zenoh-acl.json5");
+        let z = ZenohSection {
+            listen: vec!["tcp/127.0.0.1:0".to_owned()],
+            config_file: Some(path),
+            ..ZenohSection::default()
+        };
+        let c = zenoh_config(&z).unwrap();
+        assert_eq!(c.get_json("access_control/enabled").unwrap(), "true");
+        assert_eq!(c.get_json("access_control/default_permission").unwrap(), "\"deny\"");
+        let session = zenoh::open(c).wait();
+        assert!(session.is_ok(), "{:?}", session.err());
+    }
+}
