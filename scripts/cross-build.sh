@@ -2,8 +2,8 @@
 # Cross-builds lightseek for the robot's Raspberry Pi (64-bit OS, aarch64-unknown-linux-gnu)
 # with the `deploy` profile (release without debug info), into
 # target/aarch64-unknown-linux-gnu/deploy: the three daemons, the ops tool `lightseek`
-# (status, check-config, record, replay, recover) and tb3-sim (for
-# scripts/qemu-loopback.sh; not installed on the robot).
+# (status, check-config, record, replay, recover), the ROS 2 bridge, the fleet link and
+# tb3-sim (for scripts/qemu-loopback.sh; not installed on the robot).
 #   scripts/cross-build.sh            the binaries
 #   scripts/cross-build.sh --test     also run the pure crates' tests under qemu-user (same profile)
 #   scripts/cross-build.sh --deps     only install what the build needs (CI, before building in the background)
@@ -28,15 +28,20 @@ export CC_aarch64_unknown_linux_gnu=aarch64-linux-gnu-gcc
 # iceoryx2 runs bindgen on its C headers: point clang at the target's sysroot.
 export BINDGEN_EXTRA_CLANG_ARGS_aarch64_unknown_linux_gnu="--sysroot=/usr/aarch64-linux-gnu"
 export CARGO_BUILD_JOBS="${CARGO_BUILD_JOBS:-2}"
+# The fleet link links Zenoh (~200 more crates): built for the robot, not in CI's --test run,
+# where it would add its whole Zenoh build to the critical path (docs/fleet.md, "Footprint").
+fleet=(-p fleet-link)
 if [ "${1:-}" = "--test" ]; then
+  fleet=()
   # The pure crates' tests, run on emulated aarch64 (qemu-user has no pty termios ioctls),
   # built with the binaries' profile, so the dependencies both need build once; their doc
   # tests run on the host (scripts/test.sh).
   LIGHTSEEK_NO_PTY=1 cargo test --profile deploy --target "$target" --tests \
-    -p lightseek-tb3 -p lightseek-core -p lightseek-control -p lightseek-dxl -p lightseek-lux -p lightseek-world -p lightseek-emu --quiet
+    -p lightseek-tb3 -p lightseek-core -p lightseek-control -p lightseek-dxl -p lightseek-lux -p lightseek-world -p lightseek-emu \
+    -p lightseek-fleet --quiet
   shift
 fi
 # The lab (lightseek-lab: simulate, demo, bench, ...) is a laptop's and is not built here.
 cargo build --profile deploy --target "$target" --bins \
-  -p lightseekd -p sensor-driver -p motor-bridge -p lightseek -p ros2-bridge -p tb3-sim "$@"
-echo "aarch64 binaries: target/$target/deploy/{lightseekd,sensor-driver,motor-bridge,lightseek,ros2-bridge,tb3-sim}"
+  -p lightseekd -p sensor-driver -p motor-bridge -p lightseek -p ros2-bridge -p tb3-sim "${fleet[@]}" "$@"
+echo "aarch64 binaries: target/$target/deploy/{lightseekd,sensor-driver,motor-bridge,lightseek,ros2-bridge,tb3-sim${fleet:+,fleet-link}}"
