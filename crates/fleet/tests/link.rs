@@ -204,3 +204,49 @@ fn the_drift_bound_travels_with_the_position() {
     let p = b.receive(1, &m.encode(), 2 * S, 0).unwrap();
     assert!((p.pos_bound_m - 0.095).abs() < 1e-6);
 }
+
+#[test]
+fn random_and_mutated_bytes_are_refused_or_give_finite_records() {
+    // A small xorshift so the sweep is the same every run (the fuzz target, fuzz/fuzz_targets/
+    // fleet_link.rs, searches further): half the inputs are good messages with random bytes
+    // overwritten, half random lengths of random bytes.
+    let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let mut a = LinkCore::new(LinkParams::new(1, Pose::new(3.0, -0.5, PI)), 11);
+    let mut b = LinkCore::new(LinkParams::new(2, Pose::new(3.0, 0.5, PI)), 22);
+    let (mut accepted, mut refused) = (0u32, 0u32);
+    for i in 0..20_000u64 {
+        let now = S + i * 1_000_000;
+        b.on_estimate(&estimate(now, 1.0, 0.0, 0.0));
+        let mut bytes = b.message(now, 0).unwrap().encode().to_vec();
+        if i % 2 == 0 {
+            for _ in 0..(1 + next() % 4) {
+                let at = (next() % 64) as usize;
+                bytes[at] = next() as u8;
+            }
+        } else {
+            bytes = (0..(next() % 80)).map(|_| next() as u8).collect();
+        }
+        let key = if next() % 8 == 0 { (next() % 4) as u16 } else { 2 };
+        match a.receive(key, &bytes, now, 0) {
+            Ok(p) => {
+                accepted += 1;
+                for v in
+                    [p.x_m, p.y_m, p.heading_rad, p.pos_bound_m, p.light, p.grad_x, p.grad_y, p.p_xx, p.p_xy, p.p_yy]
+                {
+                    assert!(v.is_finite(), "{p:?}");
+                }
+            }
+            Err(_) => refused += 1,
+        }
+    }
+    let c = a.counters();
+    assert_eq!(u64::from(accepted), c.accepted);
+    assert_eq!(u64::from(refused), c.invalid + c.own + c.stale + c.old + c.full + c.unmapped);
+    assert!(accepted > 1000 && refused > 10_000, "accepted {accepted}, refused {refused}");
+}
