@@ -23,6 +23,9 @@ fi
 python3 -c 'import importlib.metadata as m, sys; sys.exit(not m.version("mcap").startswith("1.6."))' 2>/dev/null || PIP_BREAK_SYSTEM_PACKAGES=1 PIP_ROOT_USER_ACTION=ignore python3 -m pip install --quiet --disable-pip-version-check "mcap==1.6.*"
 # Eclipse Cyclone DDS for Python: the independent ROS 2 peer of the ros2-bridge interop test.
 python3 -c 'import importlib.metadata as m, sys; sys.exit(not m.version("cyclonedds").startswith("11."))' 2>/dev/null || PIP_BREAK_SYSTEM_PACKAGES=1 PIP_ROOT_USER_ACTION=ignore python3 -m pip install --quiet --disable-pip-version-check "cyclonedds==11.*"
+# Eclipse Zenoh for Python: the fleet link's interop test runs its router and reads the fleet
+# message with an independent decoder.
+python3 -c 'import importlib.metadata as m, sys; sys.exit(not m.version("eclipse-zenoh").startswith("1.10."))' 2>/dev/null || PIP_BREAK_SYSTEM_PACKAGES=1 PIP_ROOT_USER_ACTION=ignore python3 -m pip install --quiet --disable-pip-version-check "eclipse-zenoh==1.10.*"
 # The test command checks formatting and lints.
 cargo fmt --version >/dev/null 2>&1 || rustup component add rustfmt
 cargo clippy --version >/dev/null 2>&1 || rustup component add clippy

@@ -189,3 +189,102 @@ fn a_bad_config_is_refused_naming_the_key() {
     assert_eq!(r.code(), Some(2));
     assert!(r.stderr.contains("--connect"), "{}", r.stderr);
 }
+
+/// Whether python3 has Eclipse Zenoh 1.10 (scripts/setup.sh installs it); says why not.
+fn python_zenoh() -> bool {
+    let probe = std::process::Command::new("python3")
+        .args(["-c", "import importlib.metadata as m, zenoh; print(m.version('eclipse-zenoh'))"])
+        .output();
+    match probe {
+        Ok(o) if o.status.success() && String::from_utf8_lossy(&o.stdout).starts_with("1.10.") => true,
+        other => {
+            eprintln!(
+                "SKIPPED the router interop test: python3 has no eclipse-zenoh 1.10 ({other:?}); \
+                 `pip install 'eclipse-zenoh==1.10.*'` or scripts/setup.sh"
+            );
+            false
+        }
+    }
+}
+
+#[test]
+fn two_links_as_clients_of_another_clients_router_and_an_independent_decoder_agree() {
+    if !python_zenoh() {
+        return;
+    }
+    let dir = temp_dir("fleet-link-router");
+    let (a_bus, b_bus) = (TestBus::new("fl-ra"), TestBus::new("fl-rb"));
+    let a_cfg = config(dir.path(), "a", 1, 3.0, -0.5, 180.0);
+    let b_cfg = config(dir.path(), "b", 2, 3.0, 0.5, 180.0);
+    let port = free_port();
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/python/router.py");
+    let mut router = Spawn::path("python3").arg(&script).arg(port.to_string()).arg("6").spawn();
+    let end = Deadline::after(Duration::from_secs(20));
+    while !router.stdout_text().contains("READY") {
+        assert!(!end.passed() && router.is_running(), "the router did not start:\n{}", router.stderr_text());
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let client = |cfg: &Path, prefix: &str| {
+        Spawn::bin("fleet-link")
+            .arg("--config")
+            .arg(cfg)
+            .args(["--prefix", prefix, "--log-level", "info"])
+            .arg("--connect")
+            .arg(format!("tcp/127.0.0.1:{port}"))
+            .spawn()
+    };
+    // Client mode from the file: the same config with mode = "client" and nothing to listen on.
+    for cfg in [&a_cfg, &b_cfg] {
+        let mut text = std::fs::read_to_string(cfg).unwrap();
+        text.push_str("[zenoh]\nmode = \"client\"\nlisten = []\n");
+        std::fs::write(cfg, text).unwrap();
+    }
+    let mut a = client(&a_cfg, a_bus.prefix());
+    let mut b = client(&b_cfg, b_bus.prefix());
+    let a_est = a_bus.publish(a_bus.names().estimate());
+    let b_est = b_bus.publish(b_bus.names().estimate());
+    let a_peers = a_bus.subscribe(a_bus.names().fleet_peer());
+    let mut got = Vec::new();
+    let end = Deadline::after(Duration::from_secs(20));
+    while router.is_running() {
+        assert!(!end.passed(), "the router never finished:\n{}", router.stderr_text());
+        a_est.send(estimate(7)).unwrap();
+        b_est.send(estimate(9)).unwrap();
+        while let Ok(Some(p)) = a_peers.receive() {
+            got.push(p);
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // Through the router, as clients: robot 1 placed robot 2 as over a peer-to-peer link.
+    let p = got.last().unwrap_or_else(|| panic!("nothing through the router:\n{}", a.stderr_text()));
+    assert_eq!(p.robot_id, 2);
+    assert!((p.x_m - 1.0).abs() < 1e-5 && (p.y_m + 1.0).abs() < 1e-5, "({}, {})", p.x_m, p.y_m);
+    assert!(got.len() >= 20, "{} records", got.len());
+    // The router's own decoder, from the documented layout, read both robots' messages.
+    let out = router.stdout_text();
+    let rows: Vec<&str> = out.lines().filter(|l| l.starts_with('{')).collect();
+    assert_eq!(rows.len(), 2, "{out}");
+    for (row, (id, y)) in rows.iter().zip([(1, -0.5), (2, 0.5)]) {
+        let field = |name: &str| -> f64 {
+            let at = row.find(&format!("\"{name}\": ")).unwrap_or_else(|| panic!("{name} in {row}"));
+            let rest = &row[at + name.len() + 4..];
+            rest[..rest.find([',', '}']).unwrap()].trim().parse().unwrap()
+        };
+        assert!(row.contains(&format!("\"key\": \"lightseek/fleet/v1/{id}/state\"")), "{row}");
+        assert_eq!(
+            (field("version"), field("robot"), field("reserved"), field("bad")),
+            (1.0, f64::from(id), 0.0, 0.0),
+            "{row}"
+        );
+        assert!(field("messages") >= 20.0, "{row}");
+        // 1 m ahead of a start at (3, y) facing -x: (2, y); light 150; gradient along -x.
+        assert!((field("x") - 2.0).abs() < 1e-5 && (field("y") - y).abs() < 1e-5, "{row}");
+        assert!((field("light") - 150.0).abs() < 1e-3 && (field("grad_x") + 0.8).abs() < 1e-5, "{row}");
+        assert_eq!(field("flags"), 12.0, "POSITION_VALID | ESTIMATE_VALID: {row}");
+        assert!(field("age_ms") < 1000.0, "{row}");
+    }
+    for p in [&mut a, &mut b] {
+        p.terminate();
+        assert_eq!(p.wait_timeout(Duration::from_secs(10)).and_then(|s| s.code()), Some(0), "{}", p.stderr_text());
+    }
+}
