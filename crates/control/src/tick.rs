@@ -222,7 +222,7 @@ impl Control {
         if let Some(s) = fresh(samples(), input.seq_before).last() {
             self.newest = Some((s.value_raw, s.t_read_ns));
         }
-        self.fleet.take(neighbours, now_ns);
+        self.fleet.take(neighbours);
         if input.stale_changed == Some(true) {
             // The next sample after a gap must not be differenced against the last good one.
             self.esc.reset_filters();

@@ -8,14 +8,14 @@
 //!   distance; the filter, the dither and the finish keep the own estimate;
 //! - **separation** ([`Fleet::separate`], after it): no demand closes on a neighbour inside its
 //!   keep-out distance (`0.30 m + pos_bound_m + margin`, plus a buffer when the neighbour has
-//!   priority: it reports found, or reads brighter), and a robot inside it is pushed out; a
-//!   robot that reports found stays still.
+//!   priority and moves: it reads brighter), and a robot inside it is pushed out; a robot that
+//!   reports found stays still and has priority.
 //!
 //! Neighbours are remembered in a fixed table: a report older than [`FRESH_NS`] no longer
-//! informs the estimate, one older than [`LINK_LOST_NS`] is lost; a lost neighbour that stood
-//! still (found, or parked) stays an obstacle where it was last seen, a lost one that moved is
-//! extrapolated for [`LOST_MOVING_NS`] with its disc growing at the drive's top speed, then
-//! forgotten.
+//! informs the estimate, one older than [`LINK_LOST_NS`] is lost and stays an obstacle: where
+//! it was last seen if it stood still (found, or parked), else extrapolated along its last
+//! velocity for [`LOST_MOVING_NS`] with its disc growing at the drive's top speed, then held
+//! there. It is forgotten only when a newer report replaces it (or the table is full).
 
 use lightseek_core::Assist;
 
@@ -27,7 +27,7 @@ pub const MAX_NEIGHBOURS: usize = 8;
 pub const FRESH_NS: u64 = 500_000_000;
 /// A report older than this is from a lost link.
 pub const LINK_LOST_NS: u64 = 1_000_000_000;
-/// A lost neighbour that was moving is kept (extrapolated) this long, then forgotten.
+/// A lost neighbour that was moving is extrapolated this long, then held where that put it.
 pub const LOST_MOVING_NS: u64 = 2_000_000_000;
 /// The separation between sensor points the fleet keeps, before the drift bounds.
 pub const SEPARATION_M: f64 = 0.30;
@@ -100,9 +100,8 @@ impl Fleet {
     }
 
     /// Takes the tick's reports at `now_ns`: each finite one replaces an older one of the same
-    /// robot (its velocity from the two); a full table drops its oldest. Then forgets what
-    /// the lost-link rules say to forget.
-    pub(crate) fn take(&mut self, reports: &[Neighbour], now_ns: u64) {
+    /// robot (its velocity from the two); a full table drops its oldest.
+    pub(crate) fn take(&mut self, reports: &[Neighbour]) {
         for n in reports.iter().filter(|n| finite(n)) {
             match self.known.iter_mut().flatten().find(|k| k.last.id == n.id) {
                 Some(k) if n.t_sample_ns > k.last.t_sample_ns => {
@@ -121,14 +120,6 @@ impl Fleet {
                     };
                     self.known[slot] = Some(Known { last: *n, velocity: [0.0; 2] });
                 }
-            }
-        }
-        for slot in &mut self.known {
-            if slot.is_some_and(|k| {
-                let age = now_ns.saturating_sub(k.last.t_sample_ns);
-                age > LINK_LOST_NS + LOST_MOVING_NS && !Self::stood_still(&k)
-            }) {
-                *slot = None;
             }
         }
     }
@@ -201,7 +192,7 @@ impl Fleet {
         }
         for d in discs {
             if d.r < d.zone {
-                let depth = if d.priority { d.zone - d.r } else { (d.keep - d.r).max(0.0) };
+                let depth = if d.priority { d.zone - d.r } else { d.keep - d.r };
                 let push = PUSH_MPS * (depth / BUFFER_M).min(1.0);
                 out[0] += push * d.n[0];
                 out[1] += push * d.n[1];
@@ -220,17 +211,30 @@ impl Fleet {
         let age_ns = now_ns.saturating_sub(n.t_sample_ns);
         let (mut q, mut bound) = (n.point, n.pos_bound_m);
         if age_ns > LINK_LOST_NS && !Self::stood_still(k) {
-            // Lost while moving: where it was heading, its disc growing at top speed.
-            let a_s = age_ns as f64 * 1e-9;
-            q = [q[0] + k.velocity[0] * a_s, q[1] + k.velocity[1] * a_s];
-            bound += LOST_SPEED_MPS * (age_ns - LINK_LOST_NS) as f64 * 1e-9;
+            // Lost while moving: where it was heading, its disc growing at top speed, for
+            // LOST_MOVING_NS; then held there.
+            let lost_ns = (age_ns - LINK_LOST_NS).min(LOST_MOVING_NS);
+            let a_s = (LINK_LOST_NS + lost_ns) as f64 * 1e-9;
+            let v = k.velocity;
+            let speed = norm(v);
+            let scale = if speed > LOST_SPEED_MPS { LOST_SPEED_MPS / speed } else { 1.0 };
+            q = [q[0] + scale * v[0] * a_s, q[1] + scale * v[1] * a_s];
+            bound += LOST_SPEED_MPS * lost_ns as f64 * 1e-9;
         }
         let e = [me.point[0] - q[0], me.point[1] - q[1]];
         let r = norm(e);
         let n_hat = if r > 1e-9 { [e[0] / r, e[1] / r] } else { [1.0, 0.0] };
         let keep = SEPARATION_M + MARGIN_M + bound;
         let priority = n.found || (!n.stale_input && n.value_raw > me.value_raw);
-        let zone = if priority { keep + BUFFER_M } else { keep };
+        // A found neighbour does not move: no buffer beyond its disc (a robot is only kept
+        // out of it); one that moves with priority gets the buffer, room to pass.
+        let zone = if n.found {
+            keep
+        } else if priority {
+            keep + BUFFER_M
+        } else {
+            keep
+        };
         Some(Disc { n: n_hat, r, keep, zone, priority })
     }
 }
@@ -281,7 +285,7 @@ mod tests {
     #[test]
     fn a_fresh_neighbour_sharpens_the_gradient_and_a_far_one_counts_less() {
         let mut f = Fleet::default();
-        f.take(&[neighbour(2, 1000, [0.5, 0.0])], 1_000_000_000);
+        f.take(&[neighbour(2, 1000, [0.5, 0.0])]);
         let own = [[0.04, 0.0], [0.0, 0.04]];
         let a = f.assist(1_000_000_000, Some([0.0; 2]), [0.8, 0.0], own).unwrap();
         assert!(a.cov[0][0] < 0.04 && a.cov[1][1] < 0.04, "{a:?}");
@@ -297,7 +301,7 @@ mod tests {
     #[test]
     fn a_demand_never_closes_on_a_neighbour_inside_its_disc_and_is_pushed_out() {
         let mut f = Fleet::default();
-        f.take(&[neighbour(2, 1000, [0.3, 0.0])], 1_000_000_000);
+        f.take(&[neighbour(2, 1000, [0.3, 0.0])]);
         // Straight at it: the closing part goes, and the push points away.
         let u = f.separate(1_000_000_000, ME, [0.2, 0.05]);
         assert!(u[0] < 0.0 && (u[1] - 0.05).abs() < 1e-12, "{u:?}");
@@ -312,33 +316,38 @@ mod tests {
     }
 
     #[test]
-    fn a_lost_neighbour_that_stood_still_stays_an_obstacle_and_a_moving_one_is_forgotten() {
+    fn a_lost_neighbour_stays_an_obstacle_where_it_stood_or_was_heading() {
         let mut f = Fleet::default();
         let mut still = neighbour(2, 1000, [0.3, 0.0]);
         still.found = true;
-        f.take(&[still], 1_000_000_000);
+        f.take(&[still]);
         let mut moving = neighbour(3, 1000, [-0.3, 0.0]);
-        f.take(&[moving], 1_000_000_000);
+        f.take(&[moving]);
         moving.t_sample_ns = 1_100_000_000;
         moving.point = [-0.3, 0.05];
-        f.take(&[moving], 1_100_000_000);
-        f.take(&[], 100_000_000_000);
+        f.take(&[moving]);
         let ids: Vec<u32> = f.known.iter().flatten().map(|k| k.last.id).collect();
-        assert_eq!(ids, [2]);
+        assert_eq!(ids, [2, 3]);
+        // 100 s later: the found one still blocks the way to it.
         assert!(f.separate(100_000_000_000, ME, [0.2, 0.0])[0] < 0.0);
+        // The moving one (0.5 m/s north, capped at 0.22 m/s) is held 3 s x 0.22 m/s north of
+        // where it was, its disc 0.35 + 0.44 m: a robot 0.2 m north of there is pushed out.
+        let there = Me { point: [-0.3, 0.05 + 0.66 + 0.2], ..ME };
+        let u = f.separate(100_000_000_000, there, [0.0, -0.2]);
+        assert!(u[1] > 0.0, "{u:?}");
     }
 
     #[test]
     fn non_finite_reports_are_never_taken() {
         let mut f = Fleet::default();
         let mut bad = neighbour(2, 1000, [f64::NAN, 0.0]);
-        f.take(&[bad], 1_000_000_000);
+        f.take(&[bad]);
         bad.point = [0.0, 0.0];
         bad.cov[0][1] = f64::INFINITY;
-        f.take(&[bad], 1_000_000_000);
+        f.take(&[bad]);
         bad.cov[0][1] = 0.0;
         bad.pos_bound_m = -1.0;
-        f.take(&[bad], 1_000_000_000);
+        f.take(&[bad]);
         assert!(f.is_empty());
     }
 }
