@@ -288,3 +288,66 @@ fn two_links_as_clients_of_another_clients_router_and_an_independent_decoder_agr
         assert_eq!(p.wait_timeout(Duration::from_secs(10)).and_then(|s| s.code()), Some(0), "{}", p.stderr_text());
     }
 }
+
+#[test]
+fn a_hung_peer_stalls_neither_the_others_nor_the_link() {
+    // Three links; robot 3's is stopped (SIGSTOP: its TCP connections stay up, nothing flows,
+    // what is sent to it piles up in the kernel) for 3 s. Robots 1 and 2 go on hearing each
+    // other at the full rate meanwhile, and hear robot 3 again once it runs.
+    let dir = temp_dir("fleet-link-hung");
+    let buses = [TestBus::new("fl-h1"), TestBus::new("fl-h2"), TestBus::new("fl-h3")];
+    let ports = [free_port(), free_port(), free_port()];
+    let cfgs: Vec<_> =
+        (0..3u16).map(|i| config(dir.path(), &format!("h{i}"), i + 1, 3.0, 0.5 * f64::from(i) - 0.5, 180.0)).collect();
+    let est: Vec<_> = buses.iter().map(|b| b.publish(b.names().estimate())).collect();
+    let peers: Vec<_> = buses.iter().map(|b| b.subscribe(b.names().fleet_peer())).collect();
+    let mut links: Vec<TestProcess> = (0..3)
+        .map(|i| {
+            let connect = if i == 0 { None } else { Some(ports[0]) };
+            link(&cfgs[i], buses[i].prefix(), ports[i], connect)
+        })
+        .collect();
+    // counts[receiver][sender], over a window.
+    let window = |secs: f64| -> [[u32; 3]; 3] {
+        let mut counts = [[0u32; 3]; 3];
+        let end = std::time::Instant::now() + Duration::from_secs_f64(secs);
+        while std::time::Instant::now() < end {
+            for e in &est {
+                e.send(estimate(3)).unwrap();
+            }
+            for (i, sub) in peers.iter().enumerate() {
+                while let Ok(Some(p)) = sub.receive() {
+                    counts[i][p.robot_id as usize - 1] += 1;
+                }
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        counts
+    };
+    let end = Deadline::after(Duration::from_secs(20));
+    loop {
+        let c = window(1.0);
+        if (0..3).all(|i| (0..3).all(|k| i == k || c[i][k] >= 5)) {
+            break;
+        }
+        assert!(!end.passed(), "the three links never all heard each other: {c:?}");
+    }
+    links[2].signal(rustix::process::Signal::STOP.as_raw());
+    let hung = window(3.0);
+    links[2].signal(rustix::process::Signal::CONT.as_raw());
+    let after = window(3.0);
+    eprintln!("records [receiver][sender] while robot 3 hung (3 s): {hung:?}; after (3 s): {after:?}");
+    assert!(hung[0][1] >= 24 && hung[1][0] >= 24, "1 and 2 slowed by a hung 3: {hung:?}");
+    assert!(hung[0][2] <= 3 && hung[1][2] <= 3, "a hung link sent: {hung:?}");
+    assert!(after[0][2] >= 20 && after[1][2] >= 20 && after[2][0] >= 20, "3 not back: {after:?}");
+    for (i, l) in links.iter_mut().enumerate() {
+        l.terminate();
+        assert_eq!(
+            l.wait_timeout(Duration::from_secs(10)).and_then(|s| s.code()),
+            Some(0),
+            "link {}: {}",
+            i + 1,
+            l.stderr_text()
+        );
+    }
+}
