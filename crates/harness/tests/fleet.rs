@@ -86,6 +86,7 @@ fn one_robot_is_todays_harness_exactly() {
         frame: SharedFrame::new(Pose::default()),
         error: OdometryError::NONE,
         calibration: SensorCalibration::NONE,
+        link: lightseek_fleet::LinkParams::new(1, Pose::default()),
     };
     let mut fleet = Fleet::new(vec![setup]).unwrap();
     assert_eq!(fleet_transcripts(&mut fleet), vec![alone]);

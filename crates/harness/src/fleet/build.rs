@@ -3,6 +3,7 @@
 //! calibration), the robot's true start and wheels (the measured start plus its drawn
 //! error), and its own seeds.
 
+use lightseek_fleet::LinkParams;
 use lightseek_sim::Preset;
 use lightseek_world::fleet::{FleetConfig, OdometryError, SensorCalibration, SharedFrame};
 use lightseek_world::{PlantConfig, Pose, PoseReference};
@@ -23,6 +24,8 @@ pub struct RobotSetup {
     pub error: OdometryError,
     /// How its sensor misreads the light.
     pub calibration: SensorCalibration,
+    /// What its fleet link is told (id, measured start, the error bounds of the fleet file).
+    pub link: LinkParams,
 }
 
 /// One robot as a test or a fleet file describes it.
@@ -110,7 +113,14 @@ pub fn robot_setup(preset: &Preset, spec: &RobotSpec, mission: &MissionOptions) 
     }
     let mission = MissionOptions { stack_seed, ..mission.clone() };
     let stack = stack_config(&p, &mission)?;
-    Ok(RobotSetup { id, stack, frame: SharedFrame::new(measured), error, calibration })
+    let mut link = LinkParams::new(id, measured);
+    link.sensor_offset_m = params.sensor_offset_m;
+    // The bounds a user states for the tape, the protractor and the wheels: the magnitudes
+    // of what the world gets wrong.
+    link.start_position_error_m = error.start_dx_m.hypot(error.start_dy_m);
+    link.start_heading_error_rad = error.start_dheading_rad.abs();
+    link.wheel_radius_error = (error.wheel_radius_scale - 1.0).abs();
+    Ok(RobotSetup { id, stack, frame: SharedFrame::new(measured), error, calibration, link })
 }
 
 /// Every robot of `fleet` on `preset` (already prepared; the fleet's duration, if any,

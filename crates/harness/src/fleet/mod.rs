@@ -11,6 +11,8 @@
 
 pub mod build;
 pub mod file;
+pub mod link;
+pub mod matrix;
 pub mod truth;
 
 use lightseek_world::Pose;
@@ -18,6 +20,7 @@ use lightseek_world::fleet::{OdometryError, SensorCalibration, Separation, Share
 
 pub use build::{RobotSetup, RobotSpec, fleet_setups, robot_setup, room_drift_seed, sensor_seed, stack_seed};
 pub use file::{FleetFileError, load_fleet};
+pub use link::{LinkCut, LinkOptions, Network};
 pub use truth::{ARRIVAL_RADIUS_M, FleetTruth};
 
 use crate::agenda::Agenda;
@@ -87,8 +90,11 @@ impl FleetRobot {
 #[derive(Debug)]
 pub struct Fleet {
     robots: Vec<FleetRobot>,
+    /// Robot `i` polls as participant `i`, its link as `robots.len() + i`.
     agenda: Agenda,
     truth: FleetTruth,
+    /// The fleet links and the network between them; `None`: nothing passes between robots.
+    network: Option<Network>,
 }
 
 impl Fleet {
@@ -97,16 +103,34 @@ impl Fleet {
     /// # Errors
     /// An emulated motor device cannot boot.
     pub fn new(setups: Vec<RobotSetup>) -> Result<Self, StackError> {
+        Self::build(setups, None)
+    }
+
+    /// Every robot's stack and its fleet link ([`link`]) on the network `options` describes.
+    ///
+    /// # Errors
+    /// An emulated motor device cannot boot.
+    pub fn linked(setups: Vec<RobotSetup>, options: LinkOptions) -> Result<Self, StackError> {
+        Self::build(setups, Some(options))
+    }
+
+    fn build(setups: Vec<RobotSetup>, link: Option<LinkOptions>) -> Result<Self, StackError> {
         let dt_s = setups.first().map_or(lightseek_world::DEFAULT_DT_S, |s| s.stack.world.world.dt_s());
         let mut robots = Vec::with_capacity(setups.len());
+        let mut params = Vec::with_capacity(setups.len());
         for s in setups {
             let stack = Stack::new(s.stack)?;
+            params.push((s.link, stack.bus().clone()));
             robots.push(FleetRobot { id: s.id, stack, frame: s.frame, error: s.error, calibration: s.calibration });
         }
-        let mut fleet = Fleet { agenda: Agenda::new(robots.len()), truth: FleetTruth::new(robots.len(), dt_s), robots };
-        for i in 0..fleet.robots.len() {
+        let n = robots.len();
+        let start_ns = robots.first().map_or(0, |r| r.stack.now_ns());
+        let network = link.map(|o| Network::new(&params, o, start_ns));
+        let mut fleet = Fleet { agenda: Agenda::new(2 * n), truth: FleetTruth::new(n, dt_s), robots, network };
+        for i in 0..n {
             fleet.book(i);
             fleet.observe(i);
+            fleet.book_link(i);
         }
         Ok(fleet)
     }
@@ -145,7 +169,16 @@ impl Fleet {
     /// # Errors
     /// An emulator bug.
     pub fn step(&mut self) -> Result<Option<(usize, Proc)>, StackError> {
-        while let Some((_, i)) = self.agenda.pop() {
+        let n = self.robots.len();
+        while let Some((t_ns, i)) = self.agenda.pop() {
+            if i >= n {
+                let r = i - n;
+                if let (Some(net), Some(robot)) = (&mut self.network, self.robots.get(r)) {
+                    net.poll(r, t_ns, robot.stack.bus());
+                }
+                self.book_link(r);
+                continue;
+            }
             let Some(robot) = self.robots.get_mut(i) else { continue };
             let ran = robot.stack.step()?;
             self.book(i);
@@ -166,6 +199,22 @@ impl Fleet {
             self.step()?;
         }
         Ok(())
+    }
+
+    /// The links and the network, if the fleet was built [`linked`](Self::linked).
+    pub fn network(&self) -> Option<&Network> {
+        self.network.as_ref()
+    }
+
+    /// Books robot `i`'s link's next poll.
+    fn book_link(&mut self, i: usize) {
+        let n = self.robots.len();
+        // A link runs as long as its robot's run does.
+        let running = self.robots.get_mut(i).is_some_and(|r| r.stack.next_ns().is_some());
+        match self.network.as_ref().and_then(|net| net.next_ns(i)).filter(|_| running) {
+            Some(t) => self.agenda.set(n + i, t),
+            None => self.agenda.cancel(n + i),
+        }
     }
 
     /// Books robot `i`'s next poll (or takes it off once its run is over).
