@@ -11,6 +11,7 @@ mod bench;
 mod demo;
 mod explore;
 mod fleet_bench;
+mod fleet_matrix;
 mod found;
 mod matrix;
 mod plot;
@@ -41,6 +42,8 @@ enum Command {
     Explore(Box<explore::Args>),
     /// Judge designs over the evaluation matrix (starts, headings, lamp heights, noise, lag, motor paths) in parallel.
     Matrix(Box<matrix::Args>),
+    /// Issue 26's fleet matrix on the deterministic harness: 3 robots linked (cut or not) against the same robots alone.
+    FleetMatrix(Box<fleet_matrix::Args>),
     /// Measure the fleet link: CPU, RSS and bytes of N links on localhost, the daemon's overruns beside them.
     FleetBench(Box<fleet_bench::Args>),
     /// Draw the figures of `simulate` from a recording (true path in the simulator, odometry path on the robot).
@@ -61,6 +64,7 @@ fn main() -> ExitCode {
         Command::Demo(a) => demo::run(&a),
         Command::Explore(a) => explore::run(&a),
         Command::FleetBench(a) => fleet_bench::run(&a),
+        Command::FleetMatrix(a) => fleet_matrix::run(&a),
         Command::Matrix(a) => matrix::run(&a),
         Command::Plot(a) => plot::run(&a),
         Command::RecordBench(a) => record_bench::run(&a),
