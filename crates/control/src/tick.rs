@@ -222,7 +222,7 @@ impl Control {
         if let Some(s) = fresh(samples(), input.seq_before).last() {
             self.newest = Some((s.value_raw, s.t_read_ns));
         }
-        self.fleet.take(neighbours);
+        self.fleet.take(neighbours, self.newest.map_or(0.0, |(v, _)| v));
         if input.stale_changed == Some(true) {
             // The next sample after a gap must not be differenced against the last good one.
             self.esc.reset_filters();
@@ -254,7 +254,15 @@ impl Control {
                 && !esc.flags.fault
                 && let (Some(point), Some((value_raw, _))) = (motion.sensor_point(), self.newest)
             {
-                let me = Me { point, value_raw, found: esc.flags.found };
+                let approach = self.esc.approach();
+                let me = Me {
+                    point,
+                    value_raw,
+                    found: esc.flags.found,
+                    grad: esc.grad_hat,
+                    reference_grad: approach.reference_grad(),
+                    near: approach.is_near(),
+                };
                 [esc.ux_mps, esc.uy_mps] = fleet.separate(now_ns, me, [esc.ux_mps, esc.uy_mps]);
             }
             let filter_resets = self.esc.counters().filter_resets;

@@ -42,6 +42,10 @@ pub const PUSH_MPS: f64 = 0.10;
 pub const LOST_SPEED_MPS: f64 = 0.22;
 /// Slower than this between its last two reports, a neighbour stood still.
 pub const STILL_MPS: f64 = 0.02;
+/// A robot lost with a brighter moving neighbour stops closing in once its gradient has fallen
+/// below this fraction of the approach's reference: past the gradient's peak, about the lamp's
+/// height from it (`|grad ln I|` of a lamp at height `h` peaks at `r = h`).
+pub const YIELD_PEAK_FRACTION: f64 = 0.9;
 /// The transport variance's factor: a gradient carried `s` metres may be off by
 /// `TRANSPORT_PER_M * s * max(|g_own|, |g_neighbour|)`.
 pub const TRANSPORT_PER_M: f64 = 2.0;
@@ -50,6 +54,9 @@ pub const TRANSPORT_PER_M: f64 = 2.0;
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Known {
     last: Neighbour,
+    /// This robot's newest raw reading when `last` arrived: whether the neighbour read
+    /// brighter is judged against it, so a lost neighbour keeps the priority it had.
+    mine_then: f64,
     /// Its velocity between its last two reports.
     velocity: [f64; 2],
 }
@@ -63,6 +70,10 @@ pub(crate) struct Me {
     pub(crate) value_raw: f64,
     /// It reports found.
     pub(crate) found: bool,
+    /// Its own gradient estimate, and the approach's reference and near latch (section 7).
+    pub(crate) grad: [f64; 2],
+    pub(crate) reference_grad: f64,
+    pub(crate) near: bool,
 }
 
 /// The table of neighbours.
@@ -101,7 +112,7 @@ impl Fleet {
 
     /// Takes the tick's reports at `now_ns`: each finite one replaces an older one of the same
     /// robot (its velocity from the two); a full table drops its oldest.
-    pub(crate) fn take(&mut self, reports: &[Neighbour]) {
+    pub(crate) fn take(&mut self, reports: &[Neighbour], mine: f64) {
         for n in reports.iter().filter(|n| finite(n)) {
             match self.known.iter_mut().flatten().find(|k| k.last.id == n.id) {
                 Some(k) if n.t_sample_ns > k.last.t_sample_ns => {
@@ -109,6 +120,7 @@ impl Fleet {
                     let v = [(n.point[0] - k.last.point[0]) / dt_s, (n.point[1] - k.last.point[1]) / dt_s];
                     k.velocity = if v[0].is_finite() && v[1].is_finite() { v } else { [0.0; 2] };
                     k.last = *n;
+                    k.mine_then = mine;
                 }
                 Some(_) => {}
                 None => {
@@ -118,7 +130,7 @@ impl Fleet {
                             .min_by_key(|&i| self.known[i].map_or(0, |k| k.last.t_sample_ns))
                             .unwrap_or(0),
                     };
-                    self.known[slot] = Some(Known { last: *n, velocity: [0.0; 2] });
+                    self.known[slot] = Some(Known { last: *n, mine_then: mine, velocity: [0.0; 2] });
                 }
             }
         }
@@ -198,6 +210,24 @@ impl Fleet {
                 out[1] += push * d.n[1];
             }
         }
+        // Lost with a brighter neighbour on its way to the source: that neighbour will
+        // occupy it, so this robot does not close in past the gradient's peak (|g| below
+        // YIELD_PEAK_FRACTION of the approach's reference, near latched): no demand along its
+        // own gradient there.
+        let g = norm(me.grad);
+        let yielding = self.known.iter().flatten().any(|k| {
+            now_ns.saturating_sub(k.last.t_sample_ns) > LINK_LOST_NS
+                && !Self::stood_still(k)
+                && k.last.value_raw > k.mine_then
+        });
+        if yielding && me.near && g > 0.0 && g < YIELD_PEAK_FRACTION * me.reference_grad {
+            let n = [me.grad[0] / g, me.grad[1] / g];
+            let along = out[0] * n[0] + out[1] * n[1];
+            if along > 0.0 {
+                out[0] -= along * n[0];
+                out[1] -= along * n[1];
+            }
+        }
         if out[0].is_finite() && out[1].is_finite() { out } else { [0.0; 2] }
     }
 
@@ -225,7 +255,9 @@ impl Fleet {
         let r = norm(e);
         let n_hat = if r > 1e-9 { [e[0] / r, e[1] / r] } else { [1.0, 0.0] };
         let keep = SEPARATION_M + MARGIN_M + bound;
-        let priority = n.found || (!n.stale_input && n.value_raw > me.value_raw);
+        let lost = age_ns > LINK_LOST_NS;
+        let mine = if lost { k.mine_then } else { me.value_raw };
+        let priority = n.found || (!n.stale_input && n.value_raw > mine);
         // A found neighbour does not move: no buffer beyond its disc (a robot is only kept
         // out of it); one that moves with priority gets the buffer, room to pass.
         let zone = if n.found {
@@ -272,7 +304,8 @@ mod tests {
         }
     }
 
-    const ME: Me = Me { point: [0.0, 0.0], value_raw: 200.0, found: false };
+    const ME: Me =
+        Me { point: [0.0, 0.0], value_raw: 200.0, found: false, grad: [0.0, 0.0], reference_grad: 0.0, near: false };
 
     #[test]
     fn with_no_neighbour_nothing_changes() {
@@ -285,7 +318,7 @@ mod tests {
     #[test]
     fn a_fresh_neighbour_sharpens_the_gradient_and_a_far_one_counts_less() {
         let mut f = Fleet::default();
-        f.take(&[neighbour(2, 1000, [0.5, 0.0])]);
+        f.take(&[neighbour(2, 1000, [0.5, 0.0])], 200.0);
         let own = [[0.04, 0.0], [0.0, 0.04]];
         let a = f.assist(1_000_000_000, Some([0.0; 2]), [0.8, 0.0], own).unwrap();
         assert!(a.cov[0][0] < 0.04 && a.cov[1][1] < 0.04, "{a:?}");
@@ -301,7 +334,7 @@ mod tests {
     #[test]
     fn a_demand_never_closes_on_a_neighbour_inside_its_disc_and_is_pushed_out() {
         let mut f = Fleet::default();
-        f.take(&[neighbour(2, 1000, [0.3, 0.0])]);
+        f.take(&[neighbour(2, 1000, [0.3, 0.0])], 200.0);
         // Straight at it: the closing part goes, and the push points away.
         let u = f.separate(1_000_000_000, ME, [0.2, 0.05]);
         assert!(u[0] < 0.0 && (u[1] - 0.05).abs() < 1e-12, "{u:?}");
@@ -320,12 +353,12 @@ mod tests {
         let mut f = Fleet::default();
         let mut still = neighbour(2, 1000, [0.3, 0.0]);
         still.found = true;
-        f.take(&[still]);
+        f.take(&[still], 200.0);
         let mut moving = neighbour(3, 1000, [-0.3, 0.0]);
-        f.take(&[moving]);
+        f.take(&[moving], 200.0);
         moving.t_sample_ns = 1_100_000_000;
         moving.point = [-0.3, 0.05];
-        f.take(&[moving]);
+        f.take(&[moving], 200.0);
         let ids: Vec<u32> = f.known.iter().flatten().map(|k| k.last.id).collect();
         assert_eq!(ids, [2, 3]);
         // 100 s later: the found one still blocks the way to it.
@@ -338,16 +371,47 @@ mod tests {
     }
 
     #[test]
+    fn lost_with_a_brighter_moving_neighbour_a_robot_stops_closing_in_past_the_gradients_peak() {
+        let mut f = Fleet::default();
+        // Robot 2, far away (no disc here), brighter than this robot was when it reported,
+        // moving north.
+        let mut n = neighbour(2, 1000, [5.0, 5.0]);
+        n.value_raw = 300.0;
+        f.take(&[n], 200.0);
+        n.t_sample_ns = 1_100_000_000;
+        n.point = [5.0, 5.05];
+        f.take(&[n], 200.0);
+        let past_peak = Me { grad: [0.5, 0.0], reference_grad: 1.0, near: true, value_raw: 400.0, ..ME };
+        // Fresh: nothing changes.
+        assert_eq!(f.separate(1_200_000_000, past_peak, [0.2, 0.1]), [0.2, 0.1]);
+        // Lost: no demand along the gradient, the rest kept; one away from it is kept.
+        assert_eq!(f.separate(5_000_000_000, past_peak, [0.2, 0.1]), [0.0, 0.1]);
+        assert_eq!(f.separate(5_000_000_000, past_peak, [-0.2, 0.1]), [-0.2, 0.1]);
+        // Before the peak (|g| at 0.95 of the reference), or not near: it goes on.
+        let before = Me { grad: [0.95, 0.0], ..past_peak };
+        assert_eq!(f.separate(5_000_000_000, before, [0.2, 0.1]), [0.2, 0.1]);
+        assert_eq!(f.separate(5_000_000_000, Me { near: false, ..past_peak }, [0.2, 0.1]), [0.2, 0.1]);
+        // A dimmer lost neighbour does not make it yield.
+        let mut g = Fleet::default();
+        n.value_raw = 100.0;
+        g.take(&[n], 200.0);
+        n.t_sample_ns = 1_200_000_000;
+        n.point = [5.0, 5.1];
+        g.take(&[n], 200.0);
+        assert_eq!(g.separate(5_000_000_000, past_peak, [0.2, 0.1]), [0.2, 0.1]);
+    }
+
+    #[test]
     fn non_finite_reports_are_never_taken() {
         let mut f = Fleet::default();
         let mut bad = neighbour(2, 1000, [f64::NAN, 0.0]);
-        f.take(&[bad]);
+        f.take(&[bad], 200.0);
         bad.point = [0.0, 0.0];
         bad.cov[0][1] = f64::INFINITY;
-        f.take(&[bad]);
+        f.take(&[bad], 200.0);
         bad.cov[0][1] = 0.0;
         bad.pos_bound_m = -1.0;
-        f.take(&[bad]);
+        f.take(&[bad], 200.0);
         assert!(f.is_empty());
     }
 }
