@@ -40,12 +40,19 @@ pub const BUFFER_M: f64 = 0.15;
 pub const PUSH_MPS: f64 = 0.10;
 /// A neighbour's disc grows this fast while it is lost and was moving (the Burger's top speed).
 pub const LOST_SPEED_MPS: f64 = 0.22;
-/// Slower than this between its last two reports, a neighbour stood still.
-pub const STILL_MPS: f64 = 0.02;
+/// Slower than this (its reports' velocity averaged over [`VELOCITY_TAU_S`]), a neighbour
+/// stands still.
+pub const STILL_MPS: f64 = 0.04;
+/// The time constant of a neighbour's averaged velocity.
+pub const VELOCITY_TAU_S: f64 = 2.0;
 /// A robot lost with a brighter moving neighbour stops closing in once its gradient has fallen
 /// below this fraction of the approach's reference: past the gradient's peak, about the lamp's
 /// height from it (`|grad ln I|` of a lamp at height `h` peaks at `r = h`).
 pub const YIELD_PEAK_FRACTION: f64 = 0.9;
+/// Two gradient rays that cross at less than this angle do not place the source.
+pub const MIN_CROSSING_RAD: f64 = 0.35;
+/// Added to a disc placed where two gradient rays cross.
+pub const TRIANGULATION_MARGIN_M: f64 = 0.15;
 /// The transport variance's factor: a gradient carried `s` metres may be off by
 /// `TRANSPORT_PER_M * s * max(|g_own|, |g_neighbour|)`.
 pub const TRANSPORT_PER_M: f64 = 2.0;
@@ -118,7 +125,13 @@ impl Fleet {
                 Some(k) if n.t_sample_ns > k.last.t_sample_ns => {
                     let dt_s = (n.t_sample_ns - k.last.t_sample_ns) as f64 * 1e-9;
                     let v = [(n.point[0] - k.last.point[0]) / dt_s, (n.point[1] - k.last.point[1]) / dt_s];
-                    k.velocity = if v[0].is_finite() && v[1].is_finite() { v } else { [0.0; 2] };
+                    // Averaged over VELOCITY_TAU_S: the dither's back and forth (a period of
+                    // 2 s in tb3) is not where the robot goes.
+                    let w = (dt_s / VELOCITY_TAU_S).min(1.0);
+                    if v[0].is_finite() && v[1].is_finite() {
+                        k.velocity =
+                            [k.velocity[0] + w * (v[0] - k.velocity[0]), k.velocity[1] + w * (v[1] - k.velocity[1])];
+                    }
                     k.last = *n;
                     k.mine_then = mine;
                 }
@@ -240,7 +253,19 @@ impl Fleet {
         }
         let age_ns = now_ns.saturating_sub(n.t_sample_ns);
         let (mut q, mut bound) = (n.point, n.pos_bound_m);
-        if age_ns > LINK_LOST_NS && !Self::stood_still(k) {
+        let lost_moving = age_ns > LINK_LOST_NS && !Self::stood_still(k);
+        let brighter_then = !n.stale_input && n.value_raw > k.mine_then;
+        // Only while nobody is known to occupy the source.
+        let unsettled = !self.known.iter().flatten().any(|o| o.last.found);
+        if let Some(lamp) = (lost_moving && brighter_then && unsettled && n.estimate_valid)
+            .then(|| crossing(n.point, n.grad, me.point, me.grad))
+            .flatten()
+        {
+            // Lost on its way to the source, ahead of this robot: it will occupy the source,
+            // which lies on its last gradient's ray and on this robot's own.
+            q = lamp;
+            bound += TRIANGULATION_MARGIN_M;
+        } else if lost_moving {
             // Lost while moving: where it was heading, its disc growing at top speed, for
             // LOST_MOVING_NS; then held there.
             let lost_ns = (age_ns - LINK_LOST_NS).min(LOST_MOVING_NS);
@@ -269,6 +294,26 @@ impl Fleet {
         };
         Some(Disc { n: n_hat, r, keep, zone, priority })
     }
+}
+
+/// Where the ray from `a` along `ga` crosses the ray from `b` along `gb`, both forward and at
+/// least [`MIN_CROSSING_RAD`] apart; `None` otherwise.
+fn crossing(a: [f64; 2], ga: [f64; 2], b: [f64; 2], gb: [f64; 2]) -> Option<[f64; 2]> {
+    let (na, nb) = (norm(ga), norm(gb));
+    if !(na > 0.0 && nb > 0.0) {
+        return None;
+    }
+    let (u, v) = ([ga[0] / na, ga[1] / na], [gb[0] / nb, gb[1] / nb]);
+    let cross = u[0] * v[1] - u[1] * v[0];
+    if cross.abs() < MIN_CROSSING_RAD.sin() || u[0] * v[0] + u[1] * v[1] < 0.0 {
+        return None;
+    }
+    // a + s u = b + t v.
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let s = (d[0] * v[1] - d[1] * v[0]) / cross;
+    let t = (d[0] * u[1] - d[1] * u[0]) / cross;
+    let p = [a[0] + s * u[0], a[1] + s * u[1]];
+    (s > 0.0 && t > 0.0 && p[0].is_finite() && p[1].is_finite()).then_some(p)
 }
 
 /// A neighbour's keep-out disc.
@@ -354,18 +399,18 @@ mod tests {
         let mut still = neighbour(2, 1000, [0.3, 0.0]);
         still.found = true;
         f.take(&[still], 200.0);
-        let mut moving = neighbour(3, 1000, [-0.3, 0.0]);
-        f.take(&[moving], 200.0);
-        moving.t_sample_ns = 1_100_000_000;
-        moving.point = [-0.3, 0.05];
-        f.take(&[moving], 200.0);
+        // 0.5 m/s north for 3 s, reported at 10 Hz.
+        for k in 0..30 {
+            f.take(&[neighbour(3, 1000 + 100 * k, [-0.3, 0.05 * k as f64])], 200.0);
+        }
         let ids: Vec<u32> = f.known.iter().flatten().map(|k| k.last.id).collect();
         assert_eq!(ids, [2, 3]);
         // 100 s later: the found one still blocks the way to it.
         assert!(f.separate(100_000_000_000, ME, [0.2, 0.0])[0] < 0.0);
-        // The moving one (0.5 m/s north, capped at 0.22 m/s) is held 3 s x 0.22 m/s north of
-        // where it was, its disc 0.35 + 0.44 m: a robot 0.2 m north of there is pushed out.
-        let there = Me { point: [-0.3, 0.05 + 0.66 + 0.2], ..ME };
+        // The moving one (its averaged velocity 0.5 (1 - e^-1.45) m/s north, capped at
+        // 0.22 m/s) is held 3 s x 0.22 m/s north of where it was, its disc 0.35 + 0.44 m: a
+        // robot 0.2 m north of there is pushed out.
+        let there = Me { point: [-0.3, 1.45 + 0.66 + 0.2], ..ME };
         let u = f.separate(100_000_000_000, there, [0.0, -0.2]);
         assert!(u[1] > 0.0, "{u:?}");
     }
@@ -377,28 +422,41 @@ mod tests {
         // moving north.
         let mut n = neighbour(2, 1000, [5.0, 5.0]);
         n.value_raw = 300.0;
-        f.take(&[n], 200.0);
-        n.t_sample_ns = 1_100_000_000;
-        n.point = [5.0, 5.05];
-        f.take(&[n], 200.0);
+        for k in 0..60 {
+            (n.t_sample_ns, n.point) = ((1000 + 100 * k) * 1_000_000, [5.0, 5.0 + 0.02 * k as f64]);
+            f.take(&[n], 200.0);
+        }
         let past_peak = Me { grad: [0.5, 0.0], reference_grad: 1.0, near: true, value_raw: 400.0, ..ME };
         // Fresh: nothing changes.
-        assert_eq!(f.separate(1_200_000_000, past_peak, [0.2, 0.1]), [0.2, 0.1]);
+        assert_eq!(f.separate(7_000_000_000, past_peak, [0.2, 0.1]), [0.2, 0.1]);
         // Lost: no demand along the gradient, the rest kept; one away from it is kept.
-        assert_eq!(f.separate(5_000_000_000, past_peak, [0.2, 0.1]), [0.0, 0.1]);
-        assert_eq!(f.separate(5_000_000_000, past_peak, [-0.2, 0.1]), [-0.2, 0.1]);
+        assert_eq!(f.separate(10_000_000_000, past_peak, [0.2, 0.1]), [0.0, 0.1]);
+        assert_eq!(f.separate(10_000_000_000, past_peak, [-0.2, 0.1]), [-0.2, 0.1]);
         // Before the peak (|g| at 0.95 of the reference), or not near: it goes on.
         let before = Me { grad: [0.95, 0.0], ..past_peak };
-        assert_eq!(f.separate(5_000_000_000, before, [0.2, 0.1]), [0.2, 0.1]);
-        assert_eq!(f.separate(5_000_000_000, Me { near: false, ..past_peak }, [0.2, 0.1]), [0.2, 0.1]);
+        assert_eq!(f.separate(10_000_000_000, before, [0.2, 0.1]), [0.2, 0.1]);
+        assert_eq!(f.separate(10_000_000_000, Me { near: false, ..past_peak }, [0.2, 0.1]), [0.2, 0.1]);
         // A dimmer lost neighbour does not make it yield.
         let mut g = Fleet::default();
         n.value_raw = 100.0;
-        g.take(&[n], 200.0);
-        n.t_sample_ns = 1_200_000_000;
-        n.point = [5.0, 5.1];
-        g.take(&[n], 200.0);
-        assert_eq!(g.separate(5_000_000_000, past_peak, [0.2, 0.1]), [0.2, 0.1]);
+        for k in 0..60 {
+            (n.t_sample_ns, n.point) = ((1000 + 100 * k) * 1_000_000, [5.0, 5.0 + 0.02 * k as f64]);
+            g.take(&[n], 200.0);
+        }
+        assert_eq!(g.separate(10_000_000_000, past_peak, [0.2, 0.1]), [0.2, 0.1]);
+    }
+
+    #[test]
+    fn two_gradient_rays_place_the_source_where_they_cross() {
+        // From (2, -1) and (2, 1), both pointing at the origin.
+        let p = crossing([2.0, -1.0], [-2.0, 1.0], [2.0, 1.0], [-2.0, -1.0]).unwrap();
+        assert!(p[0].abs() < 1e-12 && p[1].abs() < 1e-12, "{p:?}");
+        // Nearly parallel (10 degrees), diverging, or behind: nothing.
+        let a = 10f64.to_radians();
+        assert_eq!(crossing([0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [a.cos(), -a.sin()]), None);
+        assert_eq!(crossing([2.0, -1.0], [2.0, -1.0], [2.0, 1.0], [2.0, 1.0]), None);
+        assert_eq!(crossing([2.0, -1.0], [2.0, -1.0], [2.0, 1.0], [-2.0, -1.0]), None);
+        assert_eq!(crossing([2.0, -1.0], [0.0, 0.0], [2.0, 1.0], [-2.0, -1.0]), None);
     }
 
     #[test]
