@@ -160,21 +160,21 @@ fn three_stacks_over_zenoh_find_the_lamp_and_survive_a_link_restart() {
     );
     // Every daemon heard both others before the kill; robots 1 and 3 kept hearing each
     // other while robot 2's link was dead, and heard robot 2 again after its restart.
-    for i in 0..3 {
-        for k in (0..3).filter(|k| *k != i) {
+    for (i, heard) in seen.iter().enumerate() {
+        for (k, from) in heard.iter().enumerate().filter(|(k, _)| *k != i) {
             assert!(
-                seen[i][k][0] >= 50,
+                from[0] >= 50,
                 "robot {} heard robot {} only {} times before the kill",
                 i + 1,
                 k + 1,
-                seen[i][k][0]
+                from[0]
             );
             assert!(
-                seen[i][k][2] >= 100,
+                from[2] >= 100,
                 "robot {} heard robot {} only {} times after the restart",
                 i + 1,
                 k + 1,
-                seen[i][k][2]
+                from[2]
             );
         }
     }
