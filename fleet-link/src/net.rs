@@ -5,8 +5,6 @@
 //! congestion control for a publisher, `Drop`, so a slow network never blocks the loop
 //! either.
 
-use std::time::Instant;
-
 use lightseek_fleet::MESSAGE_LEN;
 use lightseek_fleet::key::{ALIVE_SELECTOR, KeyKind, STATE_SELECTOR, alive_key, parse_key, state_key};
 use zenoh::handlers::{RingChannel, RingChannelHandler};
@@ -175,11 +173,6 @@ impl NetPorts {
     /// Sends one fleet message (never blocks: dropped under congestion).
     pub fn put(&self, bytes: &[u8]) -> Result<(), zenoh::Error> {
         self.publisher.put(bytes.to_vec()).wait()
-    }
-
-    /// Waits until `deadline` for a fleet message; `Ok(None)` at the deadline.
-    pub fn next_state(&self, deadline: Instant) -> Result<Option<Received>, zenoh::Error> {
-        Ok(self.states.recv_deadline(deadline)?.map(|s| Received::of(&s)))
     }
 
     /// A fleet message already received, if any.

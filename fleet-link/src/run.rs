@@ -1,15 +1,16 @@
 //! The link's loop. One thread; Zenoh's own threads deliver into bounded rings. Each pass
 //! takes the daemon's newest records from the bus, sends this robot's message when due
 //! (every `link.rate_hz`, and at once when the robot finds the source or changes mode),
-//! then waits for the others' messages until the next send or [`POLL_NS`], checking and
-//! publishing each on `fleet_peer` as it arrives. Nothing here can stall the daemon: the bus
+//! checks every message of the others that arrived since the last pass and publishes each
+//! on `fleet_peer`, then sleeps until the next send or [`POLL_NS`]. Nothing here can stall the daemon: the bus
 //! never blocks a publisher, and the daemon never waits for the link.
 
-use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use std::time::{SystemTime, UNIX_EPOCH};
 
 use lightseek_bus::{EstimateFlags, FleetPeer};
 use lightseek_fleet::{LinkCore, Rejection, WireError};
 use lightseek_runtime::clock::monotonic_ns;
+use lightseek_runtime::clock::sleep_until_ns;
 use lightseek_runtime::{Exit, Shutdown, Systemd};
 use tracing::{debug, info, warn};
 
@@ -18,7 +19,7 @@ use crate::net::{NetPorts, Received};
 use lightseek_fleet::config::Valid;
 
 /// Longest the loop sleeps between two looks at the bus and the liveliness ring.
-pub const POLL_NS: u64 = 20_000_000;
+pub const POLL_NS: u64 = 50_000_000;
 /// How often the counters go to the log.
 pub const REPORT_NS: u64 = 60_000_000_000;
 
@@ -121,10 +122,11 @@ pub fn run(v: &Valid, shutdown: &Shutdown, systemd: &mut Systemd) -> Exit {
             }
             next_send_ns = next_send_ns.saturating_add(v.period_ns).max(now_ns);
         }
-        let deadline_ns = next_send_ns.min(now_ns + POLL_NS);
-        let deadline = Instant::now() + Duration::from_nanos(deadline_ns.saturating_sub(now_ns));
+        // Everything that arrived since the last pass, oldest first, then sleep to the next
+        // pass: one wake-up per pass instead of one per message (a message waits at most
+        // POLL_NS here; it is judged by its own sample time, 1 s at most).
         loop {
-            match net.next_state(deadline) {
+            match net.try_state() {
                 Ok(Some(r)) => {
                     if let Some(peer) = take(&mut link, &r) {
                         match bus.publish_peer(peer) {
@@ -160,6 +162,7 @@ pub fn run(v: &Valid, shutdown: &Shutdown, systemd: &mut Systemd) -> Exit {
             info!(link = ?link.counters(), run = ?counts, peers = link.peers().count(), "fleet link counters");
         }
         systemd.keep_alive();
+        sleep_until_ns(next_send_ns.min(now_ns + POLL_NS));
     }
     info!(link = ?link.counters(), run = ?counts, "fleet link stopped");
     Exit::Ok

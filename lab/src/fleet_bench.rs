@@ -17,7 +17,7 @@ use lightseek_bus::{
     EscTelemetry, EstimateFlags, FleetPeer, GradientEstimate, Ipc, ServiceNames, TopicPublisher, TopicSubscriber,
     create_node,
 };
-use lightseek_lab_stack::stack::{Stack, StackConfig};
+use lightseek_lab_stack::stack::{Scheduling, Stack, StackConfig, StackOptions};
 use lightseek_runtime::clock::monotonic_ns;
 use lightseek_tb3::MotorKind;
 
@@ -41,6 +41,11 @@ pub(crate) struct Args {
     /// Skip the whole-robot run (the daemon's overruns with and without the fleet).
     #[arg(long)]
     no_stack: bool,
+    /// Run everything under the normal scheduler at nice 0. By default it runs as deployed:
+    /// the stack's processes SCHED_FIFO at their units' priorities where the OS permits, the
+    /// links at the unit's `Nice=10`.
+    #[arg(long)]
+    normal: bool,
 }
 
 /// The stand-in daemons' estimate rate: the tb3 preset's 100 Hz tick.
@@ -96,6 +101,7 @@ fn tcp_bytes_sent() -> std::collections::BTreeMap<u32, u64> {
     out
 }
 
+#[allow(clippy::too_many_arguments)]
 fn spawn_link(
     bin: &Path,
     dir: &Path,
@@ -104,6 +110,7 @@ fn spawn_link(
     prefix: &str,
     port: u16,
     connect: &[u16],
+    nice: bool,
 ) -> Result<std::process::Child> {
     // Starts on a line 0.5 m apart, 3 m from the origin, facing it.
     let y_m = 0.5 * (f64::from(id) - 1.0 - 0.5 * f64::from(n - 1));
@@ -112,7 +119,14 @@ fn spawn_link(
         &cfg,
         format!("log_level = \"warn\"\n[robot]\nid = {id}\nx_m = 3.0\ny_m = {y_m}\nheading_deg = 180.0\n"),
     )?;
-    let mut cmd = std::process::Command::new(bin);
+    let mut cmd = if nice {
+        // The unit's Nice=10.
+        let mut c = std::process::Command::new("nice");
+        c.args(["-n", "10"]).arg(bin);
+        c
+    } else {
+        std::process::Command::new(bin)
+    };
     cmd.arg("--config").arg(&cfg).args(["--prefix", prefix]).arg("--listen").arg(format!("tcp/127.0.0.1:{port}"));
     for c in connect {
         cmd.arg("--connect").arg(format!("tcp/127.0.0.1:{c}"));
@@ -163,7 +177,7 @@ fn run_fleet(
         let estimate =
             if id == 1 && stack.is_some() { None } else { Some(TopicPublisher::open(node, names.estimate())?) };
         let peers = TopicSubscriber::open_with_buffer(node, names.fleet_peer(), 64)?;
-        let child = spawn_link(bin, dir, id, n, names.prefix(), port, &ports)?;
+        let child = spawn_link(bin, dir, id, n, names.prefix(), port, &ports, !args.normal)?;
         let pid = child.id();
         ports.push(port);
         robots.push(Robot { names, estimate, peers, received: 0, child, pid });
@@ -265,7 +279,12 @@ fn stack_overruns(bin_dir: &Path, dir: &Path, node: &Node<Ipc>, fleet: u16, args
         timing: false,
     };
     let telemetry: TopicSubscriber<EscTelemetry> = TopicSubscriber::open_with_buffer(node, names.telemetry(), 64)?;
-    let mut stack = Stack::start(cfg).map_err(|e| anyhow::anyhow!("the stack did not start: {e}"))?;
+    let scheduling = if args.normal { Scheduling::Normal } else { Scheduling::AsDeployed };
+    let mut stack = Stack::start_with(cfg, StackOptions { scheduling, ..StackOptions::default() })
+        .map_err(|e| anyhow::anyhow!("the stack did not start: {e}"))?;
+    if let Some(why) = stack.fifo_refused() {
+        println!("(SCHED_FIFO refused: {why}; the stack runs under the normal scheduler)");
+    }
     let mut last = None;
     let drain = |last: &mut Option<EscTelemetry>| -> Result<()> {
         while let Some(t) = telemetry.receive()? {
@@ -329,7 +348,12 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             let (alone, alone_ticks) = stack_overruns(&bin_dir, &dir, &node, 0, args)?;
             let (with, with_ticks) = stack_overruns(&bin_dir, &dir, &node, fleet, args)?;
             println!(
-                "\nwhole robot (tb3, OpenCR, normal scheduler), daemon overruns over {:.0} s:",
+                "\nwhole robot (tb3, OpenCR, {}), daemon overruns over {:.0} s:",
+                if args.normal {
+                    "normal scheduler"
+                } else {
+                    "as deployed: the stack SCHED_FIFO where permitted, the links nice 10"
+                },
                 args.warmup_s + args.secs
             );
             println!("| run | ticks | overruns |");
