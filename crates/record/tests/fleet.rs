@@ -46,7 +46,13 @@ fn each_peer_is_drawn_in_the_robots_scene() {
             // The entity id and frame are plain strings in the protobuf: find them.
             let text = String::from_utf8_lossy(&m.data).into_owned();
             assert!(text.contains("odom"), "frame");
-            ids.push(if text.contains("robot-2") { 2 } else if text.contains("robot-3") { 3 } else { 0 });
+            ids.push(if text.contains("robot-2") {
+                2
+            } else if text.contains("robot-3") {
+                3
+            } else {
+                0
+            });
         }
     }
     assert_eq!(ids, [2, 3, 2, 3, 2, 3]);
