@@ -162,20 +162,8 @@ fn three_stacks_over_zenoh_find_the_lamp_and_survive_a_link_restart() {
     // other while robot 2's link was dead, and heard robot 2 again after its restart.
     for (i, heard) in seen.iter().enumerate() {
         for (k, from) in heard.iter().enumerate().filter(|(k, _)| *k != i) {
-            assert!(
-                from[0] >= 50,
-                "robot {} heard robot {} only {} times before the kill",
-                i + 1,
-                k + 1,
-                from[0]
-            );
-            assert!(
-                from[2] >= 100,
-                "robot {} heard robot {} only {} times after the restart",
-                i + 1,
-                k + 1,
-                from[2]
-            );
+            assert!(from[0] >= 50, "robot {} heard robot {} only {} times before the kill", i + 1, k + 1, from[0]);
+            assert!(from[2] >= 100, "robot {} heard robot {} only {} times after the restart", i + 1, k + 1, from[2]);
         }
     }
     assert!(seen[0][2][1] >= 15 && seen[2][0][1] >= 15, "1 and 3 while 2's link was down: {seen:?}");
