@@ -6,8 +6,8 @@ set -euo pipefail
 cd "$(dirname "$0")"
 command -v cargo-fuzz >/dev/null || cargo install cargo-fuzz --locked
 secs="${2:-600}"
-targets="${1:-lux_parser dxl_host_parser dxl_device config}"
-[ "$targets" = all ] && targets="lux_parser dxl_host_parser dxl_device config"
+targets="${1:-lux_parser dxl_host_parser dxl_device config fleet_link}"
+[ "$targets" = all ] && targets="lux_parser dxl_host_parser dxl_device config fleet_link"
 for t in $targets; do
   mkdir -p "target/corpus/$t"
   echo "== $t for $secs s"
