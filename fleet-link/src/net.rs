@@ -44,28 +44,11 @@ pub enum NetError {
     },
 }
 
-/// `value` as a JSON5 string literal.
-fn json_str(value: &str) -> String {
-    let mut out = String::with_capacity(value.len() + 2);
-    out.push('"');
-    for c in value.chars() {
-        match c {
-            '"' => out.push_str("\\\""),
-            '\\' => out.push_str("\\\\"),
-            c => out.push(c),
-        }
-    }
-    out.push('"');
-    out
-}
-
-fn json_list(values: &[String]) -> String {
-    let items: Vec<String> = values.iter().map(|v| json_str(v)).collect();
-    format!("[{}]", items.join(","))
-}
-
-fn set(config: &mut Config, key: &str, value: &str) -> Result<(), NetError> {
-    config.insert_json5(key, value).map_err(|source| NetError::Config { key: key.to_owned(), source })
+/// Sets Zenoh's `key` to `value`, written as JSON (which JSON5 reads).
+fn set(config: &mut Config, key: &str, value: &impl serde::Serialize) -> Result<(), NetError> {
+    let fail = |source| NetError::Config { key: key.to_owned(), source };
+    let json = serde_json::to_string(value).map_err(|e| fail(Box::new(e)))?;
+    config.insert_json5(key, &json).map_err(fail)
 }
 
 /// Zenoh's config from `[zenoh]`: its file first, then the explicit keys over it.
@@ -78,10 +61,10 @@ pub fn zenoh_config(z: &ZenohSection) -> Result<Config, NetError> {
         ZenohMode::Peer => "peer",
         ZenohMode::Client => "client",
     };
-    set(&mut c, "mode", &json_str(mode))?;
-    set(&mut c, "listen/endpoints", &json_list(&z.listen))?;
-    set(&mut c, "connect/endpoints", &json_list(&z.connect))?;
-    set(&mut c, "scouting/multicast/enabled", if z.multicast_scouting { "true" } else { "false" })?;
+    set(&mut c, "mode", &mode)?;
+    set(&mut c, "listen/endpoints", &z.listen)?;
+    set(&mut c, "connect/endpoints", &z.connect)?;
+    set(&mut c, "scouting/multicast/enabled", &z.multicast_scouting)?;
     tls(&mut c, &z.tls)?;
     Ok(c)
 }
@@ -96,11 +79,11 @@ fn tls(c: &mut Config, t: &TlsSection) -> Result<(), NetError> {
     ];
     for (key, path) in paths {
         if let Some(p) = path {
-            set(c, key, &json_str(&p.display().to_string()))?;
+            set(c, key, p)?;
         }
     }
     if t.enable_mtls {
-        set(c, "transport/link/tls/enable_mtls", "true")?;
+        set(c, "transport/link/tls/enable_mtls", &true)?;
     }
     Ok(())
 }

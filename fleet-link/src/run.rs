@@ -7,7 +7,7 @@
 
 use std::time::{SystemTime, UNIX_EPOCH};
 
-use lightseek_bus::{EstimateFlags, FleetPeer};
+use lightseek_bus::{EstimateFlags, FleetPeer, ReceiveError};
 use lightseek_fleet::{LinkCore, Rejection, WireError};
 use lightseek_runtime::clock::monotonic_ns;
 use lightseek_runtime::clock::sleep_until_ns;
@@ -83,29 +83,15 @@ pub fn run(v: &Valid, shutdown: &Shutdown, systemd: &mut Systemd) -> Exit {
     let mut bus_warned = false;
     while !shutdown.requested() {
         let mut bus_error = false;
-        loop {
-            match bus.estimate() {
-                Ok(Some(e)) => link.on_estimate(&e),
-                Ok(None) => break,
-                Err(e) => {
-                    bus_error = true;
-                    if !bus_warned {
-                        warn!("bus: estimate: {e}");
-                    }
-                    break;
-                }
-            }
-        }
-        loop {
-            match bus.mode() {
-                Ok(Some(m)) => link.on_mode(&m),
-                Ok(None) => break,
-                Err(e) => {
-                    bus_error = true;
-                    if !bus_warned {
-                        warn!("bus: mode: {e}");
-                    }
-                    break;
+        let drained = [
+            ("estimate", drain(|| bus.estimate(), |e| link.on_estimate(&e))),
+            ("mode", drain(|| bus.mode(), |m| link.on_mode(&m))),
+        ];
+        for (topic, result) in drained {
+            if let Err(e) = result {
+                bus_error = true;
+                if !bus_warned {
+                    warn!("bus: {topic}: {e}");
                 }
             }
         }
@@ -128,7 +114,7 @@ pub fn run(v: &Valid, shutdown: &Shutdown, systemd: &mut Systemd) -> Exit {
         loop {
             match net.try_state() {
                 Ok(Some(r)) => {
-                    if let Some(peer) = take(&mut link, &r) {
+                    if let Some(peer) = take(&mut link, &r, now_ns, offset) {
                         match bus.publish_peer(peer) {
                             Ok(_) => counts.peers_published += 1,
                             Err(e) => {
@@ -173,13 +159,23 @@ fn link_state(link: &LinkCore) -> Option<(bool, u8)> {
     link.last_estimate().map(|e| (e.flags.contains(EstimateFlags::SOURCE_FOUND), link.mode()))
 }
 
-/// One received sample through the link's checks.
-fn take(link: &mut LinkCore, r: &Received) -> Option<FleetPeer> {
-    let now_ns = monotonic_ns();
+/// Takes every record `next` has, oldest first, into `take`; stops at the first error.
+fn drain<T>(
+    mut next: impl FnMut() -> Result<Option<T>, ReceiveError>,
+    mut take: impl FnMut(T),
+) -> Result<(), ReceiveError> {
+    while let Some(v) = next()? {
+        take(v);
+    }
+    Ok(())
+}
+
+/// One received sample through the link's checks, at the pass's clock readings.
+fn take(link: &mut LinkCore, r: &Received, now_ns: u64, unix_minus_mono_ns: i64) -> Option<FleetPeer> {
     let result = match (r.key_id, r.bytes()) {
         (None, _) => Err(link.refuse(Rejection::NoRobotKey)),
         (Some(_), None) => Err(link.refuse(Rejection::Wire(WireError::Length { len: r.len }))),
-        (Some(id), Some(bytes)) => link.receive(id, bytes, now_ns, unix_minus_mono_ns()),
+        (Some(id), Some(bytes)) => link.receive(id, bytes, now_ns, unix_minus_mono_ns),
     };
     match result {
         Ok(peer) => Some(peer),
