@@ -8,7 +8,7 @@ use std::f64::consts::{PI, TAU};
 use lightseek_tb3::Pose;
 
 /// Wraps an angle to (-pi, pi].
-pub(crate) fn wrap_rad(a: f64) -> f64 {
+fn wrap_rad(a: f64) -> f64 {
     let w = (a + PI).rem_euclid(TAU) - PI;
     if w <= -PI { w + TAU } else { w }
 }

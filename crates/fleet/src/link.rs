@@ -6,7 +6,7 @@
 use lightseek_msg::{EstimateFlags, FleetPeer, GradientEstimate, ModeState, PeerFlags};
 use lightseek_tb3::Pose;
 
-use crate::frame::{DriftBound, SharedFrame, wrap_rad};
+use crate::frame::{DriftBound, SharedFrame};
 use crate::wire::{FleetMessage, WireError, flags};
 
 /// Most peers a link tracks at once (its table is fixed: no allocation per message).
@@ -278,7 +278,8 @@ impl LinkCore {
         let bound = self.position_bound_m();
         self.seq = self.seq.wrapping_add(1).max(1);
         self.counters.sent += 1;
-        let heading = wrap_rad(shared.theta_rad) as f32;
+        // `to_shared` wrapped it to (-pi, pi]; the clamp keeps the f32 rounding inside.
+        let heading = shared.theta_rad as f32;
         Some(FleetMessage {
             robot_id: self.params.robot_id,
             mode: self.mode,
@@ -430,11 +431,7 @@ impl LinkCore {
                 flags.insert(flag);
             }
         }
-        let t_sample_ns = if unix_minus_mono_ns >= 0 {
-            m.t_unix_ns.saturating_sub(unix_minus_mono_ns.unsigned_abs())
-        } else {
-            m.t_unix_ns.saturating_add(unix_minus_mono_ns.unsigned_abs())
-        };
+        let t_sample_ns = m.t_unix_ns.saturating_add_signed(unix_minus_mono_ns.saturating_neg());
         FleetPeer {
             t_ns: now_ns,
             t_sample_ns,
