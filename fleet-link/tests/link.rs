@@ -4,7 +4,6 @@
 //! back; `fleet-link status` shows both; and the link holds no port a motor listens to.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests: a panic is the failure report
 
-use std::net::TcpListener;
 use std::path::Path;
 use std::time::Duration;
 
@@ -12,13 +11,10 @@ use lightseek_bus::iceoryx2::prelude::{MessagingPattern, Service};
 use lightseek_bus::{EstimateFlags, FleetPeer, GradientEstimate, Ipc, PeerFlags};
 use lightseek_runtime::clock::monotonic_ns;
 use lightseek_testkit::bus::TestBus;
+use lightseek_testkit::net::free_tcp_port;
 use lightseek_testkit::process::{Spawn, TestProcess};
 use lightseek_testkit::temp::temp_dir;
 use lightseek_testkit::wait::Deadline;
-
-fn free_port() -> u16 {
-    TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
-}
 
 fn config(dir: &Path, name: &str, id: u16, x_m: f64, y_m: f64, heading_deg: f64) -> std::path::PathBuf {
     let path = dir.join(format!("{name}.toml"));
@@ -69,7 +65,7 @@ fn two_links_share_over_tcp_and_survive_a_restart() {
     // Robot 1 at (3, -0.5), robot 2 at (3, 0.5), both facing the lamp at the origin.
     let a_cfg = config(dir.path(), "a", 1, 3.0, -0.5, 180.0);
     let b_cfg = config(dir.path(), "b", 2, 3.0, 0.5, 180.0);
-    let (pa, pb) = (free_port(), free_port());
+    let (pa, pb) = (free_tcp_port(), free_tcp_port());
     let a_est = a_bus.publish(a_bus.names().estimate());
     let b_est = b_bus.publish(b_bus.names().estimate());
     let a_peers = a_bus.subscribe(a_bus.names().fleet_peer());
@@ -216,7 +212,7 @@ fn two_links_as_clients_of_another_clients_router_and_an_independent_decoder_agr
     let (a_bus, b_bus) = (TestBus::new("fl-ra"), TestBus::new("fl-rb"));
     let a_cfg = config(dir.path(), "a", 1, 3.0, -0.5, 180.0);
     let b_cfg = config(dir.path(), "b", 2, 3.0, 0.5, 180.0);
-    let port = free_port();
+    let port = free_tcp_port();
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/python/router.py");
     let mut router = Spawn::path("python3").arg(&script).arg(port.to_string()).arg("6").spawn();
     let end = Deadline::after(Duration::from_secs(20));
@@ -296,7 +292,7 @@ fn a_hung_peer_stalls_neither_the_others_nor_the_link() {
     // other at the full rate meanwhile, and hear robot 3 again once it runs.
     let dir = temp_dir("fleet-link-hung");
     let buses = [TestBus::new("fl-h1"), TestBus::new("fl-h2"), TestBus::new("fl-h3")];
-    let ports = [free_port(), free_port(), free_port()];
+    let ports = [free_tcp_port(), free_tcp_port(), free_tcp_port()];
     let cfgs: Vec<_> =
         (0..3u16).map(|i| config(dir.path(), &format!("h{i}"), i + 1, 3.0, 0.5 * f64::from(i) - 0.5, 180.0)).collect();
     let est: Vec<_> = buses.iter().map(|b| b.publish(b.names().estimate())).collect();

@@ -24,6 +24,7 @@ use std::time::{Duration, Instant};
 use lightseek_bus::{EscTelemetry, ProcessKind};
 use lightseek_record::json::Recorded;
 use lightseek_record::topics;
+use lightseek_testkit::net::free_tcp_port;
 use lightseek_testkit::process::{Output, Spawn};
 
 /// What the independent reader found per topic: schema name, schema encoding, count.
@@ -37,10 +38,6 @@ fn channels(path: &Path) -> BTreeMap<String, (String, String, usize)> {
         out.entry(m.channel.topic.clone()).or_insert((name, enc, 0)).2 += 1;
     }
     out
-}
-
-fn free_port() -> u16 {
-    TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
 }
 
 /// Connects to the live view (retrying while the demo starts), subscribes to the raw
@@ -106,7 +103,7 @@ fn lightseek(args: &[&str]) -> lightseek_testkit::process::Finished {
 fn a_demo_records_serves_live_and_replays_bit_for_bit() {
     let dir = lightseek_testkit::temp_dir("lightseek-record-demo");
     let out = dir.path().join("demo");
-    let port = free_port();
+    let port = free_tcp_port();
     let demo = Spawn::bin("lightseek-lab")
         .args(["demo", "--duration", "12", "--live", "--live-port", &port.to_string(), "--out"])
         .arg(&out)

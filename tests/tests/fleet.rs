@@ -14,6 +14,7 @@ use lightseek_bus::{FleetPeer, TopicSubscriber};
 use lightseek_lab_stack::stack::{MotorKind, Stack, StackConfig};
 use lightseek_lab_stack::truth::{self, TruthRow};
 use lightseek_testkit::bus::test_node;
+use lightseek_testkit::net::free_tcp_port;
 use lightseek_testkit::process::{Spawn, TestProcess};
 use lightseek_tests::{logs, remove_run_dir, stack_config};
 
@@ -38,10 +39,6 @@ fn preset(dir: &Path, i: usize, (x, y): (f64, f64)) -> PathBuf {
     std::fs::write(&path, text.replace(from, &format!("reference = \"sensor\"\nx_m = {x}\ny_m = {y}\n")))
         .expect("preset");
     path
-}
-
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0").and_then(|l| l.local_addr()).map(|a| a.port()).expect("a free port")
 }
 
 fn link(cfg: &StackConfig, id: usize, (x, y): (f64, f64), heading_rad: f64, port: u16, connect: &[u16]) -> TestProcess {
@@ -96,7 +93,7 @@ fn three_stacks_over_zenoh_find_the_lamp_and_survive_a_link_restart() {
             TopicSubscriber::open_with_buffer(&node, names.fleet_peer(), 64).expect("fleet_peer")
         })
         .collect();
-    let ports: Vec<u16> = (0..3).map(|_| free_port()).collect();
+    let ports: Vec<u16> = (0..3).map(|_| free_tcp_port()).collect();
     let mut stacks: Vec<Stack> =
         cfgs.iter().map(|c| Stack::start(c.clone()).unwrap_or_else(|e| panic!("{e}\n{}", logs(c)))).collect();
     let mut links: Vec<TestProcess> =

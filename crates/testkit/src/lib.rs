@@ -11,6 +11,7 @@
 //! - [`wait`]: [`wait_until`] a condition holds, naming it when it does not;
 //! - [`or_panic`]: [`ok`] and [`OrPanic`], unwrapping with the error's message;
 //! - [`lock`]: a cross-process lock for tests that must not overlap;
+//! - [`net`]: [`net::free_tcp_port`], a localhost port for a test's server;
 //! - [`temp`]: [`temp_dir`], a named temp dir removed on drop;
 //! - [`alloc_count`]: a counting allocator, to assert "no allocation per tick".
 
@@ -19,6 +20,7 @@ pub mod alloc_count;
 pub mod bus;
 pub mod dxl;
 pub mod lock;
+pub mod net;
 pub mod or_panic;
 pub mod process;
 #[cfg(feature = "pty")]
