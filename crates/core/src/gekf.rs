@@ -77,8 +77,16 @@ pub struct Gekf {
     /// excursion, whose motion (not the dither's own back and forth) is what takes the sensor
     /// to where the gradient differs.
     centre: Option<[f64; 2]>,
+    /// The largest `(|g| - 2 sqrt(tr P_g))^2` since the last reset: once the filter has been
+    /// sure of a strong gradient (near a lamp, where the field curves fast) the per-metre
+    /// noise stays at its full intensity.
+    peak_g2: f64,
     resets: u32,
 }
+
+/// With [`StateNoise::q_grad_ref`]: the per-metre noise is full for good (until a reset) once
+/// the gradient's lower bound `|g| - 2 sqrt(tr P_g)` has reached `q_grad_ref` over this ratio.
+pub const FULL_NOISE_BOUND_RATIO: f64 = 3.0;
 
 /// `K = (2/sqrt w) sin(w dt/2)`: the integral of `sqrt(w) sin` (or cos) over an interval of
 /// length dt is `K` times the dither at the interval's midpoint.
@@ -98,6 +106,7 @@ impl Gekf {
             k: None,
             anchor: None,
             centre: None,
+            peak_g2: 0.0,
             resets: 0,
         }
     }
@@ -109,6 +118,7 @@ impl Gekf {
         self.k = None;
         self.anchor = None;
         self.centre = None;
+        self.peak_g2 = 0.0;
     }
 
     /// Number of resets caused by non-finite values or divergence.
@@ -226,6 +236,10 @@ impl Gekf {
         self.p = 0.5 * (self.p + self.p.transpose());
 
         self.anchor = Some(Anchor { t_s, gains, point });
+        let bound = self.x[0].hypot(self.x[1]) - 2.0 * (self.p[(0, 0)] + self.p[(1, 1)]).max(0.0).sqrt();
+        if bound > 0.0 && bound.is_finite() {
+            self.peak_g2 = self.peak_g2.max(bound * bound);
+        }
         if !self.healthy() {
             return self.fail();
         }
@@ -282,7 +296,14 @@ impl Gekf {
         let q = self.params.q;
         let q_diag = self.params.state_noise.map_or([q; 5], |sn| {
             // The per-metre part as a rate over this interval.
-            let q_grad = sn.q_grad_per_s + sn.q_grad_per_m * path_m / dt_s;
+            let scale = if sn.q_grad_ref > 0.0 {
+                let g2 = self.x[0] * self.x[0] + self.x[1] * self.x[1] + self.p[(0, 0)] + self.p[(1, 1)];
+                let k = FULL_NOISE_BOUND_RATIO;
+                (g2.max(k * k * self.peak_g2) / (sn.q_grad_ref * sn.q_grad_ref)).min(1.0)
+            } else {
+                1.0
+            };
+            let q_grad = sn.q_grad_per_s + sn.q_grad_per_m * scale * path_m / dt_s;
             [q_grad, q_grad, sn.q_rate_per_s, sn.q_rate_per_s, sn.q_f_per_s]
         });
         // A is zero but for A[0][2] = A[1][3] = 1, so A P only copies rows 2, 3 of P into rows

@@ -16,7 +16,7 @@ pub mod params;
 pub mod stall;
 
 pub use esc::{Assist, Esc, EscCounters, EscFault, EscOutput, MeasureOutcome, Measurement, TickFlags};
-pub use gekf::{DitherGains, Gekf, Observation, UpdateOutcome, interval_gain};
+pub use gekf::{DitherGains, FULL_NOISE_BOUND_RATIO, Gekf, Observation, UpdateOutcome, interval_gain};
 pub use kinematics::{DiffDriveGeometry, DriveCommand, DriveLimits, Twist, WheelSpeeds, drive_command};
 pub use odometry::{Odometry, Pose, wrap_angle};
 pub use params::{

@@ -259,6 +259,14 @@ pub struct StateNoise {
     /// while it stands still.
     #[serde(default)]
     pub q_grad_per_m: f64,
+    /// When above 0 (obj/m), the per-metre intensity is scaled by `min(1, E|g|^2 /
+    /// q_grad_ref^2)`, `E|g|^2 = |g_hat|^2 + tr P_g`, until the filter has been sure of a
+    /// gradient of `q_grad_ref / 3` (then full until a reset): far from a lamp the field's
+    /// curvature is `~|g|^2 / 2`, so a weak gradient hardly changes along the path and is
+    /// averaged over metres instead of centimetres (docs/derivation.md section 6). 0: a
+    /// constant intensity.
+    #[serde(default)]
+    pub q_grad_ref: f64,
     /// Random-walk intensity on each gradient rate component, (obj/(m s))^2 per second.
     pub q_rate_per_s: f64,
     /// Random-walk intensity on the objective (model error, a changing lamp), obj^2 per second.
@@ -450,6 +458,7 @@ impl ControllerParams {
             positive("gekf.state_noise.p0_f", n.p0_f)?;
             non_negative("gekf.state_noise.q_grad_per_s", n.q_grad_per_s)?;
             non_negative("gekf.state_noise.q_grad_per_m", n.q_grad_per_m)?;
+            non_negative("gekf.state_noise.q_grad_ref", n.q_grad_ref)?;
             non_negative("gekf.state_noise.q_rate_per_s", n.q_rate_per_s)?;
             non_negative("gekf.state_noise.q_f_per_s", n.q_f_per_s)?;
             non_negative("gekf.state_noise.noise_rel", n.noise_rel)?;

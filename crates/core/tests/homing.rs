@@ -14,6 +14,7 @@ fn state_noise() -> StateNoise {
         p0_f: 1e-2,
         q_grad_per_s: 1e-5,
         q_grad_per_m: 0.3,
+        q_grad_ref: 0.0,
         q_rate_per_s: 0.0,
         q_f_per_s: 1e-6,
         noise_rel: 0.0,
@@ -461,4 +462,59 @@ fn the_still_finish_needs_a_live_sensor() {
     }
     assert!(!f.on_tick_with(t, [0.05; 2], [0.0; 2], &wide, true));
     assert!(!f.is_found());
+}
+
+/// Drives the displacement-model filter 3 m along x at 0.2 m/s (with a 3 cm wiggle) through a
+/// linear field of gradient `grad` under noise of `noise` per sample; returns the estimate and
+/// its covariance.
+fn drive_through(q_grad_ref: f64, grad: [f64; 2], noise: f64) -> ([f64; 2], [[f64; 2]; 2]) {
+    let mut p = ControllerParams::seed_sim().gekf;
+    p.model = MeasurementModel::Displacement;
+    p.r = noise * noise;
+    p.state_noise = Some(StateNoise { q_grad_ref, ..state_noise() });
+    let mut g = Gekf::new(p, 3.0, 0.5);
+    let zero = DitherGains { c_fx: 0.0, c_fy: 0.0, a_x: 0.0, a_y: 0.0 };
+    let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+    let mut gauss = || {
+        // Irwin-Hall: twelve uniforms less six, a unit normal to the test's needs.
+        (0..12)
+            .map(|_| {
+                seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+                (seed >> 11) as f64 / (1u64 << 53) as f64
+            })
+            .sum::<f64>()
+            - 6.0
+    };
+    for i in 0..750 {
+        let t = f64::from(i) * 0.02;
+        let point = [0.2 * t + 0.03 * (3.0 * t).cos(), 0.03 * (3.0 * t).sin()];
+        let y = 5.0 + grad[0] * point[0] + grad[1] * point[1] + noise * gauss();
+        let out = g.observe(Observation { t_s: t, y, gains: zero, point: Some(point), extra_var: 0.0 });
+        assert_ne!(out, UpdateOutcome::Reset);
+    }
+    (g.gradient(), g.gradient_covariance())
+}
+
+/// Far from a lamp (a weak gradient, docs/derivation.md section 6) `q_grad_ref` lets the
+/// filter average along metres of path; near one (a gradient it is sure of) the per-metre
+/// noise is the constant intensity's, so the estimate follows a field that curves fast.
+#[test]
+fn a_weak_gradient_is_averaged_over_the_path_and_a_strong_one_keeps_the_full_noise() {
+    let weak = [0.05, 0.02];
+    let (est_const, cov_const) = drive_through(0.0, weak, 0.05);
+    let (est_ref, cov_ref) = drive_through(0.7, weak, 0.05);
+    // Along the drive the constant intensity forgets within centimetres: sigma ~0.1 /m, twice
+    // the gradient; scaled, it is a fraction of that and the estimate within 3 sigma.
+    assert!(cov_ref[0][0] < 0.25 * cov_const[0][0], "{cov_ref:?} vs {cov_const:?}");
+    assert!((est_ref[0] - weak[0]).abs() < 3.0 * cov_ref[0][0].sqrt(), "{est_ref:?} {cov_ref:?}");
+    assert!((est_const[0] - weak[0]).abs() < 3.0 * cov_const[0][0].sqrt(), "{est_const:?}");
+    // A strong gradient: sure of it within the first metre, then the same noise as constant.
+    let strong = [1.0, -0.5];
+    let (est_const, cov_const) = drive_through(0.0, strong, 0.05);
+    let (est_ref, cov_ref) = drive_through(0.7, strong, 0.05);
+    for i in 0..2 {
+        let r = cov_ref[i][i] / cov_const[i][i];
+        assert!((r - 1.0).abs() < 0.05, "component {i}: {cov_ref:?} vs {cov_const:?}");
+        assert!((est_ref[i] - est_const[i]).abs() < 0.05 * strong[i].abs(), "{est_ref:?} vs {est_const:?}");
+    }
 }

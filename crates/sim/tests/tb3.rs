@@ -94,12 +94,12 @@ fn tb3_homing_from_2m_settles_within_25s_finds_and_stands_within_5cm() {
         assert!(j.dir_err_deg < 25.0, "{spec:?}: direction error {:.1} deg", j.dir_err_deg);
     }
     // The figures presets/tb3.toml and docs/tuning-tb3.md ("Issue 25") quote: median 14.3 s,
-    // worst 16.0 s, found by 38.8 s, within 0.028 m while found.
+    // worst 15.2 s, found by 38.9 s, within 0.029 m while found.
     settles.sort_by(f64::total_cmp);
     let (median, worst) = (settles[settles.len() / 2], settles[settles.len() - 1]);
-    assert!((median - 14.3).abs() < 0.051 && (worst - 16.0).abs() < 0.051, "median {median:.2} s, worst {worst:.2} s");
-    assert!((found_worst - 38.8).abs() < 0.051, "found by {found_worst:.2} s");
-    assert!((found_dist - 0.028).abs() < 0.0006, "{found_dist:.4} m while found");
+    assert!((median - 14.3).abs() < 0.051 && (worst - 15.2).abs() < 0.051, "median {median:.2} s, worst {worst:.2} s");
+    assert!((found_worst - 38.9).abs() < 0.051, "found by {found_worst:.2} s");
+    assert!((found_dist - 0.029).abs() < 0.0006, "{found_dist:.4} m while found");
 }
 
 #[test]
