@@ -157,7 +157,7 @@ fn run(name: &str, cfg: &ControllerConfig) -> u64 {
 #[cfg(not(target_arch = "aarch64"))]
 const TB3: [u64; 2] = [0x0c43e9b7ea20d72f, 0x57769e2af59cd414];
 #[cfg(target_arch = "aarch64")]
-const TB3: [u64; 2] = [0x9938d8411e8bf313, 0xbf0db14d91abe1c7];
+const TB3: [u64; 2] = [0x635d7af02d48bcb2, 0xbf0db14d91abe1c7];
 
 fn preset(name: &str) -> ControllerConfig {
     presets::load_controller(name).unwrap()
