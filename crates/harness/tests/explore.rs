@@ -68,8 +68,8 @@ fn a_seed_reruns_to_the_same_schedule_and_verdict() {
 #[test]
 fn shrinking_keeps_the_broken_invariant_and_drops_the_rest() {
     // A found radius of zero makes any SOURCE_FOUND a violation: the robot finds the lamp
-    // (at ~30 s) whatever these early faults, so the fault-free schedule is the minimal one.
-    let mut e = explorer(40.0);
+    // (at ~46 s) whatever these early faults, so the fault-free schedule is the minimal one.
+    let mut e = explorer(60.0);
     e.found_radius_m = Some(0.0);
     let s = Schedule::parse("3:garbage:0.4,5:kill-driver:0.5,7:jitter@5:1").unwrap();
     let failing = e.run(1, &s).unwrap();

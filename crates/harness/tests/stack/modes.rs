@@ -91,7 +91,8 @@ fn start_after_boot_seeks_and_finds_the_lamp() {
             "seed {seed}: started at 3 s, found at {found_s:.2} s {found_m:.3} m, end {:.3} m",
             distance(run.last())
         );
-        assert!(found_s < 3.0 + 40.0, "seed {seed}: found only at {found_s:.1} s");
+        // Within the bound crates/sim/tests/tb3.rs holds the preset to (50 s from the start).
+        assert!(found_s < 3.0 + 50.0, "seed {seed}: found only at {found_s:.1} s");
         assert!(run.worst_found_distance_m() < RADIUS_M);
         assert!(distance(run.last()) < 0.05);
         assert!(run.modes.iter().any(|m| m.mode == OperatingMode::Found.code() && m.cause == 5), "found mode");
