@@ -9,8 +9,7 @@ use std::time::{SystemTime, UNIX_EPOCH};
 
 use lightseek_bus::{EstimateFlags, FleetPeer, ReceiveError};
 use lightseek_fleet::{LinkCore, Rejection, WireError};
-use lightseek_runtime::clock::monotonic_ns;
-use lightseek_runtime::clock::sleep_until_ns;
+use lightseek_runtime::clock::{monotonic_ns, sleep_until_ns};
 use lightseek_runtime::{Exit, Shutdown, Systemd};
 use tracing::{debug, info, warn};
 

@@ -205,7 +205,13 @@ impl Fleet {
         let mut out = u;
         // No closing on any disc (twice: removing one closing component can make another),
         // then the pushes out.
-        let discs = self.known.iter().flatten().filter_map(|k| self.disc(k, now_ns, me));
+        // Each disc once per tick (a fixed table: no allocation), then read three times.
+        let occupied = self.known.iter().flatten().any(|o| o.last.found);
+        let mut table = [None; MAX_NEIGHBOURS];
+        for (slot, k) in table.iter_mut().zip(self.known.iter().flatten()) {
+            *slot = Self::disc(k, now_ns, me, occupied);
+        }
+        let discs = table.iter().flatten();
         for _ in 0..2 {
             for d in discs.clone() {
                 let closing = out[0] * d.n[0] + out[1] * d.n[1];
@@ -245,8 +251,8 @@ impl Fleet {
     }
 
     /// Neighbour `k`'s keep-out disc as this robot sees it now, `None` if its position is not
-    /// usable.
-    fn disc(&self, k: &Known, now_ns: u64, me: Me) -> Option<Disc> {
+    /// usable; `occupied`: some neighbour is known to occupy the source.
+    fn disc(k: &Known, now_ns: u64, me: Me, occupied: bool) -> Option<Disc> {
         let n = &k.last;
         if !n.position_valid {
             return None;
@@ -256,8 +262,7 @@ impl Fleet {
         let lost_moving = age_ns > LINK_LOST_NS && !Self::stood_still(k);
         let brighter_then = !n.stale_input && n.value_raw > k.mine_then;
         // Only while nobody is known to occupy the source.
-        let unsettled = !self.known.iter().flatten().any(|o| o.last.found);
-        if let Some(lamp) = (lost_moving && brighter_then && unsettled && n.estimate_valid)
+        if let Some(lamp) = (lost_moving && brighter_then && !occupied && n.estimate_valid)
             .then(|| crossing(n.point, n.grad, me.point, me.grad))
             .flatten()
         {
