@@ -13,7 +13,9 @@ use lightseek_config::InvalidValue;
 
 use crate::filters::{HighPass, LowPass};
 use crate::gekf::{DitherGains, Gekf, Observation, UpdateOutcome};
-use crate::homing::{Approach, Finish, FinishEvent, NoiseScale, approach_velocity, dither_target};
+use crate::homing::{
+    Approach, Finish, FinishEvent, NoiseScale, approach_velocity, dither_target, earned_speed, yield_dither,
+};
 use crate::params::{ControllerParams, Design, Objective};
 use crate::stall::Stall;
 
@@ -365,8 +367,10 @@ impl Esc {
         let mut flags = flags;
         let g = self.gradient_used();
         let still = self.stall.is_still();
+        let reference = self.approach.reference_grad();
         if let Some(finish) = &mut self.finish
-            && (finish.is_found() || finish.on_tick_with(t_s, self.a, g, &self.gekf.gradient_covariance(), still))
+            && (finish.is_found()
+                || finish.on_tick_with(t_s, self.a, g, &self.gekf.gradient_covariance(), still, reference))
         {
             // Found: stand still, the dither and its adaptation frozen where they died out.
             flags.found = true;
@@ -396,6 +400,7 @@ impl Esc {
             };
             self.approach.update(&h, g, &cov, self.params.dt_s);
             let v = approach_velocity(&h, g, &cov, &self.approach);
+            [ux, uy] = yield_dither(&h, [ux, uy], v, earned_speed(&h, g, &cov, &self.approach));
             ux += v[0];
             uy += v[1];
         }

@@ -38,12 +38,42 @@ pub fn approach_velocity(p: &HomingParams, grad: [f64; 2], cov: &[[f64; 2]; 2], 
     if !(mag > 0.0 && mag.is_finite()) {
         return [0.0, 0.0];
     }
-    let reference = approach.reference_grad.max(p.full_speed_grad);
-    let mut speed = p.speed_mps * confidence(p, grad, cov) * (mag / reference).min(1.0);
+    let mut speed = earned_speed(p, grad, cov, approach);
     if !approach.near {
         speed = speed.max(p.explore_speed_mps);
     }
     [speed * grad[0] / mag, speed * grad[1] / mag]
+}
+
+/// The approach's speed as the estimate earns it, m/s: `speed_mps` times the confidence,
+/// proportional to the gradient below the reference; without the exploring floor.
+pub fn earned_speed(p: &HomingParams, grad: [f64; 2], cov: &[[f64; 2]; 2], approach: &Approach) -> f64 {
+    let mag = grad[0].hypot(grad[1]);
+    if !(mag > 0.0 && mag.is_finite()) {
+        return 0.0;
+    }
+    let reference = approach.reference_grad.max(p.full_speed_grad);
+    p.speed_mps * confidence(p, grad, cov) * (mag / reference).min(1.0)
+}
+
+/// The dither `d` with its component against the approach's direction `v` scaled by
+/// `clamp(1 - dither_yield earned / speed_mps, 0, 1)` (`HomingParams::dither_yield`), with
+/// `earned` the approach's [`earned_speed`]: where a confident estimate drives the robot, the
+/// drive measures the gradient along the approach, and the dither's backward half only takes
+/// the wheels' share from it. The exploring floor earns nothing (there the dither measures a
+/// weak gradient), and the sideways part and the forward half are untouched.
+pub fn yield_dither(p: &HomingParams, d: [f64; 2], v: [f64; 2], earned_mps: f64) -> [f64; 2] {
+    let speed = v[0].hypot(v[1]);
+    if !(p.dither_yield > 0.0 && speed > 0.0 && speed.is_finite() && earned_mps > 0.0) {
+        return d;
+    }
+    let (vx, vy) = (v[0] / speed, v[1] / speed);
+    let along = d[0] * vx + d[1] * vy;
+    if along >= 0.0 {
+        return d;
+    }
+    let cut = (p.dither_yield * earned_mps / p.speed_mps).clamp(0.0, 1.0) * along;
+    [d[0] - cut * vx, d[1] - cut * vy]
 }
 
 /// The gradient the approach slows against: the largest lower confidence bound
@@ -286,16 +316,39 @@ impl Finish {
         }
     }
 
-    /// One tick while seeking without the still finish: see [`Finish::on_tick_with`].
+    /// One tick while seeking without the still finish or a reference: see
+    /// [`Finish::on_tick_with`].
     pub fn on_tick(&mut self, t_s: f64, a: [f64; 2], grad: [f64; 2], cov: &[[f64; 2]; 2]) -> bool {
-        self.on_tick_with(t_s, a, grad, cov, false)
+        self.on_tick_with(t_s, a, grad, cov, false, f64::INFINITY)
+    }
+
+    /// The gradient below which the finish may pass: `found_grad`, scaled by
+    /// `(reference_grad / found_ref_grad)^2` below `found_ref_grad` when that is set (near the
+    /// source the gradient of a lamp at height `h` grows as `r / h^2`, and the largest gradient
+    /// met as `1 / h`; docs/derivation.md section 7).
+    pub fn small_grad(p: &HomingParams, reference_grad: f64) -> f64 {
+        if p.found_ref_grad > 0.0 {
+            let k = (reference_grad.max(0.0) / p.found_ref_grad).min(1.0);
+            p.found_grad * k * k
+        } else {
+            p.found_grad
+        }
     }
 
     /// One tick while seeking: are the dither `a` died out and the gradient known to be below
-    /// `found_grad`, and has the value changed within the hold? Or (the still
-    /// finish) has the sensor point stayed put (`still`, from `crate::stall::Stall`) with the
-    /// value changing within the last `found_hold_s`? Returns true once found.
-    pub fn on_tick_with(&mut self, t_s: f64, a: [f64; 2], grad: [f64; 2], cov: &[[f64; 2]; 2], still: bool) -> bool {
+    /// [`Finish::small_grad`] of the approach's `reference_grad`, and has the value changed
+    /// within the hold? Or (the still finish) has the sensor point stayed put (`still`, from
+    /// `crate::stall::Stall`) with the value changing within the last `found_hold_s`? Returns
+    /// true once found.
+    pub fn on_tick_with(
+        &mut self,
+        t_s: f64,
+        a: [f64; 2],
+        grad: [f64; 2],
+        cov: &[[f64; 2]; 2],
+        still: bool,
+        reference_grad: f64,
+    ) -> bool {
         let p = self.p;
         let State::Seeking { ok_since_s } = &mut self.state else { return true };
         let sigma = mean_variance(cov).max(0.0).sqrt();
@@ -306,7 +359,7 @@ impl Finish {
                 State::Found { reference: None, block_start_s: None, block_sum: 0.0, block_var_sum: 0.0, block_n: 0 };
             return true;
         }
-        let small = mag + 2.0 * sigma < p.found_grad;
+        let small = mag + 2.0 * sigma < Finish::small_grad(&p, reference_grad);
         let died = a[0] <= p.found_amplitude && a[1] <= p.found_amplitude;
         if !(small && died) {
             *ok_since_s = None;

@@ -192,6 +192,21 @@ pub struct HomingParams {
     /// The still finish's block length, s.
     #[serde(default)]
     pub stall_hold_s: f64,
+    /// The approach's share of the drive (docs/derivation.md section 7): the dither's
+    /// component against the approach's direction is scaled by
+    /// `clamp(1 - dither_yield abs(v) / speed_mps, 0, 1)`, so at speed the dither stops
+    /// undoing the approach (it measures sideways; the drive measures along). 0 (the default):
+    /// the dither as the seed's law has it.
+    #[serde(default)]
+    pub dither_yield: f64,
+    /// The finish's height rule, obj/m: below an approach reference `g_ref` (the largest held
+    /// gradient met, proportional to `1 / height` of the lamp) of this, the gradient counts as
+    /// small only below `found_grad (g_ref / found_ref_grad)^2`. Near the source the gradient
+    /// grows as `r / h^2`, so a fixed `found_grad` passes ever farther out under a taller lamp;
+    /// scaled with `g_ref^2` it passes within the same radius (docs/derivation.md section 7).
+    /// 0 (the default): `found_grad` alone.
+    #[serde(default)]
+    pub found_ref_grad: f64,
 }
 
 fn default_noise_adapt_tau_s() -> f64 {
@@ -431,6 +446,8 @@ impl ControllerParams {
                 non_negative("esc.homing.reference_hold_s", h.reference_hold_s)?;
                 non_negative("esc.homing.stall_radius_m", h.stall_radius_m)?;
                 non_negative("esc.homing.stall_hold_s", h.stall_hold_s)?;
+                non_negative("esc.homing.dither_yield", h.dither_yield)?;
+                non_negative("esc.homing.found_ref_grad", h.found_ref_grad)?;
                 if h.stall_radius_m > 0.0 && h.stall_hold_s <= 0.0 {
                     return Err(invalid(
                         "esc.homing.stall_hold_s",

@@ -382,9 +382,10 @@ fn one_outlier_early_does_not_pin_the_approach() {
         assert!(hit < clean + 8.0 && hit < 30.0, "seed {seed}: settled {hit:.1} s, clean {clean:.1} s");
     }
     // The rule before issue 25 (no prior, no hold) takes the outlier as the lamp's gradient.
+    // (It had no yielding dither either: with one the pinned approach still arrives, late.)
     let mut old = p;
     let h = old.esc.homing.as_mut().unwrap();
-    (h.noise_prior, h.noise_prior_s, h.reference_hold_s) = (1.0, 0.0, 0.0);
+    (h.noise_prior, h.noise_prior_s, h.reference_hold_s, h.dither_yield) = (1.0, 0.0, 0.0, 0.0);
     // It latches near within the first 0.4 s, takes 1-3 /m as the lamp's gradient and crawls:
     // not within 0.1 m in 40 s.
     let (old_settle, old_ref, old_near) = lamp_run(old, 0.3, 1.6, 1);
@@ -447,9 +448,9 @@ fn the_still_finish_needs_a_live_sensor() {
     for (k, v) in [1000.0, 1004.0, 1000.0].into_iter().enumerate() {
         let t = 0.02 * k as f64;
         f.on_measurement(t, v, f64::ln(v), 1e-4);
-        assert!(!f.on_tick_with(t, [0.05; 2], [0.2, 0.0], &wide, false));
+        assert!(!f.on_tick_with(t, [0.05; 2], [0.2, 0.0], &wide, false, f64::INFINITY));
     }
-    assert!(f.on_tick_with(0.05, [0.05; 2], [0.2, 0.0], &wide, true));
+    assert!(f.on_tick_with(0.05, [0.05; 2], [0.2, 0.0], &wide, true, f64::INFINITY));
     assert!(f.is_found());
     // A value frozen for longer than the hold: still is not enough.
     let mut f = Finish::new(h);
@@ -460,7 +461,7 @@ fn the_still_finish_needs_a_live_sensor() {
         t += 0.02;
         f.on_measurement(t, 1004.0, f64::ln(1004.0), 1e-4);
     }
-    assert!(!f.on_tick_with(t, [0.05; 2], [0.0; 2], &wide, true));
+    assert!(!f.on_tick_with(t, [0.05; 2], [0.0; 2], &wide, true, f64::INFINITY));
     assert!(!f.is_found());
 }
 
@@ -517,4 +518,62 @@ fn a_weak_gradient_is_averaged_over_the_path_and_a_strong_one_keeps_the_full_noi
         assert!((r - 1.0).abs() < 0.05, "component {i}: {cov_ref:?} vs {cov_const:?}");
         assert!((est_ref[i] - est_const[i]).abs() < 0.05 * strong[i].abs(), "{est_ref:?} vs {est_const:?}");
     }
+}
+
+/// The dither's backward half yields to an approach the estimate earns, in proportion to its
+/// speed; its sideways part and its forward half never do, the exploring floor earns nothing,
+/// and without `dither_yield` nothing changes.
+#[test]
+fn the_dither_yields_its_backward_half_to_the_approach_in_proportion_to_speed() {
+    use lightseek_core::homing::yield_dither;
+    let h = HomingParams { dither_yield: 2.0, ..homing() };
+    let top = h.speed_mps;
+    let full = [top, 0.0];
+    // Backward and sideways: the backward part goes at speed, the sideways part stays.
+    assert_eq!(yield_dither(&h, [-0.05, 0.03], full, top), [0.0, 0.03]);
+    // Forward: untouched.
+    assert_eq!(yield_dither(&h, [0.05, 0.03], full, top), [0.05, 0.03]);
+    // A quarter of the top speed earned, dither_yield 2: half the backward part stays.
+    let v = [0.0, -0.25 * top];
+    assert_eq!(yield_dither(&h, [-0.04, 0.0], v, 0.25 * top), [-0.04, 0.0], "sideways to the approach");
+    let d = yield_dither(&h, [0.0, 0.04], v, 0.25 * top);
+    assert!((d[1] - 0.02).abs() < 1e-15 && d[0] == 0.0, "{d:?}");
+    // The exploring floor's speed, earned by nothing: the seed's dither.
+    assert_eq!(yield_dither(&h, [-0.05, 0.03], [h.explore_speed_mps, 0.0], 0.0), [-0.05, 0.03]);
+    // Off, or no approach: the seed's dither.
+    let off = HomingParams { dither_yield: 0.0, ..h };
+    assert_eq!(yield_dither(&off, [-0.05, 0.03], full, top), [-0.05, 0.03]);
+    assert_eq!(yield_dither(&h, [-0.05, 0.03], [0.0, 0.0], top), [-0.05, 0.03]);
+    assert_eq!(yield_dither(&h, [-0.05, 0.03], [f64::NAN, 0.0], top), [-0.05, 0.03]);
+}
+
+/// Under lamps of any height the height rule passes the finish where the lamp's gradient is
+/// the same share of the largest one met, so within one radius: `found_grad` alone passes
+/// ever farther out as the lamp rises.
+#[test]
+fn the_finish_passes_within_one_radius_whatever_the_lamps_height() {
+    let h = HomingParams { found_ref_grad: 0.5, ..homing() };
+    assert_eq!(Finish::small_grad(&h, 2.0), h.found_grad);
+    assert_eq!(Finish::small_grad(&h, 0.25), 0.25 * h.found_grad);
+    assert_eq!(Finish::small_grad(&h, -1.0), 0.0);
+    assert_eq!(Finish::small_grad(&HomingParams { found_ref_grad: 0.0, ..h }, 0.1), h.found_grad);
+    // An inverse-square lamp at height z: |grad ln I| = 2 r / (r^2 + z^2), at most 1 / z (at
+    // r = z); the reference taken as that maximum (the shipped rule's reference is a held
+    // lower bound, about half of it: docs/derivation.md section 7), so scaled below 2 /m.
+    let h = HomingParams { found_ref_grad: 2.0, ..h };
+    let radius = |z: f64, threshold: f64| {
+        // The radius inside the peak where the gradient equals the threshold.
+        let (mut lo, mut hi) = (0.0, z);
+        for _ in 0..60 {
+            let r = 0.5 * (lo + hi);
+            if 2.0 * r / (r * r + z * z) < threshold { lo = r } else { hi = r }
+        }
+        lo
+    };
+    let tall: Vec<f64> = [0.6, 0.9, 1.2, 1.8].iter().map(|&z| radius(z, Finish::small_grad(&h, 1.0 / z))).collect();
+    for r in &tall {
+        assert!((r - tall[0]).abs() < 0.01 * tall[0], "{tall:?}");
+    }
+    let plain: Vec<f64> = [0.6, 0.9, 1.2, 1.8].iter().map(|&z| radius(z, h.found_grad)).collect();
+    assert!(plain[3] > 8.0 * plain[0], "{plain:?}");
 }
