@@ -157,7 +157,7 @@ fn run(name: &str, cfg: &ControllerConfig) -> u64 {
 #[cfg(not(target_arch = "aarch64"))]
 const TB3: [u64; 2] = [0xb2e4e7d38eb057e0, 0x6481672c21160615];
 #[cfg(target_arch = "aarch64")]
-const TB3: [u64; 2] = [0x635d7af02d48bcb2, 0xbf0db14d91abe1c7];
+const TB3: [u64; 2] = [0xfbdc348b59fd9fc1, 0x1a5e1294f13c854e];
 
 fn preset(name: &str) -> ControllerConfig {
     presets::load_controller(name).unwrap()
