@@ -62,6 +62,18 @@ impl FakePorts {
     }
 }
 
+/// Like a bus subscriber's drain: the newest `buf.len()` queued items into `buf`, the older
+/// ones counted as dropped.
+fn drain_newest<T>(queue: &mut VecDeque<T>, buf: &mut [T]) -> Drained {
+    let dropped = queue.len().saturating_sub(buf.len());
+    queue.drain(..dropped);
+    let kept = queue.len();
+    for (slot, item) in buf.iter_mut().zip(queue.drain(..)) {
+        *slot = item;
+    }
+    Drained { kept, dropped }
+}
+
 impl DaemonPorts for FakePorts {
     type Error = Infallible;
 
@@ -71,13 +83,7 @@ impl DaemonPorts for FakePorts {
     }
 
     fn drain_light(&mut self, buf: &mut [LightSample]) -> Result<Drained, Infallible> {
-        let dropped = self.light.len().saturating_sub(buf.len());
-        self.light.drain(..dropped);
-        let kept = self.light.len();
-        for (slot, s) in buf.iter_mut().zip(self.light.drain(..)) {
-            *slot = s;
-        }
-        Ok(Drained { kept, dropped })
+        Ok(drain_newest(&mut self.light, buf))
     }
 
     fn take_light_events(&mut self) -> Result<EventSummary, Infallible> {
@@ -109,13 +115,7 @@ impl DaemonPorts for FakePorts {
     }
 
     fn drain_peers(&mut self, buf: &mut [FleetPeer]) -> Result<Drained, Infallible> {
-        let dropped = self.peers.len().saturating_sub(buf.len());
-        self.peers.drain(..dropped);
-        let kept = self.peers.len();
-        for (slot, p) in buf.iter_mut().zip(self.peers.drain(..)) {
-            *slot = p;
-        }
-        Ok(Drained { kept, dropped })
+        Ok(drain_newest(&mut self.peers, buf))
     }
 
     fn send_health(&mut self, health: Health) -> Result<(), Infallible> {

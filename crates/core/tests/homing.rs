@@ -302,6 +302,28 @@ fn the_j0_ablation_never_uses_the_gradient() {
     assert!(j0.amplitudes()[0] >= p.esc.a0[0] - 1e-9);
 }
 
+/// Unit normal samples, reproducible without a dependency: xorshift64* and Box-Muller.
+struct Gauss(u64);
+
+impl Gauss {
+    fn new(seed: u64) -> Self {
+        Gauss(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
+    }
+
+    fn uniform(&mut self) -> f64 {
+        let r = &mut self.0;
+        *r ^= *r >> 12;
+        *r ^= *r << 25;
+        *r ^= *r >> 27;
+        ((r.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+
+    fn next(&mut self) -> f64 {
+        let (a, b) = (self.uniform(), self.uniform());
+        (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
+    }
+}
+
 /// A lamp 0.5 m above the floor (peak 1000 lx, 5 % ambient) seen by a point that moves as
 /// commanded within 0.22 m/s, its sensor 2 % + 10 lx noisy (twice `tb3`'s model); one reading
 /// at `outlier_s` is `outlier` times the light. Returns when it entered 0.1 m for good, the
@@ -309,18 +331,7 @@ fn the_j0_ablation_never_uses_the_gradient() {
 fn lamp_run(p: ControllerParams, outlier_s: f64, outlier: f64, seed: u64) -> (Option<f64>, f64, Option<f64>) {
     use lightseek_core::{Esc, Measurement, TickFlags};
     let mut esc = Esc::new(p).unwrap();
-    let mut rng = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
-    let mut gauss = move || {
-        // xorshift64* and Box-Muller: reproducible without a dependency.
-        let mut u = || {
-            rng ^= rng >> 12;
-            rng ^= rng << 25;
-            rng ^= rng >> 27;
-            ((rng.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-        };
-        let (a, b) = (u(), u());
-        (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
-    };
+    let mut gauss = Gauss::new(seed);
     let light = |x: f64, y: f64| 237.5 / (x * x + y * y + 0.25) + 50.0;
     let (mut x, mut y) = (2.0_f64, 0.0_f64);
     let (mut inside_since, mut ref_max, mut near_at) = (None, 0.0_f64, None);
@@ -328,7 +339,7 @@ fn lamp_run(p: ControllerParams, outlier_s: f64, outlier: f64, seed: u64) -> (Op
         let t = f64::from(k) * 0.01;
         if k % 2 == 0 {
             let i = light(x, y);
-            let noisy = i + (0.02 * i).hypot(10.0) * gauss();
+            let noisy = i + (0.02 * i).hypot(10.0) * gauss.next();
             let value = if (t - outlier_s).abs() < 0.005 { outlier * i } else { noisy.max(1.0) };
             esc.measure_at(Measurement { t_s: t, value }, Some([x, y])).unwrap();
         }
@@ -468,28 +479,18 @@ fn the_still_finish_needs_a_live_sensor() {
 /// Drives the displacement-model filter 3 m along x at 0.2 m/s (with a 3 cm wiggle) through a
 /// linear field of gradient `grad` under noise of `noise` per sample; returns the estimate and
 /// its covariance.
-fn drive_through(q_grad_ref: f64, grad: [f64; 2], noise: f64) -> ([f64; 2], [[f64; 2]; 2]) {
+fn drive_through(q_grad_ref: f64, grad: [f64; 2], noise: f64, seed: u64) -> ([f64; 2], [[f64; 2]; 2]) {
     let mut p = ControllerParams::seed_sim().gekf;
     p.model = MeasurementModel::Displacement;
     p.r = noise * noise;
     p.state_noise = Some(StateNoise { q_grad_ref, ..state_noise() });
     let mut g = Gekf::new(p, 3.0, 0.5);
     let zero = DitherGains { c_fx: 0.0, c_fy: 0.0, a_x: 0.0, a_y: 0.0 };
-    let mut seed = 0x2545_f491_4f6c_dd1d_u64;
-    let mut gauss = || {
-        // Irwin-Hall: twelve uniforms less six, a unit normal to the test's needs.
-        (0..12)
-            .map(|_| {
-                seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-                (seed >> 11) as f64 / (1u64 << 53) as f64
-            })
-            .sum::<f64>()
-            - 6.0
-    };
+    let mut gauss = Gauss::new(seed);
     for i in 0..750 {
         let t = f64::from(i) * 0.02;
         let point = [0.2 * t + 0.03 * (3.0 * t).cos(), 0.03 * (3.0 * t).sin()];
-        let y = 5.0 + grad[0] * point[0] + grad[1] * point[1] + noise * gauss();
+        let y = 5.0 + grad[0] * point[0] + grad[1] * point[1] + noise * gauss.next();
         let out = g.observe(Observation { t_s: t, y, gains: zero, point: Some(point), extra_var: 0.0 });
         assert_ne!(out, UpdateOutcome::Reset);
     }
@@ -502,17 +503,24 @@ fn drive_through(q_grad_ref: f64, grad: [f64; 2], noise: f64) -> ([f64; 2], [[f6
 #[test]
 fn a_weak_gradient_is_averaged_over_the_path_and_a_strong_one_keeps_the_full_noise() {
     let weak = [0.05, 0.02];
-    let (est_const, cov_const) = drive_through(0.0, weak, 0.05);
-    let (est_ref, cov_ref) = drive_through(0.7, weak, 0.05);
+    let mut ratios = Vec::new();
+    for seed in 1..=12 {
+        let (est_const, cov_const) = drive_through(0.0, weak, 0.05, seed);
+        let (est_ref, cov_ref) = drive_through(0.7, weak, 0.05, seed);
+        ratios.push(cov_ref[0][0] / cov_const[0][0]);
+        assert!((est_ref[0] - weak[0]).abs() < 3.0 * cov_ref[0][0].sqrt(), "seed {seed}: {est_ref:?} {cov_ref:?}");
+        assert!((est_const[0] - weak[0]).abs() < 3.0 * cov_const[0][0].sqrt(), "seed {seed}: {est_const:?}");
+    }
     // Along the drive the constant intensity forgets within centimetres: sigma ~0.1 /m, twice
-    // the gradient; scaled, it is a fraction of that and the estimate within 3 sigma.
-    assert!(cov_ref[0][0] < 0.25 * cov_const[0][0], "{cov_ref:?} vs {cov_const:?}");
-    assert!((est_ref[0] - weak[0]).abs() < 3.0 * cov_ref[0][0].sqrt(), "{est_ref:?} {cov_ref:?}");
-    assert!((est_const[0] - weak[0]).abs() < 3.0 * cov_const[0][0].sqrt(), "{est_const:?}");
+    // the gradient; scaled, it is a fraction of that (the scale follows the estimate, so the
+    // fraction varies with the noise drawn: judged over seeds).
+    ratios.sort_by(f64::total_cmp);
+    assert!(ratios[ratios.len() / 2] < 0.25, "median variance ratio: {ratios:?}");
+    assert!(ratios[ratios.len() - 1] < 0.5, "worst variance ratio: {ratios:?}");
     // A strong gradient: sure of it within the first metre, then the same noise as constant.
     let strong = [1.0, -0.5];
-    let (est_const, cov_const) = drive_through(0.0, strong, 0.05);
-    let (est_ref, cov_ref) = drive_through(0.7, strong, 0.05);
+    let (est_const, cov_const) = drive_through(0.0, strong, 0.05, 1);
+    let (est_ref, cov_ref) = drive_through(0.7, strong, 0.05, 1);
     for i in 0..2 {
         let r = cov_ref[i][i] / cov_const[i][i];
         assert!((r - 1.0).abs() < 0.05, "component {i}: {cov_ref:?} vs {cov_const:?}");
