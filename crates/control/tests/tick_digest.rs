@@ -155,9 +155,9 @@ fn run(name: &str, cfg: &ControllerConfig) -> u64 {
 /// bits are the target's libm's: x86_64's and aarch64's, each with Debian's glibc 2.36 (the
 /// CI's two targets; Raspberry Pi OS bookworm has the same). The point-robot presets use none.
 #[cfg(not(target_arch = "aarch64"))]
-const TB3: [u64; 2] = [0xb2e4e7d38eb057e0, 0x6481672c21160615];
+const TB3: [u64; 2] = [0x0c43e9b7ea20d72f, 0x57769e2af59cd414];
 #[cfg(target_arch = "aarch64")]
-const TB3: [u64; 2] = [0xfbdc348b59fd9fc1, 0x1a5e1294f13c854e];
+const TB3: [u64; 2] = [0x635d7af02d48bcb2, 0xbf0db14d91abe1c7];
 
 fn preset(name: &str) -> ControllerConfig {
     presets::load_controller(name).unwrap()

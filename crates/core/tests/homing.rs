@@ -393,10 +393,9 @@ fn one_outlier_early_does_not_pin_the_approach() {
         assert!(hit < clean + 8.0 && hit < 30.0, "seed {seed}: settled {hit:.1} s, clean {clean:.1} s");
     }
     // The rule before issue 25 (no prior, no hold) takes the outlier as the lamp's gradient.
-    // (It had no yielding dither either: with one the pinned approach still arrives, late.)
     let mut old = p;
     let h = old.esc.homing.as_mut().unwrap();
-    (h.noise_prior, h.noise_prior_s, h.reference_hold_s, h.dither_yield) = (1.0, 0.0, 0.0, 0.0);
+    (h.noise_prior, h.noise_prior_s, h.reference_hold_s) = (1.0, 0.0, 0.0);
     // It latches near within the first 0.4 s, takes 1-3 /m as the lamp's gradient and crawls:
     // not within 0.1 m in 40 s.
     let (old_settle, old_ref, old_near) = lamp_run(old, 0.3, 1.6, 1);

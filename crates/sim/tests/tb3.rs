@@ -93,13 +93,13 @@ fn tb3_homing_from_2m_settles_within_25s_finds_and_stands_within_5cm() {
         // The estimate points at the lamp: measured 4-12 deg per run.
         assert!(j.dir_err_deg < 25.0, "{spec:?}: direction error {:.1} deg", j.dir_err_deg);
     }
-    // The figures presets/tb3.toml and docs/tuning-tb3.md ("Issue 25") quote: median 12.9 s,
-    // worst 14.4 s, found by 35.7 s, within 0.033 m while found.
+    // The figures presets/tb3.toml and docs/tuning-tb3.md ("Issue 25") quote: median 14.3 s,
+    // worst 15.2 s, found by 38.9 s, within 0.029 m while found.
     settles.sort_by(f64::total_cmp);
     let (median, worst) = (settles[settles.len() / 2], settles[settles.len() - 1]);
-    assert!((median - 12.9).abs() < 0.051 && (worst - 14.4).abs() < 0.051, "median {median:.2} s, worst {worst:.2} s");
-    assert!((found_worst - 35.7).abs() < 0.051, "found by {found_worst:.2} s");
-    assert!((found_dist - 0.033).abs() < 0.0006, "{found_dist:.4} m while found");
+    assert!((median - 14.3).abs() < 0.051 && (worst - 15.2).abs() < 0.051, "median {median:.2} s, worst {worst:.2} s");
+    assert!((found_worst - 38.9).abs() < 0.051, "found by {found_worst:.2} s");
+    assert!((found_dist - 0.029).abs() < 0.0006, "{found_dist:.4} m while found");
 }
 
 #[test]
