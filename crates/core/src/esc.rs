@@ -399,8 +399,9 @@ impl Esc {
                 _ => (g, self.gekf.gradient_covariance()),
             };
             self.approach.update(&h, g, &cov, self.params.dt_s);
-            let v = approach_velocity(&h, g, &cov, &self.approach);
-            [ux, uy] = yield_dither(&h, [ux, uy], v, earned_speed(&h, g, &cov, &self.approach));
+            let earned = earned_speed(&h, g, &cov, &self.approach);
+            let v = approach_velocity(&h, g, earned, &self.approach);
+            [ux, uy] = yield_dither(&h, [ux, uy], v, earned);
             ux += v[0];
             uy += v[1];
         }

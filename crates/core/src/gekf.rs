@@ -236,9 +236,12 @@ impl Gekf {
         self.p = 0.5 * (self.p + self.p.transpose());
 
         self.anchor = Some(Anchor { t_s, gains, point });
-        let bound = self.x[0].hypot(self.x[1]) - 2.0 * (self.p[(0, 0)] + self.p[(1, 1)]).max(0.0).sqrt();
-        if bound > 0.0 && bound.is_finite() {
-            self.peak_g2 = self.peak_g2.max(bound * bound);
+        // Only `q_grad_ref` reads the peak.
+        if self.params.state_noise.is_some_and(|sn| sn.q_grad_ref > 0.0) {
+            let bound = self.x[0].hypot(self.x[1]) - 2.0 * (self.p[(0, 0)] + self.p[(1, 1)]).max(0.0).sqrt();
+            if bound > 0.0 && bound.is_finite() {
+                self.peak_g2 = self.peak_g2.max(bound * bound);
+            }
         }
         if !self.healthy() {
             return self.fail();

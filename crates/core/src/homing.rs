@@ -25,20 +25,21 @@ pub fn confidence(p: &HomingParams, grad: [f64; 2], cov: &[[f64; 2]; 2]) -> f64 
     snr2 / (snr2 + p.snr_half * p.snr_half)
 }
 
-/// The approach velocity of the sensor point: along `grad`, at `speed_mps` times the
-/// confidence, and proportional to the gradient below `reference_grad` (the largest gradient
-/// met on the way, [`Approach`]) so it slows into the source where the gradient vanishes.
+/// The approach velocity of the sensor point: along `grad`, at the [`earned_speed`]
+/// `earned_mps` (`speed_mps` times the confidence, proportional to the gradient below the
+/// largest met on the way, [`Approach`], so it slows into the source where the gradient
+/// vanishes).
 ///
 /// Until the approach has met a gradient of `full_speed_grad` (`near` false: far from the lamp,
 /// where its gradient is weak against the noise) it moves at least at `explore_speed_mps`:
 /// a straight run measures the gradient along it far better than the dither's few
 /// centimetres, and the estimate turns the run towards the lamp as it learns.
-pub fn approach_velocity(p: &HomingParams, grad: [f64; 2], cov: &[[f64; 2]; 2], approach: &Approach) -> [f64; 2] {
+pub fn approach_velocity(p: &HomingParams, grad: [f64; 2], earned_mps: f64, approach: &Approach) -> [f64; 2] {
     let mag = grad[0].hypot(grad[1]);
     if !(mag > 0.0 && mag.is_finite()) {
         return [0.0, 0.0];
     }
-    let mut speed = earned_speed(p, grad, cov, approach);
+    let mut speed = earned_mps;
     if !approach.near {
         speed = speed.max(p.explore_speed_mps);
     }

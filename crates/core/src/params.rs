@@ -194,9 +194,10 @@ pub struct HomingParams {
     pub stall_hold_s: f64,
     /// The approach's share of the drive (docs/derivation.md section 7): the dither's
     /// component against the approach's direction is scaled by
-    /// `clamp(1 - dither_yield abs(v) / speed_mps, 0, 1)`, so at speed the dither stops
-    /// undoing the approach (it measures sideways; the drive measures along). 0 (the default):
-    /// the dither as the seed's law has it.
+    /// `clamp(1 - dither_yield earned / speed_mps, 0, 1)` with `earned` the speed the estimate
+    /// earns (not the exploring floor), so at speed the dither stops undoing the approach (it
+    /// measures sideways; the drive measures along). 0 (the default): the dither as the seed's
+    /// law has it; not on in `tb3` (docs/tuning-tb3.md).
     #[serde(default)]
     pub dither_yield: f64,
     /// The finish's height rule, obj/m: below an approach reference `g_ref` (the largest held
